@@ -1,0 +1,36 @@
+/// \file
+/// \brief Conversions between the ROS-free core and ROS messages, and in-place views of incoming messages.
+#pragma once
+
+#include "substation_perception/core/cloud_view.h"
+#include "substation_perception/core/sim_renderer.h"
+
+#include <substation_perception/Cuboid.h>
+#include <substation_perception/Detection.h>
+
+#include <geometry_msgs/Pose.h>
+#include <sensor_msgs/Image.h>
+#include <sensor_msgs/PointCloud2.h>
+
+#include <Eigen/Geometry>
+
+#include <string>
+
+namespace substation_perception
+{
+/// \brief A view of the cloud's x/y/z bytes, no copy. Empty string on success, else the problem
+/// ("cloud is not organized", "field 'z' missing", "x is not FLOAT32", ...). The view is valid while msg lives.
+std::string makeCloudView(const sensor_msgs::PointCloud2& msg, core::CloudView* view);
+
+/// \brief A view of a mono8/mono16 label image, no copy. Empty string on success, else the problem.
+std::string makeLabelView(const sensor_msgs::Image& msg, core::LabelView* view);
+
+geometry_msgs::Pose toPoseMsg(const Eigen::Isometry3d& pose);
+Eigen::Isometry3d fromPoseMsg(const geometry_msgs::Pose& pose);
+
+/// \brief Ground truth of a box as a Cuboid message, its pose in the camera (camera_frame) or map frame.
+Cuboid toCuboidMsg(const core::GroundTruthBox& box, bool camera_frame);
+
+Detection toDetectionMsg(const core::Detection2D& detection);
+
+}  // namespace substation_perception

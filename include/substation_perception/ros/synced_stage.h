@@ -1,0 +1,115 @@
+/// \file
+/// \brief Base of the chain's stages that need the camera cloud next to an upstream result:
+/// lazy subscription (NodeletLazy), message_filters ExactTime or ApproximateTime sync,
+/// and the one-output-per-accepted-input rule.
+///
+/// Threading: NodeletLazy runs callbacks on the multi-threaded queue by default; the synchronizer
+/// calls process() for one pair at a time per stage only if callbacks are serialised, so subclasses
+/// guard their mutable state (e.g. reconfigurable config) with config_mutex_.
+#pragma once
+
+#include <message_filters/subscriber.h>
+#include <message_filters/sync_policies/approximate_time.h>
+#include <message_filters/sync_policies/exact_time.h>
+#include <message_filters/synchronizer.h>
+#include <nodelet_topic_tools/nodelet_lazy.h>
+#include <sensor_msgs/PointCloud2.h>
+
+#include <boost/thread/mutex.hpp>
+
+#include <memory>
+#include <string>
+
+namespace substation_perception
+{
+template <class Upstream>
+class SyncedCloudStage : public nodelet_topic_tools::NodeletLazy
+{
+protected:
+  using CloudConstPtr = sensor_msgs::PointCloud2ConstPtr;
+  using UpstreamConstPtr = boost::shared_ptr<const Upstream>;
+
+  /// \brief Reads ~approximate_sync (false) and ~queue_size (10); call from onInit after NodeletLazy::onInit().
+  void readSyncParams(const std::string& upstream_topic)
+  {
+    upstream_topic_ = upstream_topic;
+    pnh_->param("approximate_sync", approximate_sync_, false);
+    pnh_->param("queue_size", queue_size_, 10);
+    if (queue_size_ < 1)
+    {
+      NODELET_WARN("~queue_size %d < 1, using 1", queue_size_);
+      queue_size_ = 1;
+    }
+  }
+
+  void subscribe() override
+  {
+    cloud_sub_.subscribe(*nh_, "points", queue_size_);
+    upstream_sub_.subscribe(*nh_, upstream_topic_, queue_size_);
+    if (approximate_sync_)
+    {
+      approx_.reset(new ApproxSync(ApproxPolicy(queue_size_), cloud_sub_, upstream_sub_));
+      approx_->registerCallback(boost::bind(&SyncedCloudStage::onPair, this, _1, _2));
+    }
+    else
+    {
+      exact_.reset(new ExactSync(ExactPolicy(queue_size_), cloud_sub_, upstream_sub_));
+      exact_->registerCallback(boost::bind(&SyncedCloudStage::onPair, this, _1, _2));
+    }
+  }
+
+  void unsubscribe() override
+  {
+    // The synchronizers hold connections to the subscribers: destroy them first.
+    exact_.reset();
+    approx_.reset();
+    cloud_sub_.unsubscribe();
+    upstream_sub_.unsubscribe();
+  }
+
+  /// \brief One synchronised (cloud, upstream) pair; must publish exactly one output.
+  virtual void process(const CloudConstPtr& cloud, const UpstreamConstPtr& upstream) = 0;
+
+  /// \brief False (with a throttled warning) when the stamp is older than the last one processed; the caller
+  /// then publishes an empty result. A jump back of more than a second is a clock reset (bag loop,
+  /// restarted simulation): it is accepted and followed.
+  bool acceptStamp(const ros::Time& stamp, const std::string& topic)
+  {
+    boost::mutex::scoped_lock lock(stamp_mutex_);
+    if (!last_stamp_.isZero() && stamp < last_stamp_)
+    {
+      if ((last_stamp_ - stamp).toSec() <= 1.0)
+      {
+        NODELET_WARN_THROTTLE(5.0, "%s: stamp %.3f is older than the last one %.3f: out of order, result empty",
+                              topic.c_str(), stamp.toSec(), last_stamp_.toSec());
+        return false;
+      }
+      NODELET_WARN_THROTTLE(5.0, "%s: time jumped back by %.1f s: clock reset, following it", topic.c_str(),
+                            (last_stamp_ - stamp).toSec());
+    }
+    last_stamp_ = stamp;
+    return true;
+  }
+
+  bool approximate_sync_ = false;
+  int queue_size_ = 10;
+  boost::mutex config_mutex_;
+
+private:
+  void onPair(const CloudConstPtr& cloud, const UpstreamConstPtr& upstream) { process(cloud, upstream); }
+
+  using ExactPolicy = message_filters::sync_policies::ExactTime<sensor_msgs::PointCloud2, Upstream>;
+  using ApproxPolicy = message_filters::sync_policies::ApproximateTime<sensor_msgs::PointCloud2, Upstream>;
+  using ExactSync = message_filters::Synchronizer<ExactPolicy>;
+  using ApproxSync = message_filters::Synchronizer<ApproxPolicy>;
+
+  std::string upstream_topic_;
+  message_filters::Subscriber<sensor_msgs::PointCloud2> cloud_sub_;
+  message_filters::Subscriber<Upstream> upstream_sub_;
+  std::unique_ptr<ExactSync> exact_;
+  std::unique_ptr<ApproxSync> approx_;
+  boost::mutex stamp_mutex_;
+  ros::Time last_stamp_;
+};
+
+}  // namespace substation_perception

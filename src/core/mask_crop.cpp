@@ -1,0 +1,305 @@
+#include "substation_perception/core/mask_crop.h"
+
+#include "cloud_access.h"
+#include "substation_perception/core/config_error.h"
+
+#include <opencv2/imgproc.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <sstream>
+
+namespace substation_perception
+{
+namespace core
+{
+std::string MaskCropConfig::validate() const
+{
+  if (erode_px < 0 || erode_px > 50) return "erode_px: must be in [0, 50]";
+  if (min_points < 3) return "min_points: must be >= 3";
+  if (!(depth_bin_rel > 0.0 && depth_bin_rel < 0.5)) return "depth_bin_rel: must be in (0, 0.5)";
+  if (!(depth_bin_min_m > 0.0)) return "depth_bin_min_m: must be positive";
+  if (!(depth_gap_m > 0.0)) return "depth_gap_m: must be positive";
+  if (!(depth_gap_rel >= 0.0)) return "depth_gap_rel: must be >= 0";
+  if (!std::isfinite(max_depth_spread_m)) return "max_depth_spread_m: must be finite (<= 0 for no limit)";
+  return std::string();
+}
+
+namespace
+{
+/// Label of pixel u in a row, for 8- or 16-bit images (memcpy: ROS rows need not be 2-byte aligned).
+template <typename T>
+inline int labelAt(const std::uint8_t* row, int u)
+{
+  T l;
+  std::memcpy(&l, row + sizeof(T) * u, sizeof(T));
+  return l;
+}
+
+/// Bounding boxes and pixel counts of the ids in [1, max_id] within the window [x0, x1] x [y0, y1];
+/// `only` > 0 restricts the scan to that id.
+template <typename T>
+void scanRegions(const LabelView& labels, int x0, int y0, int x1, int y1, int max_id, int only, LabelRegion* regions)
+{
+  for (int v = y0; v <= y1; ++v)
+  {
+    const std::uint8_t* row = labels.data + static_cast<std::size_t>(v) * labels.step;
+    for (int u = x0; u <= x1; ++u)
+    {
+      const int id = labelAt<T>(row, u);
+      if (id == 0 || id > max_id || (only > 0 && id != only)) continue;
+      LabelRegion& r = regions[only > 0 ? 0 : id];
+      if (r.pixels++ == 0)
+      {
+        r.x0 = r.x1 = u;
+        r.y0 = r.y1 = v;
+        continue;
+      }
+      r.x0 = std::min(r.x0, u);
+      r.x1 = std::max(r.x1, u);
+      r.y1 = v;  // rows are scanned in order
+    }
+  }
+}
+
+void scan(const LabelView& labels, int x0, int y0, int x1, int y1, int max_id, int only, LabelRegion* regions)
+{
+  if (labels.bytes_per_pixel == 1)
+    scanRegions<std::uint8_t>(labels, x0, y0, x1, y1, max_id, only, regions);
+  else
+    scanRegions<std::uint16_t>(labels, x0, y0, x1, y1, max_id, only, regions);
+}
+
+/// 255 where the label is `id`, in the window [x0, x1] x [y0, y1] of the label image, written into
+/// `mask` at (x0 - mx0, y0 - my0).
+template <typename T>
+void fillMask(const LabelView& labels, int id, int x0, int y0, int x1, int y1, int mx0, int my0, cv::Mat& mask)
+{
+  for (int v = y0; v <= y1; ++v)
+  {
+    const std::uint8_t* row = labels.data + static_cast<std::size_t>(v) * labels.step;
+    std::uint8_t* out = mask.ptr<std::uint8_t>(v - my0) - mx0;
+    for (int u = x0; u <= x1; ++u) out[u] = labelAt<T>(row, u) == id ? 255 : 0;
+  }
+}
+}  // namespace
+
+std::vector<LabelRegion> labelRegions(const LabelView& labels, int max_id)
+{
+  std::vector<LabelRegion> regions(static_cast<std::size_t>(std::max(0, max_id) + 1));
+  if (!labels.validate().empty() || max_id <= 0) return regions;
+  scan(labels, 0, 0, labels.width - 1, labels.height - 1, max_id, 0, regions.data());
+  return regions;
+}
+
+namespace
+{
+MaskCropResult failure(MaskCropResult result, FitStatus status, const std::string& message)
+{
+  result.status = status;
+  result.message = message;
+  result.indices.clear();
+  return result;
+}
+
+LabelRegion scanRegion(const LabelView& labels, std::uint16_t id, const LabelRegion* hint)
+{
+  const int x0 = hint ? std::max(0, hint->x0) : 0, y0 = hint ? std::max(0, hint->y0) : 0;
+  const int x1 = hint ? std::min(labels.width - 1, hint->x1) : labels.width - 1;
+  const int y1 = hint ? std::min(labels.height - 1, hint->y1) : labels.height - 1;
+  LabelRegion r;
+  scan(labels, x0, y0, x1, y1, id, id, &r);
+  return r;
+}
+
+/// Depth window [lo, hi] of the cluster around the histogram mode (see MaskCropConfig).
+void depthGate(const std::vector<float>& zs, const MaskCropConfig& config, float& mode_z, float& lo, float& hi)
+{
+  // The median only sets the bin width: a strided subsample of ~255 depths is plenty.
+  std::vector<float> sorted;
+  const std::size_t stride = std::max<std::size_t>(1, zs.size() / 255);
+  for (std::size_t i = 0; i < zs.size(); i += stride) sorted.push_back(zs[i]);
+  std::nth_element(sorted.begin(), sorted.begin() + sorted.size() / 2, sorted.end());
+  const double median = sorted[sorted.size() / 2];
+  const auto mm = std::minmax_element(zs.begin(), zs.end());
+  const double zmin = *mm.first, zmax = *mm.second;
+  double bin = std::max(config.depth_bin_min_m, config.depth_bin_rel * median);
+  const int kMaxBins = 4096;
+  int nbins = static_cast<int>((zmax - zmin) / bin) + 1;
+  if (nbins > kMaxBins)
+  {
+    bin = (zmax - zmin) / (kMaxBins - 1);
+    nbins = kMaxBins;
+  }
+  std::vector<int> hist(static_cast<std::size_t>(nbins), 0);
+  const double inv_bin = 1.0 / bin;
+  for (const float z : zs) ++hist[std::min(nbins - 1, static_cast<int>((z - zmin) * inv_bin))];
+
+  // Mode of the 3-bin smoothed histogram: robust to one noisy bin.
+  int mode = 0;
+  int best = -1;
+  for (int i = 0; i < nbins; ++i)
+  {
+    const int s = hist[i] + (i > 0 ? hist[i - 1] : 0) + (i + 1 < nbins ? hist[i + 1] : 0);
+    if (s > best)
+    {
+      best = s;
+      mode = i;
+    }
+  }
+  mode_z = static_cast<float>(zmin + (mode + 0.5) * bin);
+  const double gap = std::max(config.depth_gap_m, config.depth_gap_rel * mode_z);
+  const int gap_bins = std::max(1, static_cast<int>(std::ceil(gap * inv_bin)));
+  const int spread_bins =
+      config.max_depth_spread_m > 0.0 ? static_cast<int>(std::ceil(config.max_depth_spread_m * inv_bin)) : nbins;
+
+  int hi_bin = mode, empty_run = 0;
+  for (int i = mode + 1; i < nbins && i - mode <= spread_bins && empty_run < gap_bins; ++i)
+  {
+    if (hist[i] == 0)
+    {
+      ++empty_run;
+      continue;
+    }
+    empty_run = 0;
+    hi_bin = i;
+  }
+  int lo_bin = mode;
+  empty_run = 0;
+  for (int i = mode - 1; i >= 0 && mode - i <= spread_bins && empty_run < gap_bins; --i)
+  {
+    if (hist[i] == 0)
+    {
+      ++empty_run;
+      continue;
+    }
+    empty_run = 0;
+    lo_bin = i;
+  }
+  lo = static_cast<float>(zmin + lo_bin * bin);
+  hi = static_cast<float>(zmin + (hi_bin + 1) * bin);
+}
+}  // namespace
+
+MaskCropResult cropMask(const CloudView& cloud, const LabelView& labels, std::uint16_t id, const MaskCropConfig& config,
+                        const LabelRegion* region)
+{
+  const std::string config_problem = config.validate();
+  if (!config_problem.empty()) throw ConfigError("mask_crop", config_problem);
+
+  MaskCropResult result;
+  std::ostringstream msg;
+  const std::string cloud_problem = cloud.validate();
+  if (!cloud_problem.empty()) return failure(result, FitStatus::kInvalidInput, "cloud: " + cloud_problem);
+  const std::string label_problem = labels.validate();
+  if (!label_problem.empty()) return failure(result, FitStatus::kInvalidInput, "label image: " + label_problem);
+  if (labels.width != cloud.width || labels.height != cloud.height)
+  {
+    msg << "label image is " << labels.width << "x" << labels.height << " but the cloud is " << cloud.width << "x"
+        << cloud.height;
+    return failure(result, FitStatus::kSizeMismatch, msg.str());
+  }
+  if (id == 0) return failure(result, FitStatus::kInvalidInput, "id 0 is the background label");
+
+  const LabelRegion r = scanRegion(labels, id, region);
+  result.mask_pixels = r.pixels;
+  if (r.pixels == 0)
+  {
+    msg << "id " << id << " is not in the label image";
+    return failure(result, FitStatus::kIdMissing, msg.str());
+  }
+  if (r.pixels == labels.width * labels.height)
+  {
+    msg << "mask of id " << id << " covers the whole image (" << r.pixels << " pixels)";
+    return failure(result, FitStatus::kFullMask, msg.str());
+  }
+  result.roi_x = r.x0;
+  result.roi_y = r.y0;
+  result.roi_width = r.x1 - r.x0 + 1;
+  result.roi_height = r.y1 - r.y0 + 1;
+  result.touches_left = r.x0 == 0;
+  result.touches_top = r.y0 == 0;
+  result.touches_right = r.x1 == labels.width - 1;
+  result.touches_bottom = r.y1 == labels.height - 1;
+
+  // Mask of the ROI plus a margin of background (erosion only on the ROI, never on the full frame).
+  const int pad = config.erode_px;
+  const int mx0 = std::max(0, r.x0 - pad), my0 = std::max(0, r.y0 - pad);
+  const int mx1 = std::min(labels.width - 1, r.x1 + pad), my1 = std::min(labels.height - 1, r.y1 + pad);
+  cv::Mat mask(my1 - my0 + 1, mx1 - mx0 + 1, CV_8UC1, cv::Scalar(0));
+  if (labels.bytes_per_pixel == 1)
+    fillMask<std::uint8_t>(labels, id, r.x0, r.y0, r.x1, r.y1, mx0, my0, mask);
+  else
+    fillMask<std::uint16_t>(labels, id, r.x0, r.y0, r.x1, r.y1, mx0, my0, mask);
+  if (config.erode_px > 0)
+  {
+    // Outside the image counts as mask (OpenCV's default border for erode), so the image border does
+    // not erode; the background margin inside the image does.
+    const cv::Mat kernel = cv::getStructuringElement(cv::MORPH_RECT, cv::Size(2 * pad + 1, 2 * pad + 1));
+    cv::erode(mask, mask, kernel);
+  }
+
+  const detail::PointReader reader(cloud);
+  std::vector<float> zs;
+  result.indices.reserve(static_cast<std::size_t>(r.pixels));
+  zs.reserve(static_cast<std::size_t>(r.pixels));
+  for (int v = r.y0; v <= r.y1; ++v)
+  {
+    const std::uint8_t* row = mask.ptr<std::uint8_t>(v - my0);
+    for (int u = r.x0; u <= r.x1; ++u)
+    {
+      if (row[u - mx0] == 0) continue;
+      ++result.eroded_pixels;
+      const Eigen::Vector3f p = reader.pixel(u, v);
+      if (!detail::usable(p)) continue;
+      result.indices.push_back(v * cloud.width + u);
+      zs.push_back(p.z());
+    }
+  }
+  result.valid_points = static_cast<int>(result.indices.size());
+  if (result.eroded_pixels == 0)
+  {
+    msg << "all " << r.pixels << " mask pixels of id " << id << " eroded away (erode_px " << config.erode_px << ")";
+    return failure(result, FitStatus::kEmptyMask, msg.str());
+  }
+  if (result.valid_points == 0)
+  {
+    msg << "all-invalid segment: " << result.eroded_pixels << " mask pixels of id " << id << ", none with a finite point";
+    return failure(result, FitStatus::kAllInvalid, msg.str());
+  }
+
+  if (config.depth_gating)
+  {
+    float lo, hi;
+    depthGate(zs, config, result.dominant_depth, lo, hi);
+    std::size_t kept = 0;
+    for (std::size_t i = 0; i < zs.size(); ++i)
+    {
+      if (zs[i] < lo || zs[i] > hi) continue;
+      result.indices[kept++] = result.indices[i];
+    }
+    result.indices.resize(kept);
+    result.depth_min = lo;
+    result.depth_max = hi;
+  }
+  else
+  {
+    const auto mm = std::minmax_element(zs.begin(), zs.end());
+    result.depth_min = *mm.first;
+    result.depth_max = *mm.second;
+    std::nth_element(zs.begin(), zs.begin() + zs.size() / 2, zs.end());
+    result.dominant_depth = zs[zs.size() / 2];  // gating off: the median stands for the dominant depth
+  }
+  result.gated_points = result.valid_points - static_cast<int>(result.indices.size());
+  if (static_cast<int>(result.indices.size()) < config.min_points)
+  {
+    msg << "only " << result.indices.size() << " valid points for id " << id << " after depth gating (min_points "
+        << config.min_points << ")";
+    return failure(result, FitStatus::kTooFewPoints, msg.str());
+  }
+  return result;
+}
+
+}  // namespace core
+}  // namespace substation_perception

@@ -1,0 +1,144 @@
+// fit_scene: runs the cuboid-fitting chain on recorded scene folders and prints one JSON line per instance.
+//
+//   fit_scene --catalog CATALOG.yaml SCENE_DIR...
+//
+// {"scene": <dir name>, "id": k, "class": "...", "pose": [16 numbers, T_cam_box row-major, metres],
+//  "dims": [x, y, z], "face": "...", "partial": bool, "n_points": n, "n_inliers": n, "t_ms": t}
+// A class without catalog dimensions gets the face pose and its measured sides (dims [long, short, 0],
+// face "measured"). An instance the chain could not fit gets pose and dims null plus "error". Errors
+// reading a scene go to stderr naming the file; the exit code is 0 only when every scene was read.
+#include "substation_perception/core/catalog.h"
+#include "substation_perception/core/config_error.h"
+#include "substation_perception/core/cuboid_pipeline.h"
+#include "substation_perception/core/scene_folder.h"
+
+#include <cmath>
+#include <cstdio>
+#include <iostream>
+#include <sstream>
+#include <string>
+#include <vector>
+
+namespace sp = substation_perception::core;
+
+namespace
+{
+std::string jsonString(const std::string& s)
+{
+  std::string out = "\"";
+  for (const char c : s)
+  {
+    if (c == '"' || c == '\\')
+    {
+      out += '\\';
+      out += c;
+    }
+    else if (static_cast<unsigned char>(c) < 0x20)
+    {
+      char buf[8];
+      std::snprintf(buf, sizeof(buf), "\\u%04x", c);
+      out += buf;
+    }
+    else
+    {
+      out += c;
+    }
+  }
+  return out + "\"";
+}
+
+std::string jsonNumber(double v)
+{
+  if (!std::isfinite(v)) return "null";
+  char buf[32];
+  std::snprintf(buf, sizeof(buf), "%.9g", v);
+  return buf;
+}
+
+std::string line(const std::string& scene, const sp::InstanceFit& fit)
+{
+  std::ostringstream o;
+  o << "{\"scene\": " << jsonString(scene) << ", \"id\": " << fit.id << ", \"class\": " << jsonString(fit.class_name);
+  if (fit.ok())
+  {
+    const Eigen::Matrix4d t = fit.cuboid.pose().matrix();
+    o << ", \"pose\": [";
+    for (int i = 0; i < 16; ++i) o << (i ? ", " : "") << jsonNumber(t(i / 4, i % 4));
+    o << "], \"dims\": [" << jsonNumber(fit.cuboid.dimensions.x()) << ", " << jsonNumber(fit.cuboid.dimensions.y())
+      << ", " << jsonNumber(fit.cuboid.dimensions.z()) << "]";
+    o << ", \"face\": " << jsonString(fit.cuboid.face) << ", \"partial\": " << (fit.cuboid.partial ? "true" : "false");
+  }
+  else
+  {
+    o << ", \"pose\": null, \"dims\": null, \"face\": \"\", \"partial\": false";
+  }
+  const int n_inliers = fit.ok() ? fit.cuboid.n_inliers : 0;
+  o << ", \"n_points\": " << fit.segment.indices.size() << ", \"n_inliers\": " << n_inliers
+    << ", \"t_ms\": " << jsonNumber(fit.times.total());
+  if (!fit.ok()) o << ", \"error\": " << jsonString(fit.message);
+  o << "}";
+  return o.str();
+}
+
+int usage(const char* argv0)
+{
+  std::cerr << "usage: " << argv0 << " --catalog CATALOG.yaml SCENE_DIR...\n"
+            << "Fits the cuboids of every instance of each scene folder (cloud.pcd, labels.png, instances.yaml,\n"
+            << "camera_info.yaml) and prints one JSON line per instance.\n";
+  return 2;
+}
+}  // namespace
+
+int main(int argc, char** argv)
+{
+  std::string catalog_path;
+  std::vector<std::string> scenes;
+  for (int i = 1; i < argc; ++i)
+  {
+    const std::string arg = argv[i];
+    if (arg == "--catalog" && i + 1 < argc)
+      catalog_path = argv[++i];
+    else if (arg == "-h" || arg == "--help")
+      return usage(argv[0]);
+    else if (!arg.empty() && arg[0] == '-')
+      return usage(argv[0]);
+    else
+      scenes.push_back(arg);
+  }
+  if (catalog_path.empty() || scenes.empty()) return usage(argv[0]);
+
+  sp::Catalog catalog;
+  try
+  {
+    catalog = sp::Catalog::load(catalog_path);
+  }
+  catch (const sp::ConfigError& e)
+  {
+    std::cerr << "fit_scene: " << e.what() << "\n";
+    return 1;
+  }
+  const sp::CuboidPipelineConfig config;
+  bool all_read = true;
+  for (const std::string& dir : scenes)
+  {
+    sp::SceneFolder scene;
+    try
+    {
+      scene = sp::readSceneFolder(dir);
+    }
+    catch (const sp::ConfigError& e)
+    {
+      std::cerr << "fit_scene: " << e.what() << "\n";
+      all_read = false;
+      continue;
+    }
+    const sp::FrameFit frame = sp::fitCuboids(scene.cloud(), scene.labelView(), scene.instances, catalog, config);
+    for (const sp::InstanceFit& fit : frame.instances)
+    {
+      std::cout << line(scene.name, fit) << "\n";
+      if (!fit.ok()) std::cerr << "fit_scene: " << scene.name << ": instance " << fit.id << ": " << fit.message << "\n";
+    }
+  }
+  std::cout.flush();
+  return all_read ? 0 : 1;
+}

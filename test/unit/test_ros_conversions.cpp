@@ -1,0 +1,119 @@
+// Core <-> message conversions: ground-truth poses round-trip through the Cuboid message, and the
+// in-place views of PointCloud2 / label images accept what they should and name what they reject.
+#include "substation_perception/ros/conversions.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstring>
+#include <random>
+
+namespace sp = substation_perception;
+
+TEST(Conversions, GroundTruthPoseRoundTripsThroughTheCuboidMessage)
+{
+  std::mt19937 rng(42);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  for (int trial = 0; trial < 200; ++trial)
+  {
+    sp::core::GroundTruthBox box;
+    box.instance_id = static_cast<std::uint16_t>(trial + 1);
+    box.class_name = "cabinet_large";
+    box.dimensions = Eigen::Vector3d(0.8, 0.6, 2.0);
+    box.T_cam_box = Eigen::Translation3d(u(rng), u(rng), 3.0 + u(rng)) *
+                    Eigen::Quaterniond(u(rng), u(rng), u(rng), u(rng)).normalized();
+    box.T_map_box = Eigen::Translation3d(5 * u(rng), 5 * u(rng), 1.0) *
+                    Eigen::AngleAxisd(3 * u(rng), Eigen::Vector3d::UnitZ());
+    for (bool camera : {true, false})
+    {
+      const sp::Cuboid msg = sp::toCuboidMsg(box, camera);
+      const Eigen::Isometry3d back = sp::fromPoseMsg(msg.pose.pose);
+      const Eigen::Isometry3d& ref = camera ? box.T_cam_box : box.T_map_box;
+      EXPECT_LT((back.matrix() - ref.matrix()).cwiseAbs().maxCoeff(), 1e-12) << "seed 42, trial " << trial;
+      EXPECT_EQ(msg.id, box.instance_id);
+      EXPECT_EQ(msg.class_name, "cabinet_large");
+      EXPECT_DOUBLE_EQ(msg.dimensions.x, 0.8);
+      EXPECT_DOUBLE_EQ(msg.dimensions.z, 2.0);
+    }
+  }
+}
+
+namespace
+{
+sensor_msgs::PointCloud2 makeCloud(int w, int h)
+{
+  sensor_msgs::PointCloud2 c;
+  c.width = w;
+  c.height = h;
+  c.point_step = 16;
+  c.row_step = 16 * w;
+  const char* names[] = {"x", "y", "z", "rgb"};
+  for (int i = 0; i < 4; ++i)
+  {
+    sensor_msgs::PointField f;
+    f.name = names[i];
+    f.offset = 4 * i;
+    f.datatype = sensor_msgs::PointField::FLOAT32;
+    f.count = 1;
+    c.fields.push_back(f);
+  }
+  c.data.resize(c.row_step * h);
+  for (int i = 0; i < w * h; ++i)
+  {
+    const float p[3] = {0.1f * i, -0.2f * i, 1.0f + i};
+    std::memcpy(&c.data[16 * i], p, sizeof(p));
+  }
+  return c;
+}
+}  // namespace
+
+TEST(Conversions, CloudViewReadsPointsInPlace)
+{
+  const sensor_msgs::PointCloud2 c = makeCloud(4, 3);
+  sp::core::CloudView v;
+  ASSERT_EQ(sp::makeCloudView(c, &v), "");
+  EXPECT_EQ(v.data, c.data.data());  // a view, not a copy
+  EXPECT_EQ(v.size(), 12);
+  EXPECT_FLOAT_EQ(v.point(7).x(), 0.7f);
+  EXPECT_FLOAT_EQ(v.point(7).y(), -1.4f);
+  EXPECT_FLOAT_EQ(v.point(7).z(), 8.0f);
+}
+
+TEST(Conversions, CloudViewNamesWhatIsWrong)
+{
+  sp::core::CloudView v;
+  sensor_msgs::PointCloud2 unorganized = makeCloud(12, 1);
+  EXPECT_NE(sp::makeCloudView(unorganized, &v).find("not organized"), std::string::npos);
+  sensor_msgs::PointCloud2 no_z = makeCloud(4, 3);
+  no_z.fields[2].name = "intensity";
+  EXPECT_NE(sp::makeCloudView(no_z, &v).find("'z' missing"), std::string::npos);
+  sensor_msgs::PointCloud2 doubles = makeCloud(4, 3);
+  doubles.fields[0].datatype = sensor_msgs::PointField::FLOAT64;
+  EXPECT_NE(sp::makeCloudView(doubles, &v).find("not FLOAT32"), std::string::npos);
+  sensor_msgs::PointCloud2 short_data = makeCloud(4, 3);
+  short_data.data.resize(10);
+  EXPECT_NE(sp::makeCloudView(short_data, &v).find("shorter"), std::string::npos);
+}
+
+TEST(Conversions, LabelViewAcceptsMono8AndMono16Only)
+{
+  sensor_msgs::Image img;
+  img.width = 4;
+  img.height = 2;
+  img.encoding = "mono16";
+  img.step = 8;
+  img.data.assign(16, 0);
+  img.data[2 * 5] = 3;  // pixel (1, 1) = 3 (little endian)
+  sp::core::LabelView v;
+  ASSERT_EQ(sp::makeLabelView(img, &v), "");
+  EXPECT_EQ(v.at(1, 1), 3);
+  EXPECT_EQ(v.at(0, 0), 0);
+  img.encoding = "rgb8";
+  EXPECT_NE(sp::makeLabelView(img, &v).find("rgb8"), std::string::npos);
+  img.encoding = "mono8";
+  img.step = 4;
+  img.data.assign(8, 0);
+  img.data[6] = 9;
+  ASSERT_EQ(sp::makeLabelView(img, &v), "");
+  EXPECT_EQ(v.at(2, 1), 9);
+}
