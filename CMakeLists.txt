@@ -45,9 +45,27 @@ add_message_files(
   Cuboid.msg
   CuboidArray.msg
   Detection.msg
+  FaceArray.msg
+  FacePlane.msg
+  FaceRectangle.msg
   InstanceSegmentation.msg
+  ObjectRectangles.msg
+  RectangleArray.msg
+  Segment.msg
+  SegmentArray.msg
+  SegmentFaces.msg
+)
+add_service_files(
+  FILES
+  FitCuboids.srv
 )
 generate_messages(DEPENDENCIES geometry_msgs sensor_msgs std_msgs)
+generate_dynamic_reconfigure_options(
+  cfg/AxisSearch.cfg
+  cfg/CuboidPose.cfg
+  cfg/MaskCrop.cfg
+  cfg/PlaneSegmentation.cfg
+)
 
 catkin_package(
   INCLUDE_DIRS include
@@ -89,7 +107,8 @@ file(GLOB SP_NODELET_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/ros/*.c
 add_library(${PROJECT_NAME}_nodelets ${SP_NODELET_SOURCES})
 target_compile_options(${PROJECT_NAME}_nodelets PRIVATE ${SP_WARNINGS})
 target_link_libraries(${PROJECT_NAME}_nodelets ${PROJECT_NAME}_core ${catkin_LIBRARIES})
-add_dependencies(${PROJECT_NAME}_nodelets ${PROJECT_NAME}_generate_messages_cpp ${catkin_EXPORTED_TARGETS})
+add_dependencies(${PROJECT_NAME}_nodelets ${PROJECT_NAME}_generate_messages_cpp ${PROJECT_NAME}_gencfg
+  ${catkin_EXPORTED_TARGETS})
 
 # ---------------------------------------------------------------- tools and benchmarks
 file(GLOB SP_TOOL_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/tools/*.cpp)
@@ -115,7 +134,7 @@ endforeach()
 # ---------------------------------------------------------------- ROS nodes
 add_executable(demo_monitor src/nodes/demo_monitor.cpp)
 target_compile_options(demo_monitor PRIVATE ${SP_WARNINGS})
-target_link_libraries(demo_monitor ${catkin_LIBRARIES})
+target_link_libraries(demo_monitor ${PROJECT_NAME}_nodelets ${catkin_LIBRARIES})
 add_dependencies(demo_monitor ${PROJECT_NAME}_generate_messages_cpp)
 
 # ---------------------------------------------------------------- install

@@ -3,4 +3,24 @@
          base_class_type="nodelet::Nodelet">
     <description>Ray-casts a simulated substation scene: organized cloud, colour, camera_info, segmentation, ground truth, tf.</description>
   </class>
+  <class name="substation_perception/MaskCrop" type="substation_perception::MaskCropNodelet"
+         base_class_type="nodelet::Nodelet">
+    <description>points + segmentation -> segments: organized indices per instance after erosion and depth gating.</description>
+  </class>
+  <class name="substation_perception/PlaneSegmentation" type="substation_perception::PlaneSegmentationNodelet"
+         base_class_type="nodelet::Nodelet">
+    <description>points + segments -> faces: up to three near-orthogonal RANSAC planes per segment.</description>
+  </class>
+  <class name="substation_perception/AxisSearch" type="substation_perception::AxisSearchNodelet"
+         base_class_type="nodelet::Nodelet">
+    <description>points + faces -> rectangles: minimum-area rectangle, axes, 5 key points per face.</description>
+  </class>
+  <class name="substation_perception/CuboidPose" type="substation_perception::CuboidPoseNodelet"
+         base_class_type="nodelet::Nodelet">
+    <description>rectangles + catalog -> cuboids: visible face, 6-DoF pose with covariance, markers, tf.</description>
+  </class>
+  <class name="substation_perception/FitCuboidsServer" type="substation_perception::FitCuboidsServerNodelet"
+         base_class_type="nodelet::Nodelet">
+    <description>The whole cuboid chain as the FitCuboids service.</description>
+  </class>
 </library>

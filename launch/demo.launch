@@ -15,6 +15,11 @@
     <arg name="rate" value="$(arg rate)"/>
   </include>
 
+  <include file="$(find substation_perception)/launch/cuboid_fitting.launch">
+    <arg name="manager" value="$(arg manager)"/>
+    <arg name="start_manager" value="false"/>
+  </include>
+
   <node if="$(arg rviz)" pkg="rviz" type="rviz" name="rviz" args="-d $(arg rviz_config)"/>
 
   <node if="$(arg monitor)" pkg="substation_perception" type="demo_monitor" name="demo_monitor" output="screen"

@@ -7,11 +7,11 @@ geometry_msgs/PoseWithCovariance pose   # box centre in header.frame_id; covaria
 geometry_msgs/Vector3 dimensions   # [x, y, z] in metres (catalog, or measured sides when unknown)
 
 # Fit quality (0 where it does not apply, e.g. for ground truth)
-string face                        # visible face: "xy", "xz", "yz" (catalog axes of its sides), "" = unknown
+string face                        # visible faces by outward normal in the box frame, e.g. "-y" or "-y,+x"; "measured" when unknown
 uint8 faces_used                   # planes that constrained the pose (1-3)
 bool partial                       # the face was cut by the image border or occluded
 bool dimensions_known              # false: class not in the catalog, only the face was measured
-float32 dimension_error            # max |measured side - catalog side| of the matched face (m)
+float32 dimension_error            # max |measured side - catalog side| over the whole sides seen (m)
 float32 fill_ratio                 # share of the face rectangle covered by inliers (0-1)
 float32 rms_residual               # plane fit RMS (m)
 uint32 n_points                    # points in the segment

@@ -1,13 +1,17 @@
-# The minimum-area rectangle enclosing a face's inliers, in the camera frame.
+# The minimum-area rectangle enclosing a face's inliers, in the camera frame (AxisSearch).
 geometry_msgs/Point center         # crossing of the two axes (key point 5)
 geometry_msgs/Vector3 axis_u       # unit, along the longer side
-geometry_msgs/Vector3 axis_v       # unit, along the shorter side (axis_u x axis_v = normal)
+geometry_msgs/Vector3 axis_v       # unit, normal x axis_u
 geometry_msgs/Vector3 normal       # unit, towards the camera
-float32 extent_u                   # side lengths (m)
+float32 extent_u                   # side lengths along axis_u and axis_v (m), extent_u >= extent_v
 float32 extent_v
-geometry_msgs/Point[5] key_points  # +u end, -u end, +v end, -v end, centre
-geometry_msgs/Point[4] corners     # counter-clockwise seen from the camera
-float32 fill_ratio                 # share of the rectangle covered by inliers (0-1)
+geometry_msgs/Point[5] key_points  # the paper's 5 key points: +u end, -u end, +v end, -v end, centre
+geometry_msgs/Point[4] corners     # +u+v, -u+v, -u-v, +u-v: counter-clockwise seen from the camera
+bool[4] side_cut                   # side +u, -u, +v, -v is cut (image border, occlusion): not the box edge
+uint32[4] side_support             # boundary pixels supporting each side
+float32 edge_rms                   # RMS distance of those pixels to their sides (m)
+float32 fill_ratio                 # share of the rectangle covered by the inliers (0-1)
 uint32 n_inliers
-float32 rms_residual
-bool[4] edge_visible               # sides +u, -u, +v, -v are real box edges (not the image border / occlusion)
+float32 plane_rms                  # RMS distance of the inliers to the plane (m)
+float32 pixel_size_m               # footprint of one pixel at the centre's depth (m)
+string status                      # "" when usable; else why the rectangle is degenerate

@@ -1,2 +1,4 @@
 std_msgs/Header header             # = the cloud's header
+uint32 cloud_width                 # size of the cloud the indices refer to
+uint32 cloud_height
 ObjectRectangles[] objects

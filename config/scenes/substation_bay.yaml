@@ -38,7 +38,7 @@ clutter:
   - cylinder: {name: bushing_1, radius: 0.06, height: 0.6, position: [8.4, 0.3, 2.3], color: [0.55, 0.35, 0.25]}
   - cylinder: {name: bushing_2, radius: 0.06, height: 0.6, position: [8.7, 0.3, 2.3], color: [0.55, 0.35, 0.25]}
   - cylinder: {name: bushing_3, radius: 0.06, height: 0.6, position: [9.0, 0.3, 2.3], color: [0.55, 0.35, 0.25]}
-  - cylinder: {name: vertical_pipe, radius: 0.08, height: 3.5, position: [2.05, -0.9], color: [0.65, 0.30, 0.20]}
+  - cylinder: {name: vertical_pipe, radius: 0.08, height: 3.5, position: [2.9, -0.8], color: [0.65, 0.30, 0.20]}
   - cylinder: {name: conduit, radius: 0.06, height: 4.2, axis: [1, 0, 0], position: [1.65, -0.55, 0.3]}
   - box: {name: cable_tray, dimensions: [4.2, 0.3, 0.08], position: [1.65, -0.2, 2.6], color: [0.50, 0.50, 0.52]}
   - box: {name: pedestal, dimensions: [0.6, 0.5, 0.8], position: [3.2, -1.5], color: [0.35, 0.30, 0.25]}
@@ -51,7 +51,7 @@ camera:
   path:  # the last keyframe repeats the first, so the loop is seamless
     - {t: 0.0,  position: [-1.5, -3.0, 1.6], yaw_deg: 44.0,  pitch_deg: 5.0}   # overview of the cabinets, 3-4 m
     - {t: 3.5,  position: [0.9, -2.3, 1.2],  yaw_deg: 45.0,  pitch_deg: 48.0}  # down onto the box on the floor
-    - {t: 6.5,  position: [2.5, -1.0, 1.5],  yaw_deg: 90.0,  pitch_deg: 0.0}   # 0.7 m from the faces, cut by the border
+    - {t: 6.5,  position: [2.05, -1.0, 1.5], yaw_deg: 90.0,  pitch_deg: 0.0}   # 0.7 m from the gap between two cabinets
     - {t: 9.5,  position: [3.2, -2.0, 1.7],  yaw_deg: 90.0,  pitch_deg: 58.0}  # steeply down onto the pedestal
     - {t: 13.0, position: [5.5, -3.5, 1.5],  yaw_deg: 82.0,  pitch_deg: 6.0}   # the switchgear row
     - {t: 16.5, position: [7.5, -4.5, 1.6],  yaw_deg: 66.0,  pitch_deg: 16.0}  # transformer and small cabinet

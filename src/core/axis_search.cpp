@@ -4,7 +4,6 @@
 #include "fast_random.h"
 #include "substation_perception/core/config_error.h"
 
-#include <Eigen/Cholesky>
 #include <Eigen/Geometry>
 #include <opencv2/imgproc.hpp>
 
@@ -132,55 +131,49 @@ double median(std::vector<double>& v)
 
 /// One refinement step: a joint least-squares fit of the supporting boundary points to four orthogonal
 /// lines (small-angle rotation delta + the four offsets), then each side at the median of its points.
-void refineSides(const std::vector<BoundaryPoint>& boundary, Sides& sides)
+/// `side` and `coords` are scratch buffers.
+void refineSides(const std::vector<BoundaryPoint>& boundary, Sides& sides, std::vector<signed char>& side,
+                 std::vector<double> (&coords)[4])
 {
   const Eigen::Vector2d c = 0.5 * (sides.s[0] + sides.s[1]) * sides.a + 0.5 * (sides.s[2] + sides.s[3]) * sides.b;
-  Eigen::Matrix<double, 5, 5> ata = Eigen::Matrix<double, 5, 5>::Zero();
-  Eigen::Matrix<double, 5, 1> atb = Eigen::Matrix<double, 5, 1>::Zero();
-  int count[4] = {0, 0, 0, 0};
-  for (const BoundaryPoint& p : boundary)
+  // Normal equations of u sides: x + delta * y = o_k, v sides: y - delta * x = o_k (x, y relative to c).
+  // Each row has two non-zeros (delta and its side's offset), so the 5x5 system is accumulated directly.
+  double a00 = 0.0, b0 = 0.0, a0k[4] = {0, 0, 0, 0}, akk[4] = {0, 0, 0, 0}, bk[4] = {0, 0, 0, 0};
+  side.resize(boundary.size());
+  for (std::size_t i = 0; i < boundary.size(); ++i)
   {
     double dist;
-    const int k = sides.assign(p, dist);
+    const int k = sides.assign(boundary[i], dist);
+    side[i] = static_cast<signed char>(k);
     if (k < 0) continue;
-    const Eigen::Vector2d r = p.q - c;
+    const Eigen::Vector2d r = boundary[i].q - c;
     const double x = r.dot(sides.a), y = r.dot(sides.b);
-    // u sides: x + delta * y = o; v sides: y - delta * x = o (rotation of the axes by delta).
-    const double g = k < 2 ? y : -x;
-    const double rhs = k < 2 ? -x : -y;
-    Eigen::Matrix<double, 5, 1> row = Eigen::Matrix<double, 5, 1>::Zero();
-    row(0) = g;
-    row(1 + k) = -1.0;
-    ata += row * row.transpose();
-    atb += row * rhs;
-    ++count[k];
+    const double g = k < 2 ? y : -x;     // coefficient of delta
+    const double rhs = k < 2 ? -x : -y;  // row: g * delta - o_k = rhs
+    a00 += g * g;
+    b0 += g * rhs;
+    a0k[k] -= g;
+    akk[k] += 1.0;
+    bk[k] -= rhs;
   }
-  int usable = 0;
+  // Eliminate the offsets: delta = (b0 - sum a0k bk / akk) / (a00 - sum a0k^2 / akk).
+  double num = b0, den = a00;
+  int supported = 0;
   for (int k = 0; k < 4; ++k)
   {
-    if (count[k] >= 2)
-    {
-      ++usable;
-      continue;
-    }
-    ata.row(1 + k).setZero();
-    ata.col(1 + k).setZero();
-    ata(1 + k, 1 + k) = 1.0;
-    atb(1 + k) = 0.0;
+    if (akk[k] < 2.0) continue;
+    ++supported;
+    num -= a0k[k] * bk[k] / akk[k];
+    den -= a0k[k] * a0k[k] / akk[k];
   }
-  if (usable == 0 || !(ata(0, 0) > 0.0)) return;
-  const Eigen::Matrix<double, 5, 1> theta = ata.ldlt().solve(atb);
-  const double delta = theta(0);
+  if (supported == 0 || !(den > 1e-12)) return;
+  const double delta = num / den;
   if (!std::isfinite(delta) || std::abs(delta) > 0.2) return;  // refinement must stay a small correction
   Sides next = sides;
   next.setAxis(sides.a + delta * sides.b);
-  std::vector<double> coords[4];
-  for (const BoundaryPoint& p : boundary)
-  {
-    double dist;
-    const int k = sides.assign(p, dist);
-    if (k >= 0) coords[k].push_back(next.coord(k, p.q));
-  }
+  for (std::vector<double>& v : coords) v.clear();
+  for (std::size_t i = 0; i < boundary.size(); ++i)
+    if (side[i] >= 0) coords[side[i]].push_back(next.coord(side[i], boundary[i].q));
   for (int k = 0; k < 4; ++k)
   {
     if (coords[k].size() >= 2)
@@ -262,31 +255,44 @@ FaceRectangle searchAxes(const CloudView& cloud, const PlaneFace& face, const Ax
   const int w = cloud.width, h = cloud.height, n_cloud = cloud.size();
   const detail::PointReader reader(cloud);
   const detail::PixelOf& pixel = reader.pixelOf();
-  std::vector<int> row_lo(static_cast<std::size_t>(h), INT_MAX), row_hi(static_cast<std::size_t>(h), -1);
-  std::vector<int> col_lo(static_cast<std::size_t>(w), INT_MAX), col_hi(static_cast<std::size_t>(w), -1);
-  double sum_z3 = 0.0;
-  for (const int index : face.inliers)
+  // Inliers are ascending (PlaneSegmentation sorts them), so each row's inliers are contiguous: the first
+  // and last of a run are the row extremes; a column's first and last visit are its extremes.
+  std::vector<int> col_lo(static_cast<std::size_t>(w), -1), col_hi(static_cast<std::size_t>(w), -1);
+  std::vector<int> rows;  // per visited row: v, u_first, u_last
+  rows.reserve(3 * static_cast<std::size_t>(h));
+  const std::vector<int>& inl = face.inliers;
+  const bool sorted = std::is_sorted(inl.begin(), inl.end());
+  std::vector<int> sorted_copy;
+  if (!sorted) sorted_copy.assign(inl.begin(), inl.end()), std::sort(sorted_copy.begin(), sorted_copy.end());
+  const std::vector<int>& ordered = sorted ? inl : sorted_copy;
+  int row_v = -1, row_start = 0, row_end = 0;  // current row and its index range [row_start, row_end)
+  for (const int index : ordered)
   {
     if (index < 0 || index >= n_cloud) continue;
-    int u, v;
-    pixel(index, u, v);
-    row_lo[v] = std::min(row_lo[v], u);
-    row_hi[v] = std::max(row_hi[v], u);
-    col_lo[u] = std::min(col_lo[u], v);
-    col_hi[u] = std::max(col_hi[u], v);
-    const double z = reader.z(index);
-    sum_z3 += z * z * z;
+    if (index >= row_end)
+    {
+      row_v = pixel.row(index);
+      row_start = row_v * w;
+      row_end = row_start + w;
+      rows.push_back(row_v);
+      rows.push_back(index - row_start);
+      rows.push_back(index - row_start);
+    }
+    const int u = index - row_start;
+    rows.back() = u;
+    if (col_lo[u] < 0) col_lo[u] = row_v;
+    col_hi[u] = row_v;
   }
   std::vector<BoundaryPoint> boundary;
+  boundary.reserve(rows.size() / 3 * 2 + 2 * static_cast<std::size_t>(w));
   const auto add = [&](int u, int v) {
     const Eigen::Vector3f p = reader.pixel(u, v);
     if (detail::usable(p)) boundary.push_back(BoundaryPoint{u, v, p, Eigen::Vector2d::Zero(), 0.0});
   };
-  for (int v = 0; v < h; ++v)
+  for (std::size_t r = 0; r < rows.size(); r += 3)
   {
-    if (row_hi[v] < 0) continue;
-    add(row_lo[v], v);
-    if (row_hi[v] != row_lo[v]) add(row_hi[v], v);
+    add(rows[r + 1], rows[r]);
+    if (rows[r + 2] != rows[r + 1]) add(rows[r + 2], rows[r]);
   }
   for (int u = 0; u < w; ++u)
   {
@@ -316,6 +322,21 @@ FaceRectangle searchAxes(const CloudView& cloud, const PlaneFace& face, const Ax
   else if (!have_fy)
   {
     fy = fx;
+  }
+  if (!have_fx || !have_fy)
+  {
+    // The principal point from the mean pixel and ray of the boundary, for the focal length in use.
+    double su = 0, sv = 0, sa = 0, sb = 0;
+    for (const BoundaryPoint& b : boundary)
+    {
+      su += b.u;
+      sv += b.v;
+      sa += b.p.x() / b.p.z();
+      sb += b.p.y() / b.p.z();
+    }
+    const double nb = static_cast<double>(boundary.size());
+    if (!have_fx) cx = (su - fx * sa) / nb;
+    if (!have_fy) cy = (sv - fy * sb) / nb;
   }
   out.fx = fx;
   out.fy = fy;
@@ -360,7 +381,11 @@ FaceRectangle searchAxes(const CloudView& cloud, const PlaneFace& face, const Ax
   sides.s[2] = cv_ + 0.5 * optimum.extents.y();
   sides.s[3] = cv_ - 0.5 * optimum.extents.y();
   if (config.refine_edges)
-    for (int it = 0; it < 3; ++it) refineSides(boundary, sides);
+  {
+    std::vector<signed char> side_of;
+    std::vector<double> coords[4];
+    for (int it = 0; it < 3; ++it) refineSides(boundary, sides, side_of, coords);
+  }
 
   // Which boundary pixels support which side; cut (image border) / occluded ones; edge residual.
   const Eigen::Vector2d outward2[4] = {sides.a, -sides.a, sides.b, -sides.b};
@@ -461,8 +486,20 @@ FaceRectangle searchAxes(const CloudView& cloud, const PlaneFace& face, const Ax
   out.hull.resize(hull.size());
   for (std::size_t i = 0; i < hull.size(); ++i) out.hull[i] = c0 + to3(Eigen::Vector2d(hull[i].x, hull[i].y));
   out.pixel_size_m = out.center.z() / f_mean;
-  const double plane_distance = std::abs(face.offset);
-  out.fill_ratio = plane_distance > 0.0 && lu * lv > 0.0 ? sum_z3 / (fx * fy * plane_distance) / (lu * lv) : 0.0;
+  // Fill: inliers per pixel of the rectangle's image (its corners projected with the intrinsics read
+  // off the cloud; shoelace area). 1 for a face whose every pixel is an inlier.
+  double area_px = 0.0;
+  for (int k = 0; k < 4; ++k)
+  {
+    const Eigen::Vector3d& a = out.corners[k];
+    const Eigen::Vector3d& b = out.corners[(k + 1) % 4];
+    if (!(a.z() > 0.0) || !(b.z() > 0.0)) continue;
+    const double ua = fx * a.x() / a.z() + cx, va = fy * a.y() / a.z() + cy;
+    const double ub = fx * b.x() / b.z() + cx, vb = fy * b.y() / b.z() + cy;
+    area_px += ua * vb - ub * va;
+  }
+  area_px = 0.5 * std::abs(area_px);
+  out.fill_ratio = area_px > 0.0 ? static_cast<double>(face.inliers.size()) / area_px : 0.0;
   if (!(lv > 0.0) || !out.center.allFinite())
   {
     out.status = FitStatus::kDegenerate;

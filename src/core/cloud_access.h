@@ -6,6 +6,8 @@
 
 #include <Eigen/Core>
 
+#include <cmath>
+
 #include <cstddef>
 #include <cstdint>
 #include <cstring>
@@ -82,8 +84,9 @@ private:
 /// True when all of p is finite and z is in front of the camera.
 inline bool usable(const Eigen::Vector3f& p)
 {
-  // A NaN fails every comparison, so this rejects NaN and +-Inf without std::isfinite on each coordinate.
-  return p.z() > 0.0f && p.z() < 1e6f && p.x() > -1e6f && p.x() < 1e6f && p.y() > -1e6f && p.y() < 1e6f;
+  // A NaN fails every comparison, so this rejects NaN and +-Inf without std::isfinite on each coordinate;
+  // & instead of && keeps it branch-free (invalid pixels are common and unpredictable).
+  return (p.z() > 0.0f) & (p.z() < 1e6f) & (std::abs(p.x()) < 1e6f) & (std::abs(p.y()) < 1e6f);
 }
 
 }  // namespace detail

@@ -8,6 +8,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <limits>
 #include <sstream>
 
 namespace substation_perception
@@ -42,11 +43,23 @@ inline int labelAt(const std::uint8_t* row, int u)
 template <typename T>
 void scanRegions(const LabelView& labels, int x0, int y0, int x1, int y1, int max_id, int only, LabelRegion* regions)
 {
+  // Background dominates most rows: skip 8 zero bytes at a time.
+  const int block = 8 / static_cast<int>(sizeof(T));
   for (int v = y0; v <= y1; ++v)
   {
     const std::uint8_t* row = labels.data + static_cast<std::size_t>(v) * labels.step;
     for (int u = x0; u <= x1; ++u)
     {
+      if (u + block <= x1 + 1)
+      {
+        std::uint64_t chunk;
+        std::memcpy(&chunk, row + sizeof(T) * u, 8);
+        if (chunk == 0)
+        {
+          u += block - 1;
+          continue;
+        }
+      }
       const int id = labelAt<T>(row, u);
       if (id == 0 || id > max_id || (only > 0 && id != only)) continue;
       LabelRegion& r = regions[only > 0 ? 0 : id];
@@ -71,18 +84,6 @@ void scan(const LabelView& labels, int x0, int y0, int x1, int y1, int max_id, i
     scanRegions<std::uint16_t>(labels, x0, y0, x1, y1, max_id, only, regions);
 }
 
-/// 255 where the label is `id`, in the window [x0, x1] x [y0, y1] of the label image, written into
-/// `mask` at (x0 - mx0, y0 - my0).
-template <typename T>
-void fillMask(const LabelView& labels, int id, int x0, int y0, int x1, int y1, int mx0, int my0, cv::Mat& mask)
-{
-  for (int v = y0; v <= y1; ++v)
-  {
-    const std::uint8_t* row = labels.data + static_cast<std::size_t>(v) * labels.step;
-    std::uint8_t* out = mask.ptr<std::uint8_t>(v - my0) - mx0;
-    for (int u = x0; u <= x1; ++u) out[u] = labelAt<T>(row, u) == id ? 255 : 0;
-  }
-}
 }  // namespace
 
 std::vector<LabelRegion> labelRegions(const LabelView& labels, int max_id)
@@ -114,7 +115,8 @@ LabelRegion scanRegion(const LabelView& labels, std::uint16_t id, const LabelReg
 }
 
 /// Depth window [lo, hi] of the cluster around the histogram mode (see MaskCropConfig).
-void depthGate(const std::vector<float>& zs, const MaskCropConfig& config, float& mode_z, float& lo, float& hi)
+void depthGate(const std::vector<float>& zs, double zmin, double zmax, const MaskCropConfig& config, float& mode_z,
+               float& lo, float& hi)
 {
   // The median only sets the bin width: a strided subsample of ~255 depths is plenty.
   std::vector<float> sorted;
@@ -122,8 +124,6 @@ void depthGate(const std::vector<float>& zs, const MaskCropConfig& config, float
   for (std::size_t i = 0; i < zs.size(); i += stride) sorted.push_back(zs[i]);
   std::nth_element(sorted.begin(), sorted.begin() + sorted.size() / 2, sorted.end());
   const double median = sorted[sorted.size() / 2];
-  const auto mm = std::minmax_element(zs.begin(), zs.end());
-  const double zmin = *mm.first, zmax = *mm.second;
   double bin = std::max(config.depth_bin_min_m, config.depth_bin_rel * median);
   const int kMaxBins = 4096;
   int nbins = static_cast<int>((zmax - zmin) / bin) + 1;
@@ -132,9 +132,19 @@ void depthGate(const std::vector<float>& zs, const MaskCropConfig& config, float
     bin = (zmax - zmin) / (kMaxBins - 1);
     nbins = kMaxBins;
   }
-  std::vector<int> hist(static_cast<std::size_t>(nbins), 0);
-  const double inv_bin = 1.0 / bin;
-  for (const float z : zs) ++hist[std::min(nbins - 1, static_cast<int>((z - zmin) * inv_bin))];
+  // Four interleaved histograms: neighbouring pixels fall into the same bin, and one histogram would
+  // serialise on that counter's store-to-load latency.
+  std::vector<int> sub(4 * static_cast<std::size_t>(nbins), 0);
+  const float inv_bin = static_cast<float>(1.0 / bin), zmin_f = static_cast<float>(zmin);
+  const int last = nbins - 1;
+  const std::size_t n = zs.size();
+  std::size_t i = 0;
+  for (; i + 4 <= n; i += 4)
+    for (int l = 0; l < 4; ++l) ++sub[4 * std::min(last, static_cast<int>((zs[i + l] - zmin_f) * inv_bin)) + l];
+  for (; i < n; ++i) ++sub[4 * std::min(last, static_cast<int>((zs[i] - zmin_f) * inv_bin))];
+  std::vector<int> hist(static_cast<std::size_t>(nbins));
+  for (int b = 0; b < nbins; ++b) hist[b] = sub[4 * b] + sub[4 * b + 1] + sub[4 * b + 2] + sub[4 * b + 3];
+  const double inv_bin_d = 1.0 / bin;
 
   // Mode of the 3-bin smoothed histogram: robust to one noisy bin.
   int mode = 0;
@@ -150,9 +160,9 @@ void depthGate(const std::vector<float>& zs, const MaskCropConfig& config, float
   }
   mode_z = static_cast<float>(zmin + (mode + 0.5) * bin);
   const double gap = std::max(config.depth_gap_m, config.depth_gap_rel * mode_z);
-  const int gap_bins = std::max(1, static_cast<int>(std::ceil(gap * inv_bin)));
+  const int gap_bins = std::max(1, static_cast<int>(std::ceil(gap * inv_bin_d)));
   const int spread_bins =
-      config.max_depth_spread_m > 0.0 ? static_cast<int>(std::ceil(config.max_depth_spread_m * inv_bin)) : nbins;
+      config.max_depth_spread_m > 0.0 ? static_cast<int>(std::ceil(config.max_depth_spread_m * inv_bin_d)) : nbins;
 
   int hi_bin = mode, empty_run = 0;
   for (int i = mode + 1; i < nbins && i - mode <= spread_bins && empty_run < gap_bins; ++i)
@@ -202,7 +212,45 @@ MaskCropResult cropMask(const CloudView& cloud, const LabelView& labels, std::ui
   }
   if (id == 0) return failure(result, FitStatus::kInvalidInput, "id 0 is the background label");
 
-  const LabelRegion r = scanRegion(labels, id, region);
+  // The window to search: the region hint, or the whole image. cv::compare / countNonZero /
+  // boundingRect run SIMD over the label pixels in place (the Mat is a header on the label buffer).
+  const int wx0 = region ? std::max(0, region->x0) : 0, wy0 = region ? std::max(0, region->y0) : 0;
+  const int wx1 = region ? std::min(labels.width - 1, region->x1) : labels.width - 1;
+  const int wy1 = region ? std::min(labels.height - 1, region->y1) : labels.height - 1;
+  const int type = labels.bytes_per_pixel == 1 ? CV_8UC1 : CV_16UC1;
+  LabelRegion r;
+  cv::Mat window_mask;
+  if (wx1 >= wx0 && wy1 >= wy0)
+  {
+    if (labels.step % labels.bytes_per_pixel == 0)
+    {
+      const cv::Mat all(labels.height, labels.width, type, const_cast<std::uint8_t*>(labels.data),
+                        static_cast<std::size_t>(labels.step));
+      cv::compare(all(cv::Rect(wx0, wy0, wx1 - wx0 + 1, wy1 - wy0 + 1)), cv::Scalar(id), window_mask, cv::CMP_EQ);
+      r.pixels = cv::countNonZero(window_mask);
+      if (r.pixels > 0)
+      {
+        const cv::Rect box = cv::boundingRect(window_mask);
+        r.x0 = wx0 + box.x;
+        r.y0 = wy0 + box.y;
+        r.x1 = r.x0 + box.width - 1;
+        r.y1 = r.y0 + box.height - 1;
+      }
+    }
+    else
+    {
+      // A row step that is no multiple of the pixel size (never from ROS): scan pixel by pixel.
+      LabelRegion hint;
+      hint.x0 = wx0;
+      hint.y0 = wy0;
+      hint.x1 = wx1;
+      hint.y1 = wy1;
+      r = scanRegion(labels, id, &hint);
+      window_mask = cv::Mat(wy1 - wy0 + 1, wx1 - wx0 + 1, CV_8UC1, cv::Scalar(0));
+      for (int v = r.y0; r.pixels > 0 && v <= r.y1; ++v)
+        for (int u = r.x0; u <= r.x1; ++u) window_mask.at<std::uint8_t>(v - wy0, u - wx0) = labels.at(u, v) == id ? 255 : 0;
+    }
+  }
   result.mask_pixels = r.pixels;
   if (r.pixels == 0)
   {
@@ -228,10 +276,8 @@ MaskCropResult cropMask(const CloudView& cloud, const LabelView& labels, std::ui
   const int mx0 = std::max(0, r.x0 - pad), my0 = std::max(0, r.y0 - pad);
   const int mx1 = std::min(labels.width - 1, r.x1 + pad), my1 = std::min(labels.height - 1, r.y1 + pad);
   cv::Mat mask(my1 - my0 + 1, mx1 - mx0 + 1, CV_8UC1, cv::Scalar(0));
-  if (labels.bytes_per_pixel == 1)
-    fillMask<std::uint8_t>(labels, id, r.x0, r.y0, r.x1, r.y1, mx0, my0, mask);
-  else
-    fillMask<std::uint16_t>(labels, id, r.x0, r.y0, r.x1, r.y1, mx0, my0, mask);
+  window_mask(cv::Rect(r.x0 - wx0, r.y0 - wy0, result.roi_width, result.roi_height))
+      .copyTo(mask(cv::Rect(r.x0 - mx0, r.y0 - my0, result.roi_width, result.roi_height)));
   if (config.erode_px > 0)
   {
     // Outside the image counts as mask (OpenCV's default border for erode), so the image border does
@@ -241,22 +287,30 @@ MaskCropResult cropMask(const CloudView& cloud, const LabelView& labels, std::ui
   }
 
   const detail::PointReader reader(cloud);
-  std::vector<float> zs;
-  result.indices.reserve(static_cast<std::size_t>(r.pixels));
-  zs.reserve(static_cast<std::size_t>(r.pixels));
+  // Depths of the kept points: per-thread scratch, so a frame's crops allocate nothing but their results.
+  thread_local std::vector<float> zs;
+  zs.resize(static_cast<std::size_t>(r.pixels));
+  result.indices.resize(static_cast<std::size_t>(r.pixels));
+  int kept = 0;
+  float zmin = std::numeric_limits<float>::infinity(), zmax = -zmin;
   for (int v = r.y0; v <= r.y1; ++v)
   {
-    const std::uint8_t* row = mask.ptr<std::uint8_t>(v - my0);
+    const std::uint8_t* row = mask.ptr<std::uint8_t>(v - my0) - mx0;
+    const std::uint8_t* points = reader.pixelBytes(0, v);
     for (int u = r.x0; u <= r.x1; ++u)
     {
-      if (row[u - mx0] == 0) continue;
+      if (row[u] == 0) continue;
       ++result.eroded_pixels;
-      const Eigen::Vector3f p = reader.pixel(u, v);
+      const Eigen::Vector3f p = reader.fromBytes(points + static_cast<std::size_t>(u) * cloud.point_step);
       if (!detail::usable(p)) continue;
-      result.indices.push_back(v * cloud.width + u);
-      zs.push_back(p.z());
+      result.indices[kept] = v * cloud.width + u;
+      zs[kept++] = p.z();
+      zmin = std::min(zmin, p.z());
+      zmax = std::max(zmax, p.z());
     }
   }
+  result.indices.resize(static_cast<std::size_t>(kept));
+  zs.resize(static_cast<std::size_t>(kept));
   result.valid_points = static_cast<int>(result.indices.size());
   if (result.eroded_pixels == 0)
   {
@@ -272,7 +326,7 @@ MaskCropResult cropMask(const CloudView& cloud, const LabelView& labels, std::ui
   if (config.depth_gating)
   {
     float lo, hi;
-    depthGate(zs, config, result.dominant_depth, lo, hi);
+    depthGate(zs, zmin, zmax, config, result.dominant_depth, lo, hi);
     std::size_t kept = 0;
     for (std::size_t i = 0; i < zs.size(); ++i)
     {
@@ -285,9 +339,8 @@ MaskCropResult cropMask(const CloudView& cloud, const LabelView& labels, std::ui
   }
   else
   {
-    const auto mm = std::minmax_element(zs.begin(), zs.end());
-    result.depth_min = *mm.first;
-    result.depth_max = *mm.second;
+    result.depth_min = zmin;
+    result.depth_max = zmax;
     std::nth_element(zs.begin(), zs.begin() + zs.size() / 2, zs.end());
     result.dominant_depth = zs[zs.size() / 2];  // gating off: the median stands for the dominant depth
   }

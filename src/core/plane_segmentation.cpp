@@ -2,6 +2,7 @@
 
 #include "cloud_access.h"
 #include "fast_random.h"
+#include "simd4.h"
 #include "substation_perception/core/config_error.h"
 
 #include <Eigen/Eigenvalues>
@@ -82,29 +83,40 @@ struct Plane
   int inliers = 0;
 };
 
-/// The points of a segment, gathered once as structure of arrays (so the per-point passes vectorize),
-/// relative to the first point (floats keep sub-micron precision), padded to a multiple of kLanes with
-/// points that are never inliers (band 0).
-constexpr int kLanes = 8;
+/// The points of a segment, gathered once as structure of arrays for the 4-lane passes, relative to the
+/// first point (floats keep sub-micron precision), padded to a multiple of 4 with points that are never
+/// inliers (band 0). owner is a float (-1 = none, else the plane index) to stay in the float lanes.
 struct Workspace
 {
   Eigen::Vector3d origin = Eigen::Vector3d::Zero();
   std::vector<float> x, y, z;
-  std::vector<float> t;           // inlier band at the point's depth
-  std::vector<int> organized;     // organized index of each gathered point
-  std::vector<std::int32_t> owner;  // plane index, -1 none
-  int n = 0;                      // real points (the arrays hold n rounded up to kLanes)
+  std::vector<float> t;          // inlier band at the point's depth
+  std::vector<float> owner;
+  std::vector<int> organized;    // organized index of each gathered point
+  int n = 0;                     // real points
+  int padded = 0;                // n rounded up to 4
   float t0 = 0.005f;
 
   Eigen::Vector3f point(int i) const { return Eigen::Vector3f(x[i], y[i], z[i]); }
-  float residual(const Eigen::Vector3f& nf, float d, int i) const { return nf.x() * x[i] + nf.y() * y[i] + nf.z() * z[i] + d; }
+  float residual(const Eigen::Vector3f& nf, float d, int i) const
+  {
+    return nf.x() * x[i] + nf.y() * y[i] + nf.z() * z[i] + d;
+  }
+  /// |residual| of lanes i..i+3 to a plane.
+  detail::F4 absResidual4(const detail::F4* plane, int i) const
+  {
+    using namespace detail;
+    return abs4(plane[0] * load4(&x[i]) + plane[1] * load4(&y[i]) + plane[2] * load4(&z[i]) + plane[3]);
+  }
 };
 
-inline double tukey(double r, double t)
+/// A plane's coefficients splatted across lanes.
+void splatPlane(const Plane& p, detail::F4* out)
 {
-  const double q = r / t;
-  const double a = 1.0 - q * q;
-  return a > 0.0 ? a * a : 0.0;
+  out[0] = detail::splat4(static_cast<float>(p.n.x()));
+  out[1] = detail::splat4(static_cast<float>(p.n.y()));
+  out[2] = detail::splat4(static_cast<float>(p.n.z()));
+  out[3] = detail::splat4(static_cast<float>(p.d));
 }
 
 /// Signed distance of a point to a plane, both relative to the workspace origin (> 0: camera side).
@@ -120,41 +132,104 @@ void orientTowardsCamera(Plane& plane, const Eigen::Vector3d& origin)
   }
 }
 
-/// Up to `count` random points with owner == `owner` (all of them, in order, when there are fewer).
-void subsample(const Workspace& ws, int owner, int available, int count, detail::FastRandom& rng, std::vector<int>& out)
+/// About min(count, available) random points owned by `owner`: stratified sampling (one random point in
+/// each of ~count * n / available equal strata of the gathered order) with a branch-free owner filter.
+/// Nearly sequential memory access, no aliasing with the image rows, and bounded by one pass.
+void subsample(const Workspace& ws, float owner, int available, int count, detail::FastRandom& rng,
+               std::vector<int>& out)
 {
   out.clear();
-  if (count <= 0 || available <= count)
+  if (available <= 0 || count <= 0 || ws.n <= 0) return;
+  const double visits = std::min<double>(ws.n, static_cast<double>(count) * ws.n / available);
+  const double stride = ws.n / std::max(1.0, visits);
+  out.resize(static_cast<std::size_t>(visits) + 2);
+  int c = 0;
+  for (double pos = 0.0; pos < ws.n && c + 1 < static_cast<int>(out.size()); pos += stride)
   {
-    for (int i = 0; i < ws.n; ++i)
-      if (ws.owner[i] == owner) out.push_back(i);
-    return;
+    const int i = std::min(ws.n - 1, static_cast<int>(pos + (stride > 1.0 ? rng.uniform() * stride : 0.0)));
+    out[c] = i;
+    c += ws.owner[i] == owner ? 1 : 0;
   }
-  // Rejection sampling: cheap while the wanted points are not too rare (the caller checks that).
-  out.reserve(static_cast<std::size_t>(count));
-  for (int tries = 0; static_cast<int>(out.size()) < count && tries < 64 * count; ++tries)
-  {
-    const int i = rng.below(ws.n);
-    if (ws.owner[i] == owner) out.push_back(i);
-  }
+  out.resize(static_cast<std::size_t>(c));
 }
 
-/// Iteratively reweighted least squares: Tukey weights inside the band times the noise weight (t0 / t)^2.
-Plane refit(const Workspace& ws, const std::vector<int>& points, Plane plane, int iterations)
+/// A subsample gathered as structure of arrays (padded with band-0 points), for the 4-lane refit.
+struct Sample
 {
+  std::vector<float> x, y, z, inv_t, w;  // w = noise weight (t0 / t)^2
+  int padded = 0;
+
+  void gather(const Workspace& ws, const std::vector<int>& points)
+  {
+    const int s = static_cast<int>(points.size());
+    padded = (s + 3) / 4 * 4;
+    x.assign(padded, 0.0f);
+    y.assign(padded, 0.0f);
+    z.assign(padded, 0.0f);
+    inv_t.assign(padded, 0.0f);  // 1 / band = 0: |r| * 0 < 1 holds, but the weight below is 0
+    w.assign(padded, 0.0f);
+    for (int k = 0; k < s; ++k)
+    {
+      const int i = points[k];
+      x[k] = ws.x[i];
+      y[k] = ws.y[i];
+      z[k] = ws.z[i];
+      inv_t[k] = 1.0f / ws.t[i];
+      const float rel = ws.t0 * inv_t[k];
+      w[k] = rel * rel;
+    }
+  }
+};
+
+/// Iteratively reweighted least squares on a sample: Tukey weights (1 - (r/t)^2)^2 inside the band times
+/// the noise weight (t0 / t)^2; moments in 4 float lanes (coordinates are relative, so float is ample),
+/// summed in double.
+Plane refit(const Sample& sample, Plane plane, int iterations)
+{
+  using namespace detail;
   for (int it = 0; it < iterations; ++it)
   {
-    Moments weighted;
-    const Eigen::Vector3f n = plane.n.cast<float>();
-    const float d = static_cast<float>(plane.d);
-    for (const int i : points)
+    F4 coeff[4];
+    splatPlane(plane, coeff);
+    const F4 zero = splat4(0.0f), one = splat4(1.0f);
+    F4 acc[10];
+    for (F4& a : acc) a = zero;
+    for (int k = 0; k < sample.padded; k += 4)
     {
-      const float r = ws.residual(n, d, i);
-      const float t = ws.t[i];
-      if (std::abs(r) >= t) continue;
-      const float rel = ws.t0 / t;
-      weighted.add(tukey(r, t) * rel * rel, ws.point(i));
+      const F4 x = load4(&sample.x[k]), y = load4(&sample.y[k]), z = load4(&sample.z[k]);
+      const F4 q = (coeff[0] * x + coeff[1] * y + coeff[2] * z + coeff[3]) * load4(&sample.inv_t[k]);
+      const F4 a = one - q * q;
+      const F4 wt = select4(less4(zero, a), a * a * load4(&sample.w[k]), zero);
+      const F4 wx = wt * x, wy = wt * y, wz = wt * z;
+      acc[0] = acc[0] + wt;
+      acc[1] = acc[1] + wx;
+      acc[2] = acc[2] + wy;
+      acc[3] = acc[3] + wz;
+      acc[4] = acc[4] + wx * x;
+      acc[5] = acc[5] + wx * y;
+      acc[6] = acc[6] + wx * z;
+      acc[7] = acc[7] + wy * y;
+      acc[8] = acc[8] + wy * z;
+      acc[9] = acc[9] + wz * z;
     }
+    double sum[10];
+    for (int m = 0; m < 10; ++m)
+    {
+      float lanes[4];
+      store4(lanes, acc[m]);
+      sum[m] = static_cast<double>(lanes[0]) + lanes[1] + lanes[2] + lanes[3];
+    }
+    Moments weighted;
+    weighted.w = sum[0];
+    weighted.sx = sum[1];
+    weighted.sy = sum[2];
+    weighted.sz = sum[3];
+    weighted.xx = sum[4];
+    weighted.xy = sum[5];
+    weighted.xz = sum[6];
+    weighted.yy = sum[7];
+    weighted.yz = sum[8];
+    weighted.zz = sum[9];
     Plane next;
     if (!weighted.plane(next.n, next.d, next.centroid)) break;
     if (next.n.dot(plane.n) < 0.0)
@@ -167,40 +242,39 @@ Plane refit(const Workspace& ws, const std::vector<int>& points, Plane plane, in
   return plane;
 }
 
-/// Inliers of a plane among the points with owner == -1, marked with `mark` (-1: count only). One
-/// branch-free pass in kLanes independent lanes, which the compiler turns into SIMD.
-int labelInliers(Workspace& ws, const Plane& plane, std::int32_t mark)
+/// Marks the inliers of a plane among the free points (owner -1) with `mark`; returns their count.
+int claimInliers(Workspace& ws, const Plane& plane, float mark)
 {
-  const float nx = static_cast<float>(plane.n.x()), ny = static_cast<float>(plane.n.y());
-  const float nz = static_cast<float>(plane.n.z()), d = static_cast<float>(plane.d);
-  const int padded = static_cast<int>(ws.x.size());
-  int lanes[kLanes] = {0};
-  for (int i = 0; i < padded; i += kLanes)
-  {
-    for (int l = 0; l < kLanes; ++l)
-    {
-      const int k = i + l;
-      const float r = nx * ws.x[k] + ny * ws.y[k] + nz * ws.z[k] + d;
-      const bool in = ws.owner[k] < 0 && std::abs(r) < ws.t[k];
-      lanes[l] += in ? 1 : 0;
-      if (mark >= 0) ws.owner[k] = in ? mark : ws.owner[k];
-    }
-  }
+  using namespace detail;
+  F4 coeff[4];
+  splatPlane(plane, coeff);
+  const F4 free_owner = splat4(-1.0f), mark4 = splat4(mark), zero = splat4(0.0f);
   int count = 0;
-  for (int l = 0; l < kLanes; ++l) count += lanes[l];
+  for (int i = 0; i < ws.padded; i += 4)
+  {
+    const F4 owner = load4(&ws.owner[i]);
+    // owner < 0 and |r| < t
+    const F4 in = and4(less4(owner, zero), less4(ws.absResidual4(coeff, i), load4(&ws.t[i])));
+    count += count4(bits4(in));
+    store4(&ws.owner[i], select4(in, mark4, owner));
+  }
+  (void)free_owner;
   return count;
 }
 
 /// MSAC on a random subsample of the free points (owner -1). `others` are the planes already accepted:
-/// a hypothesis must be near-orthogonal to all of them. Returns false when no hypothesis was found.
-bool ransac(const Workspace& ws, int n_free, const std::vector<Plane>& others, const PlaneSegmentationConfig& config,
-            detail::FastRandom& rng, Plane& best, int& iterations)
+/// a hypothesis must be near-orthogonal to all of them. A plane worth keeping has at least `min_fraction`
+/// of the free points, which bounds the iterations needed to find it. Returns the inlier fraction of the
+/// best hypothesis on the sample, 0 when none was found.
+double ransac(const Workspace& ws, int n_free, double min_fraction, const std::vector<Plane>& others,
+              const PlaneSegmentationConfig& config, detail::FastRandom& rng, Plane& best, int& iterations)
 {
+  using namespace detail;
   std::vector<int> sample;
-  subsample(ws, -1, n_free, config.sample_size, rng, sample);
+  subsample(ws, -1.0f, n_free, config.sample_size, rng, sample);
   const int s = static_cast<int>(sample.size());
-  if (s < 3) return false;
-  const int padded = (s + kLanes - 1) / kLanes * kLanes;
+  if (s < 3) return 0.0;
+  const int padded = (s + 3) / 4 * 4;
   std::vector<float> sx(padded, 0.0f), sy(padded, 0.0f), sz(padded, 0.0f), st2(padded, 0.0f);
   for (int k = 0; k < s; ++k)
   {
@@ -214,9 +288,17 @@ bool ransac(const Workspace& ws, int n_free, const std::vector<Plane>& others, c
   const double log_fail = std::log(1.0 - config.probability);
   float best_cost = std::numeric_limits<float>::infinity();
   int best_count = 0;
-  int needed = config.max_iterations;
+  int max_iterations = config.max_iterations;
+  if (min_fraction > 0.0)
+  {
+    // With inlier ratio >= w, log(1 - p) / log(1 - w^3) draws find an all-inlier sample with probability p.
+    const double w3 = std::pow(std::min(1.0, min_fraction), 3.0);
+    if (w3 < 1.0) max_iterations = std::min<double>(max_iterations, std::ceil(log_fail / std::log(1.0 - w3)));
+    max_iterations = std::max(max_iterations, config.min_iterations);
+  }
+  int needed = max_iterations;
   int it = 0;
-  for (; it < config.max_iterations && (it < needed || it < config.min_iterations); ++it)
+  for (; it < max_iterations && (it < needed || it < config.min_iterations); ++it)
   {
     const int a = rng.below(s);
     int b = rng.below(s - 1);
@@ -235,40 +317,33 @@ bool ransac(const Workspace& ws, int n_free, const std::vector<Plane>& others, c
     bool orthogonal = true;
     for (const Plane& o : others) orthogonal = orthogonal && std::abs(n.cast<double>().dot(o.n)) <= max_dot;
     if (!orthogonal) continue;
-    const float d = -n.dot(pa);
-    float cost_lanes[kLanes] = {0};
-    int count_lanes[kLanes] = {0};
-    for (int k = 0; k < padded; k += kLanes)
-    {
-      for (int l = 0; l < kLanes; ++l)
-      {
-        const float r = n.x() * sx[k + l] + n.y() * sy[k + l] + n.z() * sz[k + l] + d;
-        const float r2 = r * r;
-        const bool in = r2 < st2[k + l];
-        cost_lanes[l] += in ? r2 : st2[k + l];
-        count_lanes[l] += in ? 1 : 0;
-      }
-    }
-    float cost = 0.0f;
+    const F4 nx = splat4(n.x()), ny = splat4(n.y()), nz = splat4(n.z()), d = splat4(-n.dot(pa));
+    F4 cost4 = splat4(0.0f);
     int count = 0;
-    for (int l = 0; l < kLanes; ++l)
+    for (int k = 0; k < padded; k += 4)
     {
-      cost += cost_lanes[l];
-      count += count_lanes[l];
+      const F4 r = nx * load4(&sx[k]) + ny * load4(&sy[k]) + nz * load4(&sz[k]) + d;
+      const F4 r2 = r * r, t2 = load4(&st2[k]);
+      const F4 in = less4(r2, t2);
+      cost4 = cost4 + select4(in, r2, t2);  // MSAC: truncated quadratic loss
+      count += count4(bits4(in));
     }
+    float lanes[4];
+    store4(lanes, cost4);
+    const float cost = lanes[0] + lanes[1] + lanes[2] + lanes[3];
     if (cost < best_cost)
     {
       best_cost = cost;
       best_count = count;
       best.n = n.cast<double>();
-      best.d = d;
+      best.d = -n.dot(pa);
       const double w = static_cast<double>(count) / s;
       const double denom = std::log(std::max(1e-12, 1.0 - w * w * w));
       needed = denom < 0.0 ? static_cast<int>(std::ceil(log_fail / denom)) : config.max_iterations;
     }
   }
   iterations += it;
-  return best_count >= 3;
+  return best_count >= 3 ? static_cast<double>(best_count) / s : 0.0;
 }
 
 PlaneSegmentationResult failure(PlaneSegmentationResult result, FitStatus status, const std::string& message)
@@ -289,35 +364,39 @@ PlaneSegmentationResult segmentPlanes(const CloudView& cloud, const std::vector<
   const std::string cloud_problem = cloud.validate();
   if (!cloud_problem.empty()) return failure(result, FitStatus::kInvalidInput, "cloud: " + cloud_problem);
 
-  // Gather the valid points once; every later pass reads this compact buffer.
-  Workspace ws;
+  // Gather the valid points once; every later pass reads this compact buffer. Per-thread scratch: a
+  // frame's segments reuse it instead of allocating (and page-faulting) megabytes each.
+  thread_local Workspace ws;
   const detail::PointReader reader(cloud);
   const int n_cloud = cloud.size();
-  const std::size_t reserve = indices.size() + kLanes;
-  ws.x.reserve(reserve);
-  ws.y.reserve(reserve);
-  ws.z.reserve(reserve);
-  ws.t.reserve(reserve);
-  ws.organized.reserve(indices.size());
+  const std::size_t capacity = indices.size() + 4;
+  ws.x.resize(capacity);
+  ws.y.resize(capacity);
+  ws.z.resize(capacity);
+  ws.t.resize(capacity);
+  ws.organized.resize(capacity, 0);
   Eigen::Vector3f origin = Eigen::Vector3f::Zero();
   ws.t0 = static_cast<float>(config.distance_threshold);
-  const float inv_range2 = static_cast<float>(1.0 / (config.threshold_range_m * config.threshold_range_m));
+  const float inv_range2 = config.threshold_grows_with_range
+                               ? static_cast<float>(1.0 / (config.threshold_range_m * config.threshold_range_m))
+                               : 0.0f;
+  int n = 0;
   for (const int index : indices)
   {
     if (index < 0 || index >= n_cloud) continue;
     const Eigen::Vector3f q = reader.point(index);
     if (!detail::usable(q)) continue;
-    if (ws.organized.empty()) origin = q;
-    ws.x.push_back(q.x() - origin.x());
-    ws.y.push_back(q.y() - origin.y());
-    ws.z.push_back(q.z() - origin.z());
-    const float s2 = config.threshold_grows_with_range ? std::max(1.0f, q.z() * q.z() * inv_range2) : 1.0f;
-    ws.t.push_back(ws.t0 * s2);
-    ws.organized.push_back(index);
+    if (n == 0) origin = q;
+    ws.x[n] = q.x() - origin.x();
+    ws.y[n] = q.y() - origin.y();
+    ws.z[n] = q.z() - origin.z();
+    ws.t[n] = ws.t0 * std::max(1.0f, q.z() * q.z() * inv_range2);
+    ws.organized[n] = index;
+    ++n;
   }
   ws.origin = origin.cast<double>();
-  const int n = static_cast<int>(ws.organized.size());
   ws.n = n;
+  ws.padded = (n + 3) / 4 * 4;
   result.n_points = n;
   std::ostringstream msg;
   if (n < config.min_inliers)
@@ -325,16 +404,13 @@ PlaneSegmentationResult segmentPlanes(const CloudView& cloud, const std::vector<
     msg << "segment has " << n << " valid points, fewer than min_inliers " << config.min_inliers;
     return failure(result, n == 0 && !indices.empty() ? FitStatus::kAllInvalid : FitStatus::kTooFewPoints, msg.str());
   }
-  const int padded = (n + kLanes - 1) / kLanes * kLanes;
-  ws.x.resize(padded, 0.0f);
-  ws.y.resize(padded, 0.0f);
-  ws.z.resize(padded, 0.0f);
-  ws.t.resize(padded, 0.0f);  // band 0: padding is never an inlier
-  ws.owner.assign(static_cast<std::size_t>(padded), -1);
+  for (int i = n; i < ws.padded; ++i) ws.x[i] = ws.y[i] = ws.z[i] = ws.t[i] = 0.0f;  // band 0: never an inlier
+  ws.owner.assign(static_cast<std::size_t>(ws.padded), -1.0f);
 
   detail::FastRandom rng(config.seed);
   std::vector<Plane> planes;
-  std::vector<int> refit_points;
+  thread_local std::vector<int> refit_points;
+  thread_local Sample sample;
   const double max_dot = std::sin(config.orthogonality_tolerance_deg * M_PI / 180.0);
   int n_free = n;
   for (int k = 0; k < config.max_planes; ++k)
@@ -343,9 +419,13 @@ PlaneSegmentationResult segmentPlanes(const CloudView& cloud, const std::vector<
                               : std::max(config.min_inliers, static_cast<int>(std::ceil(config.min_face_fraction * n)));
     if (n_free < needed) break;
     Plane plane;
-    if (!ransac(ws, n_free, planes, config, rng, plane, result.iterations)) break;
-    subsample(ws, -1, n_free, config.refit_sample_size, rng, refit_points);
-    plane = refit(ws, refit_points, plane, config.refit_iterations);
+    const double fraction =
+        ransac(ws, n_free, k == 0 ? 0.0 : static_cast<double>(needed) / n_free, planes, config, rng, plane, result.iterations);
+    // The sample already tells whether the plane can have enough inliers (half of it, for sampling noise).
+    if (fraction <= 0.0 || fraction * n_free < 0.5 * needed) break;
+    subsample(ws, -1.0f, n_free, config.refit_sample_size, rng, refit_points);
+    sample.gather(ws, refit_points);
+    plane = refit(sample, plane, config.refit_iterations);
     orientTowardsCamera(plane, ws.origin);
     bool keep = true;
     for (const Plane& o : planes)
@@ -358,10 +438,10 @@ PlaneSegmentationResult segmentPlanes(const CloudView& cloud, const std::vector<
     }
     if (!keep) break;
     // Claim the inliers in the same pass that counts them; give them back if there are too few.
-    plane.inliers = labelInliers(ws, plane, static_cast<std::int32_t>(k));
+    plane.inliers = claimInliers(ws, plane, static_cast<float>(k));
     if (plane.inliers < needed)
     {
-      for (int i = 0; i < padded; ++i) ws.owner[i] = ws.owner[i] == k ? -1 : ws.owner[i];
+      for (int i = 0; i < ws.padded; ++i) ws.owner[i] = ws.owner[i] == k ? -1.0f : ws.owner[i];
       break;
     }
     n_free -= plane.inliers;
@@ -373,54 +453,84 @@ PlaneSegmentationResult segmentPlanes(const CloudView& cloud, const std::vector<
     return failure(result, FitStatus::kNoPlane, msg.str());
   }
 
+  using namespace detail;
   const int n_planes = static_cast<int>(planes.size());
-  Eigen::Vector3f nf[3];
-  float df[3];
-  const auto setCoefficients = [&]() {
-    for (int j = 0; j < 3; ++j)
-    {
-      // Absent planes get a residual that never wins.
-      nf[j] = j < n_planes ? Eigen::Vector3f(planes[j].n.cast<float>()) : Eigen::Vector3f::Zero();
-      df[j] = j < n_planes ? static_cast<float>(planes[j].d) : 1e30f;
-    }
+  F4 coeff[3][4];
+  const auto splatAll = [&]() {
+    for (int j = 0; j < n_planes; ++j) splatPlane(planes[j], coeff[j]);
   };
-  setCoefficients();
+  splatAll();
   if (n_planes > 1)
   {
     // Points near a shared edge went to the first plane that claimed them: give every point to the plane
     // it fits best and refit, so no face keeps a strip of its neighbour.
-    std::int32_t counts[3] = {0, 0, 0};
-    for (int i = 0; i < padded; ++i)
+    const F4 none = splat4(-1.0f), big = splat4(std::numeric_limits<float>::max());
+    int counts[3] = {0, 0, 0};
+    for (int i = 0; i < ws.padded; i += 4)
     {
-      const float r0 = std::abs(ws.residual(nf[0], df[0], i)), r1 = std::abs(ws.residual(nf[1], df[1], i));
-      const float r2 = std::abs(ws.residual(nf[2], df[2], i));
-      const float r01 = std::min(r0, r1);
-      const std::int32_t best = r2 < r01 ? 2 : (r1 < r0 ? 1 : 0);
-      ws.owner[i] = std::min(r01, r2) < ws.t[i] ? best : -1;
+      F4 best_r = big, best_j = none;
+      for (int j = 0; j < n_planes; ++j)
+      {
+        const F4 r = ws.absResidual4(coeff[j], i);
+        const F4 better = less4(r, best_r);
+        best_r = select4(better, r, best_r);
+        best_j = select4(better, splat4(static_cast<float>(j)), best_j);
+      }
+      const F4 owner = select4(less4(best_r, load4(&ws.t[i])), best_j, none);
+      store4(&ws.owner[i], owner);
+      for (int j = 0; j < n_planes; ++j)
+      {
+        const F4 mine = splat4(static_cast<float>(j));
+        counts[j] += count4(bits4(and4(less4(owner, mine + splat4(0.5f)), less4(mine - splat4(0.5f), owner))));
+      }
     }
-    for (int i = 0; i < n; ++i)
-      if (ws.owner[i] >= 0) ++counts[ws.owner[i]];
     for (int j = 0; j < n_planes; ++j)
     {
-      subsample(ws, j, counts[j], config.refit_sample_size, rng, refit_points);
-      planes[j] = refit(ws, refit_points, planes[j], 1);
+      subsample(ws, static_cast<float>(j), counts[j], config.refit_sample_size, rng, refit_points);
+      sample.gather(ws, refit_points);
+      planes[j] = refit(sample, planes[j], 1);
       orientTowardsCamera(planes[j], ws.origin);
+      planes[j].inliers = counts[j];
     }
-    setCoefficients();
+    splatAll();
   }
 
-  // Output pass: the inliers of each final plane among the points it owns.
+  // Output pass: the inliers of each final plane among the points it owns, 4 lanes at a time, written
+  // branch-free (every lane is stored, the count advances only for inliers).
   std::vector<PlaneFace> faces(static_cast<std::size_t>(n_planes));
   double sum2[3] = {0.0, 0.0, 0.0};
-  for (int j = 0; j < n_planes; ++j) faces[j].inliers.reserve(static_cast<std::size_t>(planes[j].inliers) + 16);
-  for (int i = 0; i < n; ++i)
+  for (int j = 0; j < n_planes; ++j)
   {
-    const int j = n_planes == 1 ? 0 : ws.owner[i];
-    if (j < 0) continue;
-    const float r = ws.residual(nf[j], df[j], i);
-    if (std::abs(r) >= ws.t[i]) continue;
-    faces[j].inliers.push_back(ws.organized[i]);
-    sum2[j] += static_cast<double>(r) * r;
+    const F4 lo = splat4(j - 0.5f), hi = splat4(j + 0.5f);
+    std::vector<int>& out = faces[j].inliers;
+    out.resize(static_cast<std::size_t>(ws.padded));
+    int* dst = out.data();
+    int count = 0;
+    F4 r2sum = splat4(0.0f);
+    for (int i = 0; i < ws.padded; i += 4)
+    {
+      const F4 r = ws.absResidual4(coeff[j], i);
+      F4 in = less4(r, load4(&ws.t[i]));
+      if (n_planes > 1)
+      {
+        const F4 owner = load4(&ws.owner[i]);
+        in = and4(in, and4(less4(lo, owner), less4(owner, hi)));
+      }
+      r2sum = r2sum + select4(in, r * r, splat4(0.0f));
+      const int bits = bits4(in);
+      dst[count] = ws.organized[i];
+      count += bits & 1;
+      dst[count] = ws.organized[i + 1];
+      count += (bits >> 1) & 1;
+      dst[count] = ws.organized[i + 2];
+      count += (bits >> 2) & 1;
+      dst[count] = ws.organized[i + 3];
+      count += (bits >> 3) & 1;
+    }
+    out.resize(static_cast<std::size_t>(count));
+    float lanes[4];
+    store4(lanes, r2sum);
+    sum2[j] = static_cast<double>(lanes[0]) + lanes[1] + lanes[2] + lanes[3];
   }
   for (int j = 0; j < n_planes; ++j)
   {

@@ -47,18 +47,6 @@ public:
   }
   /// \brief Uniform in [0, 1).
   double uniform() { return static_cast<double>(next() >> 11) * (1.0 / 9007199254740992.0); }
-  /// \brief Uniform in [0, 1) with float resolution (cheaper to use in float maths).
-  float uniformf() { return static_cast<float>(next() >> 40) * (1.0f / 16777216.0f); }
-  /// \brief Two independent standard normals by Box-Muller.
-  void normalPair(float* first, float* second)
-  {
-    const float u1 = 1.0f - uniformf();  // (0, 1]: the log stays finite
-    const float u2 = uniformf();
-    const float r = std::sqrt(-2.0f * std::log(u1));
-    const float angle = 6.28318531f * u2;
-    *first = r * std::cos(angle);
-    *second = r * std::sin(angle);
-  }
 
 private:
   std::uint64_t state_;
@@ -67,12 +55,12 @@ private:
 /// \brief The standard normal quantile function (Acklam's rational approximation, relative error < 1.2e-9).
 inline double normalQuantile(double p)
 {
-  static const double a[] = {-3.969683028665376e+01, 2.209460984245205e+02, -2.759285104469687e+02,
-                             1.383577518672690e+02, -3.066479806614716e+01, 2.506628277459239e+00};
+  static const double a[] = {-3.969683028665376e+01, 2.209460984245205e+02,  -2.759285104469687e+02,
+                             1.383577518672690e+02,  -3.066479806614716e+01, 2.506628277459239e+00};
   static const double b[] = {-5.447609879822406e+01, 1.615858368580409e+02, -1.556989798598866e+02,
                              6.680131188771972e+01, -1.328068155288572e+01};
   static const double c[] = {-7.784894002430293e-03, -3.223964580411365e-01, -2.400758277161838e+00,
-                             -2.549732539343734e+00, 4.374664141464968e+00, 2.938163982698783e+00};
+                             -2.549732539343734e+00, 4.374664141464968e+00,  2.938163982698783e+00};
   static const double d[] = {7.784695709041462e-03, 3.224671290700398e-01, 2.445134137142996e+00,
                              3.754408661907416e+00};
   if (p < 0.02425)
@@ -102,6 +90,8 @@ public:
     return table;
   }
   float operator()(std::uint64_t bits) const { return values_[bits & 0xFFFFu]; }
+  /// \brief The 65536 values, for loops that index them directly.
+  const float* data() const { return values_.data(); }
 
 private:
   NormalTable() : values_(65536)

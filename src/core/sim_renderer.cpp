@@ -2,10 +2,10 @@
 /// \brief SceneRenderer: nearest hit per pixel (sim_visibility.cpp), then shading, labels and depth noise.
 #include "substation_perception/core/sim_renderer.h"
 
-#include "substation_perception/core/config_error.h"
 #include "sim_random.h"
 #include "sim_raycast.h"
 #include "sim_visibility.h"
+#include "substation_perception/core/config_error.h"
 
 #include <algorithm>
 #include <cmath>
@@ -67,12 +67,12 @@ struct SurfaceInFrame
   EIGEN_MAKE_ALIGNED_OPERATOR_NEW
   const std::uint32_t* ramp = nullptr;  // packed colours, kRampLevels of lambert
   std::uint16_t label = 0;
-  bool is_box = true;
+  bool is_box = true;         // true for the floor too: its normal is per face, not per point
   Eigen::Vector3f normal[6];  // box: outward normal of each face code; floor: normal[0]
   float sun[6];               // max(0, normal . sun) per face
   Eigen::Matrix3f R_cam_obj;  // cylinder: normals are computed at the hit point
   Eigen::Matrix3f R_obj_cam;
-  Eigen::Vector3f origin;     // camera centre in the object frame
+  Eigen::Vector3f origin;  // camera centre in the object frame
 };
 
 /// p in [0, 1] as a threshold on 24 random bits: a draw "happens" when the bits are below it.
@@ -129,8 +129,10 @@ SceneRenderer::SceneRenderer(const Scene& scene, const CameraIntrinsics& intrins
   ray_x_.resize(static_cast<std::size_t>(W));
   ray_y_.resize(static_cast<std::size_t>(H));
   ray_inv_norm_.resize(n);
-  for (int u = 0; u < W; ++u) ray_x_[static_cast<std::size_t>(u)] = static_cast<float>((u - intrinsics_.cx) / intrinsics_.fx);
-  for (int v = 0; v < H; ++v) ray_y_[static_cast<std::size_t>(v)] = static_cast<float>((v - intrinsics_.cy) / intrinsics_.fy);
+  for (int u = 0; u < W; ++u)
+    ray_x_[static_cast<std::size_t>(u)] = static_cast<float>((u - intrinsics_.cx) / intrinsics_.fx);
+  for (int v = 0; v < H; ++v)
+    ray_y_[static_cast<std::size_t>(v)] = static_cast<float>((v - intrinsics_.cy) / intrinsics_.fy);
   for (int v = 0; v < H; ++v)
     for (int u = 0; u < W; ++u)
     {
@@ -195,9 +197,9 @@ RayHit SceneRenderer::castRay(const Eigen::Vector3d& origin, const Eigen::Vector
     return best;
   }
   const SceneObject& o = scene_.objects[static_cast<std::size_t>(best.object_index)];
-  const Eigen::Vector3d local_normal =
-      o.shape == ShapeType::kBox ? raycast::boxFaceNormal(best_face)
-                                 : raycast::cylinderNormal(o.T_map_object.inverse() * best.point, best_face);
+  const Eigen::Vector3d local_normal = o.shape == ShapeType::kBox
+                                           ? raycast::boxFaceNormal(best_face)
+                                           : raycast::cylinderNormal(o.T_map_object.inverse() * best.point, best_face);
   best.normal = o.T_map_object.linear() * local_normal;
   best.label = o.instance_id;
   return best;
@@ -210,14 +212,14 @@ void SceneRenderer::render(const Eigen::Isometry3d& T_map_cam, std::uint64_t fra
   const int H = K.height;
   visibility::castPixelRays(scene_, K, T_map_cam, {depth_.data(), hit_object_.data(), hit_face_.data()});
 
-  // Shading data per solid (index = object index) and for the floor (last entry).
+  // Shading data of the floor (entry 0, so that entry hit + 1 serves every hit) and of each solid.
   const Eigen::Isometry3d T_cam_map = T_map_cam.inverse();
   const Eigen::Vector3d sun = T_cam_map.linear() * kSunInMap;
   std::vector<SurfaceInFrame, Eigen::aligned_allocator<SurfaceInFrame>> surfaces(scene_.objects.size() + 1);
   for (std::size_t k = 0; k < scene_.objects.size(); ++k)
   {
     const SceneObject& o = scene_.objects[k];
-    SurfaceInFrame& s = surfaces[k];
+    SurfaceInFrame& s = surfaces[k + 1];
     s.ramp = &color_ramp_[k * kRampLevels];
     s.label = o.instance_id;
     s.is_box = o.shape == ShapeType::kBox;
@@ -232,7 +234,7 @@ void SceneRenderer::render(const Eigen::Isometry3d& T_map_cam, std::uint64_t fra
       s.sun[face] = static_cast<float>(std::max(0.0, n.dot(sun)));
     }
   }
-  SurfaceInFrame& floor = surfaces.back();
+  SurfaceInFrame& floor = surfaces.front();
   floor.ramp = &color_ramp_[scene_.objects.size() * kRampLevels];
   const bool above_floor = T_map_cam.translation().z() >= scene_.floor_height;
   const Eigen::Vector3d floor_normal = T_cam_map.linear() * Eigen::Vector3d(0.0, 0.0, above_floor ? 1.0 : -1.0);
@@ -241,7 +243,19 @@ void SceneRenderer::render(const Eigen::Isometry3d& T_map_cam, std::uint64_t fra
   const Eigen::Vector3f sun_f = sun.cast<float>();
 
   const SrgbTable& srgb = srgbTable();
-  const sim_random::NormalTable& normal_table = sim_random::NormalTable::instance();
+  // Everything the pixel loop reads lives in locals: the loop stores bytes (rgb), which may alias any
+  // member, and would otherwise make the compiler reload each member on every pixel.
+  const float* const normal_table = sim_random::NormalTable::instance().data();
+  const float* const depth = depth_.data();
+  const std::int32_t* const hits = hit_object_.data();
+  const std::uint8_t* const faces = hit_face_.data();
+  const float* const ray_x = ray_x_.data();
+  const float* const ray_inv_norm = ray_inv_norm_.data();
+  const SurfaceInFrame* const surface = surfaces.data();
+  float* const points = out.points;
+  std::uint8_t* const rgb = out.rgb;
+  std::uint16_t* const labels = out.labels;
+  const bool noisy = noise_.enabled;
   const float nan = std::numeric_limits<float>::quiet_NaN();
   const float cos_max_incidence = static_cast<float>(std::cos(noise_.max_incidence_deg * M_PI / 180.0));
   const std::uint64_t key = sim_random::frameKey(seed_, frame_index, kNoiseStream);
@@ -253,29 +267,32 @@ void SceneRenderer::render(const Eigen::Isometry3d& T_map_cam, std::uint64_t fra
   const std::uint64_t dropout_below = probabilityThreshold(noise_.dropout_probability);
   const std::uint64_t flying_below = probabilityThreshold(noise_.flying_pixel_probability);
   const bool flying = flying_below > 0;
-  const float kNoDepth = std::numeric_limits<float>::infinity();
   const std::uint32_t background = packRgb(srgb(kBackground.x()), srgb(kBackground.y()), srgb(kBackground.z()));
   const float level_scale = 0.5f * (kRampLevels - 1);
 
   for (int v = 0; v < H; ++v)
   {
     const float ry = ray_y_[static_cast<std::size_t>(v)];
+    const std::size_t up_step = v > 0 ? static_cast<std::size_t>(W) : 0;  // the image border is its own neighbour
+    const std::size_t down_step = v + 1 < H ? static_cast<std::size_t>(W) : 0;
+    std::int32_t left_hit = hits[static_cast<std::size_t>(v) * W];  // the neighbours' surfaces, kept in registers
     for (int u = 0; u < W; ++u)
     {
       const std::size_t i = static_cast<std::size_t>(v) * W + u;
-      const std::int32_t hit = hit_object_[i];
+      const std::int32_t hit = hits[i];
+      const std::int32_t right_hit = u + 1 < W ? hits[i + 1] : hit;
       std::uint32_t color = background;
       std::uint16_t label = 0;
       float z = nan;
-      const Eigen::Vector3f ray(ray_x_[static_cast<std::size_t>(u)], ry, 1.0f);
+      const Eigen::Vector3f ray(ray_x[u], ry, 1.0f);
       if (hit != visibility::kHitNone)
       {
-        const float z_true = depth_[i];
-        const SurfaceInFrame& s = hit >= 0 ? surfaces[static_cast<std::size_t>(hit)] : floor;
-        const int face = hit_face_[i];
+        const float z_true = depth[i];
+        const SurfaceInFrame& s = surface[hit + 1];
+        const int face = faces[i];
         Eigen::Vector3f normal;
         float sun_light;
-        if (hit < 0 || s.is_box)
+        if (s.is_box)  // planar faces (the floor counts as one)
         {
           normal = s.normal[face];
           sun_light = s.sun[face];
@@ -287,124 +304,66 @@ void SceneRenderer::render(const Eigen::Isometry3d& T_map_cam, std::uint64_t fra
           sun_light = std::max(0.0f, normal.dot(sun_f));
         }
         label = s.label;
-        const float cos_incidence = std::abs(normal.dot(ray)) * ray_inv_norm_[i];
+        const float cos_incidence = std::abs(normal.dot(ray)) * ray_inv_norm[i];
         // Lambert: half head-light (the viewing angle), half the fixed sun; both in [0, 1].
-        color = s.ramp[static_cast<int>(level_scale * (cos_incidence + sun_light) + 0.5f)];
+        color = s.ramp[std::min(kRampLevels - 1, static_cast<int>(level_scale * (cos_incidence + sun_light) + 0.5f))];
 
         bool valid = z_true >= min_z && z_true <= max_z && cos_incidence >= cos_max_incidence;
         z = z_true;
-        if (valid && noise_.enabled)
+        if (valid && noisy)
         {
           const std::uint64_t bits = sim_random::mix64(key ^ (i * 0xD1B54A32D192ED03ULL));
           valid = ((bits >> 16) & 0xFFFFFFu) >= dropout_below;
           if (flying && valid)
           {
-            // The 4-neighbour across the largest depth jump; an edge when the jump exceeds edge_jump_m.
-            // Written without branches on the data: the random decision below is taken on edges only,
-            // where a mispredicted branch costs little.
-            float jump = 0.0f;
-            float other = z_true;
-            const std::size_t neighbours[4] = {u > 0 ? i - 1 : i, u + 1 < W ? i + 1 : i, v > 0 ? i - W : i,
-                                               v + 1 < H ? i + W : i};
-            for (const std::size_t j : neighbours)
+            // A depth discontinuity: a 4-neighbour on another surface, more than edge_jump_m away in depth.
+            // Neighbours on the same surface are checked first because that cheap test settles most pixels.
+            const std::size_t up = i - up_step, down = i + down_step;
+            if ((left_hit != hit) | (right_hit != hit) | (hits[up] != hit) | (hits[down] != hit))
             {
-              const float zj = depth_[j];
-              const float dz = zj < kNoDepth ? std::abs(zj - z_true) : 0.0f;  // no jump to a pixel that sees nothing
-              other = dz > jump ? zj : other;
-              jump = std::max(jump, dz);
-            }
-            if (jump > edge_jump && (bits >> 40) < flying_below)
-            {
-              const float w = static_cast<float>(sim_random::mix64(bits) >> 40) * (1.0f / 16777216.0f);
-              z = z_true + w * (other - z_true);
+              const std::size_t left = u > 0 ? i - 1 : i, right = u + 1 < W ? i + 1 : i;
+              float jump = 0.0f;
+              float other = z_true;
+              for (const std::size_t j : {left, right, up, down})
+              {
+                const std::int32_t hit_j = hits[j];
+                const float dz = std::abs(depth[j] - z_true);
+                if (hit_j != hit && hit_j != visibility::kHitNone && dz > jump)
+                {
+                  jump = dz;
+                  other = depth[j];
+                }
+              }
+              if (jump > edge_jump && (bits >> 40) < flying_below)
+              {
+                const float w = static_cast<float>(sim_random::mix64(bits) >> 40) * (1.0f / 16777216.0f);
+                z = z_true + w * (other - z_true);
+              }
             }
           }
-          if (valid) z += sigma_per_z2 * z * z * normal_table(bits);
+          if (valid) z += sigma_per_z2 * z * z * normal_table[bits & 0xFFFFu];
         }
         if (!valid) z = nan;
       }
-      if (out.points != nullptr)
+      if (points != nullptr)
       {
-        float* p = out.points + 4 * i;
+        float* p = points + 4 * i;
         p[0] = z * ray.x();
         p[1] = z * ray.y();
         p[2] = z;
         std::memcpy(p + 3, &color, sizeof(float));  // PCL's packed rgb: the colour's bits in a float
       }
-      if (out.rgb != nullptr)
+      if (rgb != nullptr)
       {
-        std::uint8_t* c = out.rgb + 3 * i;
+        std::uint8_t* c = rgb + 3 * i;
         c[0] = static_cast<std::uint8_t>(color >> 16);
         c[1] = static_cast<std::uint8_t>(color >> 8);
         c[2] = static_cast<std::uint8_t>(color);
       }
-      if (out.labels != nullptr) out.labels[i] = label;
+      if (labels != nullptr) labels[i] = label;
+      left_hit = hit;
     }
   }
-}
-
-std::vector<GroundTruthBox, Eigen::aligned_allocator<GroundTruthBox>> SceneRenderer::groundTruth(
-    const Eigen::Isometry3d& T_map_cam, const std::uint16_t* labels) const
-{
-  const CameraIntrinsics& K = intrinsics_;
-  const Eigen::Isometry3d T_cam_map = T_map_cam.inverse();
-  std::vector<GroundTruthBox, Eigen::aligned_allocator<GroundTruthBox>> truth;
-  std::vector<int> slot_of_id;
-  for (const SceneObject& o : scene_.objects)
-  {
-    if (o.instance_id == 0) continue;
-    GroundTruthBox box;
-    box.instance_id = o.instance_id;
-    box.class_name = o.class_name;
-    box.dimensions = o.dimensions;
-    box.T_map_box = o.T_map_object;
-    box.T_cam_box = T_cam_map * o.T_map_object;
-    const Eigen::Vector3d half = 0.5 * o.dimensions;
-    for (int c = 0; c < 8 && !box.cut_by_border; ++c)
-    {
-      const Eigen::Vector3d p = box.T_cam_box * Eigen::Vector3d((c & 1) ? half.x() : -half.x(),
-                                                                (c & 2) ? half.y() : -half.y(),
-                                                                (c & 4) ? half.z() : -half.z());
-      if (p.z() <= 0.0)
-      {
-        box.cut_by_border = true;  // behind the camera plane: the projection is unbounded
-        break;
-      }
-      const Eigen::Vector2d px = K.project(p);
-      // The image covers [-0.5, W - 0.5] x [-0.5, H - 0.5]: pixel centres are at integer coordinates.
-      box.cut_by_border = px.x() < -0.5 || px.x() > K.width - 0.5 || px.y() < -0.5 || px.y() > K.height - 0.5;
-    }
-    if (slot_of_id.size() <= o.instance_id) slot_of_id.resize(o.instance_id + 1u, -1);
-    slot_of_id[o.instance_id] = static_cast<int>(truth.size());
-    truth.push_back(box);
-  }
-  if (labels == nullptr) return truth;
-  std::vector<int> u_min(truth.size(), K.width), u_max(truth.size(), -1), v_min(truth.size(), K.height),
-      v_max(truth.size(), -1);
-  for (int v = 0; v < K.height; ++v)
-  {
-    const std::uint16_t* row = labels + static_cast<std::size_t>(v) * K.width;
-    for (int u = 0; u < K.width; ++u)
-    {
-      const std::uint16_t id = row[u];
-      if (id == 0 || id >= slot_of_id.size() || slot_of_id[id] < 0) continue;
-      const std::size_t s = static_cast<std::size_t>(slot_of_id[id]);
-      ++truth[s].visible_pixels;
-      u_min[s] = std::min(u_min[s], u);
-      u_max[s] = std::max(u_max[s], u);
-      v_min[s] = std::min(v_min[s], v);
-      v_max[s] = std::max(v_max[s], v);
-    }
-  }
-  for (std::size_t s = 0; s < truth.size(); ++s)
-  {
-    if (truth[s].visible_pixels == 0) continue;
-    truth[s].roi_x = u_min[s];
-    truth[s].roi_y = v_min[s];
-    truth[s].roi_width = u_max[s] - u_min[s] + 1;
-    truth[s].roi_height = v_max[s] - v_min[s] + 1;
-  }
-  return truth;
 }
 
 }  // namespace core

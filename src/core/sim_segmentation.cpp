@@ -4,9 +4,9 @@
 /// Order: drop detections, erode, dilate (into background only), shift, add false-positive blobs (on
 /// background only), then report one Detection2D per id left in the image. Every random choice is a
 /// counter-based draw of (seed, frame_index, id), so a frame's segmentation is reproducible.
+#include "sim_random.h"
 #include "substation_perception/core/config_error.h"
 #include "substation_perception/core/sim_renderer.h"
-#include "sim_random.h"
 
 #include <opencv2/core.hpp>
 #include <opencv2/imgproc.hpp>
@@ -21,8 +21,8 @@ namespace core
 {
 namespace
 {
-constexpr std::uint64_t kDropStream = 0x64726f70ULL;           // "drop"
-constexpr std::uint64_t kFalsePositiveStream = 0x6670ULL;      // "fp"
+constexpr std::uint64_t kDropStream = 0x64726f70ULL;       // "drop"
+constexpr std::uint64_t kFalsePositiveStream = 0x6670ULL;  // "fp"
 constexpr int kMaxMorphologyPx = 100;
 constexpr int kMaxFalsePositives = 1000;
 
@@ -136,14 +136,15 @@ std::string SegmentationDegradation::validate() const
   return std::string();
 }
 
-std::vector<Detection2D> makeSegmentation(std::uint16_t* labels, int width, int height,
-                                          const std::vector<GroundTruthBox, Eigen::aligned_allocator<GroundTruthBox>>& truth,
-                                          const SegmentationDegradation& degradation, const Catalog& catalog,
-                                          std::uint64_t seed, std::uint64_t frame_index)
+std::vector<Detection2D> makeSegmentation(
+    std::uint16_t* labels, int width, int height,
+    const std::vector<GroundTruthBox, Eigen::aligned_allocator<GroundTruthBox>>& truth,
+    const SegmentationDegradation& degradation, const Catalog& catalog, std::uint64_t seed, std::uint64_t frame_index)
 {
   const std::string problem = degradation.validate();
   if (!problem.empty()) throw segmentationError(problem);
-  if (labels == nullptr || width <= 0 || height <= 0) throw std::invalid_argument("makeSegmentation: empty label image");
+  if (labels == nullptr || width <= 0 || height <= 0)
+    throw std::invalid_argument("makeSegmentation: empty label image");
   cv::Mat image(height, width, CV_16UC1, labels);  // wraps the caller's buffer: edits happen in place
 
   std::map<std::uint16_t, std::string> class_of;
@@ -199,8 +200,8 @@ std::vector<Detection2D> makeSegmentation(std::uint16_t* labels, int width, int 
                             smallest + static_cast<int>(rng.uniform() * (largest - smallest)));
         const double angle = 180.0 * rng.uniform();
         const int reach = std::max(axes.width, axes.height) + 1;
-        const cv::Rect r = cv::Rect(centre.x - reach, centre.y - reach, 2 * reach + 1, 2 * reach + 1) &
-                           cv::Rect(0, 0, width, height);
+        const cv::Rect r =
+            cv::Rect(centre.x - reach, centre.y - reach, 2 * reach + 1, 2 * reach + 1) & cv::Rect(0, 0, width, height);
         cv::Mat blob = cv::Mat::zeros(r.size(), CV_8UC1);
         cv::ellipse(blob, centre - r.tl(), axes, angle, 0.0, 360.0, cv::Scalar(255), cv::FILLED);
         cv::Mat roi = image(r);

@@ -39,7 +39,7 @@ struct SolidInFrame
   Eigen::Vector3d half;    // half extents of the bounding box in the object frame
   // The object-frame ray through pixel (u, v), scaled to unit depth, is d0 + u * du + v * dv.
   Eigen::Vector3d d0, du, dv;
-  double z_min = 0.0;  // nearest depth any point of the bounding box can have
+  double z_min = 0.0;                    // nearest depth any point of the bounding box can have
   int u0 = 0, u1 = -1, v0 = 0, v1 = -1;  // inclusive pixel rectangle
 };
 
@@ -59,7 +59,8 @@ void projectBounds(const Eigen::Isometry3d& T_cam_obj, const CameraIntrinsics& K
   }
   if (z_max < kNearPlane) return;  // wholly behind the camera: the rectangle stays empty
   double u_lo = std::numeric_limits<double>::infinity(), u_hi = -u_lo, v_lo = u_lo, v_hi = -u_lo;
-  auto add = [&](const Eigen::Vector3d& p) {
+  auto add = [&](const Eigen::Vector3d& p)
+  {
     const Eigen::Vector2d px = K.project(p);
     u_lo = std::min(u_lo, px.x());
     u_hi = std::max(u_hi, px.x());
@@ -100,6 +101,11 @@ inline void clip(double alpha, double beta, double* lo, double* hi)
 
 void drawBox(const SolidInFrame& f, int width, const HitBuffers& out)
 {
+  // Locals, not out.*: the byte stores to faces may alias anything and would force reloads per pixel.
+  float* const depth = out.depth;
+  std::int32_t* const object = out.object;
+  std::uint8_t* const faces = out.face;
+  const std::int32_t index = f.index;
   const Eigen::Vector3d& o = f.origin;
   const Eigen::Vector3d& h = f.half;
   for (int a = 0; a < 3; ++a)
@@ -136,11 +142,11 @@ void drawBox(const SolidInFrame& f, int width, const HitBuffers& out)
       for (int u = u_start; u <= u_end; ++u, ++i)
       {
         const float z = dist_f / (D_0f + static_cast<float>(u) * D_uf);
-        if (z < out.depth[i])
+        if (z < depth[i])
         {
-          out.depth[i] = z;
-          out.object[i] = f.index;
-          out.face[i] = face;
+          depth[i] = z;
+          object[i] = index;
+          faces[i] = face;
         }
       }
     }
@@ -149,21 +155,29 @@ void drawBox(const SolidInFrame& f, int width, const HitBuffers& out)
 
 void drawCylinder(const SolidInFrame& f, int width, const HitBuffers& out)
 {
+  float* const depth = out.depth;
+  std::int32_t* const object = out.object;
+  std::uint8_t* const faces = out.face;
+  const std::int32_t index = f.index;
+  const Eigen::Vector3d origin = f.origin;
+  const Eigen::Vector3d du = f.du;
+  const double radius = f.half.x();
+  const double half_height = f.half.z();
   const float z_min = static_cast<float>(f.z_min);
   for (int v = f.v0; v <= f.v1; ++v)
   {
     Eigen::Vector3d d = f.d0 + v * f.dv + f.u0 * f.du;
     std::size_t i = static_cast<std::size_t>(v) * width + f.u0;
-    for (int u = f.u0; u <= f.u1; ++u, ++i, d += f.du)
+    for (int u = f.u0; u <= f.u1; ++u, ++i, d += du)
     {
-      if (out.depth[i] <= z_min) continue;  // something nearer than any point of this solid is already there
+      if (depth[i] <= z_min) continue;  // something nearer than any point of this solid is already there
       int face = 0;
-      const double t = raycast::intersectCylinder(f.origin, d, f.half.x(), f.half.z(), &face);
-      if (t < out.depth[i])
+      const double t = raycast::intersectCylinder(origin, d, radius, half_height, &face);
+      if (t < depth[i])
       {
-        out.depth[i] = static_cast<float>(t);
-        out.object[i] = f.index;
-        out.face[i] = static_cast<std::uint8_t>(face);
+        depth[i] = static_cast<float>(t);
+        object[i] = index;
+        faces[i] = static_cast<std::uint8_t>(face);
       }
     }
   }
@@ -174,20 +188,31 @@ void drawFloor(const Scene& scene, const CameraIntrinsics& K, const Eigen::Isome
   // A point at depth z on the unit-depth ray r has map height cam_z + z * (R_map_cam.row(2) . r).
   const Eigen::Vector3d rz = T_map_cam.linear().row(2).transpose();
   const double height_above = T_map_cam.translation().z() - scene.floor_height;
+  float* const depth = out.depth;
+  std::int32_t* const object = out.object;
+  std::uint8_t* const faces = out.face;
   const float du = static_cast<float>(rz.x() / K.fx);
   const float minus_height = static_cast<float>(-height_above);
   for (int v = 0; v < K.height; ++v)
   {
-    const float den_0 = static_cast<float>(rz.y() * (v - K.cy) / K.fy + rz.z() - K.cx * rz.x() / K.fx);
-    std::size_t i = static_cast<std::size_t>(v) * K.width;
-    for (int u = 0; u < K.width; ++u, ++i)
+    const double row_0 = rz.y() * (v - K.cy) / K.fy + rz.z() - K.cx * rz.x() / K.fx;
+    // The floor is seen where the depth -height_above / (row_0 + u * du) is positive: solve for the run of u.
+    double lo = 0.0, hi = K.width - 1.0;
+    const double side = height_above > 0.0 ? 1.0 : -1.0;  // need side * (row_0 + u * du) < 0
+    clip(side * row_0, side * rz.x() / K.fx, &lo, &hi);
+    if (!(lo <= hi)) continue;
+    const int u_start = std::max(0, static_cast<int>(std::floor(lo)));
+    const int u_end = std::min(K.width - 1, static_cast<int>(std::ceil(hi)));
+    const float den_0 = static_cast<float>(row_0);
+    std::size_t i = static_cast<std::size_t>(v) * K.width + u_start;
+    for (int u = u_start; u <= u_end; ++u, ++i)
     {
       const float z = minus_height / (den_0 + static_cast<float>(u) * du);
-      if (z > 0.0f && z < out.depth[i])
+      if (z > 0.0f && z < depth[i])
       {
-        out.depth[i] = z;
-        out.object[i] = kHitFloor;
-        out.face[i] = 0;
+        depth[i] = z;
+        object[i] = kHitFloor;
+        faces[i] = 0;
       }
     }
   }
@@ -220,7 +245,8 @@ void castPixelRays(const Scene& scene, const CameraIntrinsics& K, const Eigen::I
     if (f.u0 <= f.u1 && f.v0 <= f.v1) solids.push_back(f);
   }
   // Nearest first, so that the cylinders' per-pixel test is skipped where something nearer was drawn.
-  std::sort(solids.begin(), solids.end(), [](const SolidInFrame& a, const SolidInFrame& b) { return a.z_min < b.z_min; });
+  std::sort(solids.begin(), solids.end(),
+            [](const SolidInFrame& a, const SolidInFrame& b) { return a.z_min < b.z_min; });
   for (const SolidInFrame& f : solids)
   {
     if (scene.objects[static_cast<std::size_t>(f.index)].shape == ShapeType::kBox)

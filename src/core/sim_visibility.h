@@ -21,9 +21,9 @@ constexpr std::int32_t kHitNone = -2;
 /// \brief Per-pixel buffers (width * height each) the pass writes.
 struct HitBuffers
 {
-  float* depth = nullptr;           ///< depth z (optical axis) of the nearest hit; +inf where none
-  std::int32_t* object = nullptr;   ///< index into Scene::objects, kHitFloor or kHitNone
-  std::uint8_t* face = nullptr;     ///< face code of the hit (sim_raycast.h); floor: 0
+  float* depth = nullptr;          ///< depth z (optical axis) of the nearest hit; +inf where none
+  std::int32_t* object = nullptr;  ///< index into Scene::objects, kHitFloor or kHitNone
+  std::uint8_t* face = nullptr;    ///< face code of the hit (sim_raycast.h); floor: 0
 };
 
 /// \brief Casts the ray through every pixel centre of the camera at T_map_cam (optical frame) and keeps the

@@ -3,9 +3,14 @@
 #include <substation_perception/CuboidArray.h>
 #include <substation_perception/InstanceSegmentation.h>
 
+#include "substation_perception/core/cuboid_pose.h"
+#include "substation_perception/ros/conversions.h"
+
 #include <ros/ros.h>
 #include <sensor_msgs/PointCloud2.h>
 
+#include <algorithm>
+#include <cmath>
 #include <map>
 #include <set>
 #include <string>
@@ -29,6 +34,41 @@ struct TopicStats
 };
 
 std::map<std::string, TopicStats> g_stats;
+// Fitted vs ground truth, matched by stamp and id.
+std::map<double, substation_perception::CuboidArrayConstPtr> g_truth;
+std::vector<double> g_trans_err_mm, g_rot_err_deg, g_latency_ms;
+int g_fitted = 0, g_matched = 0;
+
+double median(std::vector<double> v)
+{
+  if (v.empty()) return 0.0;
+  std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
+  return v[v.size() / 2];
+}
+
+void compare(const substation_perception::CuboidArray& fit)
+{
+  g_latency_ms.push_back((ros::Time::now() - fit.header.stamp).toSec() * 1e3);
+  const auto it = g_truth.find(fit.header.stamp.toSec());
+  for (const auto& c : fit.cuboids)
+  {
+    ++g_fitted;
+    if (it == g_truth.end() || !c.dimensions_known || c.partial) continue;
+    for (const auto& t : it->second->cuboids)
+    {
+      if (t.id != c.id) continue;
+      const Eigen::Isometry3d a = substation_perception::fromPoseMsg(c.pose.pose);
+      const Eigen::Isometry3d b = substation_perception::fromPoseMsg(t.pose.pose);
+      const Eigen::Vector3d dims(t.dimensions.x, t.dimensions.y, t.dimensions.z);
+      double best = 1e9;
+      for (const Eigen::Matrix3d& sym : substation_perception::core::boxSymmetries(dims, 0.01))
+        best = std::min(best, Eigen::AngleAxisd(b.linear().transpose() * a.linear() * sym).angle());
+      g_trans_err_mm.push_back((a.translation() - b.translation()).norm() * 1e3);
+      g_rot_err_deg.push_back(best * 180.0 / M_PI);
+      ++g_matched;
+    }
+  }
+}
 std::set<std::string> g_classes_seen;
 std::set<int> g_ids_seen;
 
@@ -52,6 +92,10 @@ void printSummary(double elapsed, bool final_summary)
     if (s.items > 0) std::printf("  %.1f objects/msg", static_cast<double>(s.items) / s.messages);
     std::printf("\n");
   }
+  if (g_fitted > 0)
+    std::printf("  fitted cuboids: %d; %d whole fits matched to ground truth: median error %.1f mm, %.2f deg; "
+                "median latency stamp->cuboids %.1f ms\n",
+                g_fitted, g_matched, median(g_trans_err_mm), median(g_rot_err_deg), median(g_latency_ms));
   std::string classes;
   for (const auto& c : g_classes_seen) classes += (classes.empty() ? "" : ", ") + c;
   std::printf("  enclosures seen: %zu distinct ids, classes: %s\n", g_ids_seen.size(), classes.c_str());
@@ -79,11 +123,18 @@ int main(int argc, char** argv)
   subs.push_back(subscribe<substation_perception::CuboidArray>(
       nh, "camera/ground_truth/cuboids", [](const substation_perception::CuboidArrayConstPtr& m) {
         count("camera/ground_truth/cuboids", m->cuboids.size());
+        g_truth[m->header.stamp.toSec()] = m;
+        while (g_truth.size() > 100) g_truth.erase(g_truth.begin());
         for (const auto& c : m->cuboids)
         {
           g_ids_seen.insert(c.id);
           g_classes_seen.insert(c.class_name);
         }
+      }));
+  subs.push_back(subscribe<substation_perception::CuboidArray>(
+      nh, "perception/cuboids", [](const substation_perception::CuboidArrayConstPtr& m) {
+        count("perception/cuboids", m->cuboids.size());
+        compare(*m);
       }));
   std::vector<std::string> extra;
   pnh.param("cuboid_topics", extra, extra);

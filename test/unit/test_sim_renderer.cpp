@@ -9,6 +9,7 @@
 #include <cmath>
 #include <cstring>
 #include <map>
+#include <random>
 #include <set>
 #include <vector>
 
@@ -43,7 +44,7 @@ core::DepthNoiseModel noNoise()
   core::DepthNoiseModel noise;
   noise.enabled = false;
   noise.min_range_m = 0.0;
-  noise.max_range_m = 100.0;
+  noise.max_range_m = 1e5;  // the floor reaches far towards the horizon
   noise.max_incidence_deg = 90.0;
   return noise;
 }
@@ -61,8 +62,10 @@ Eigen::Isometry3d cameraAt(const Eigen::Vector3d& position, double yaw_deg = 0.0
 struct Frame
 {
   explicit Frame(const core::CameraIntrinsics& K)
-    : points(4 * static_cast<std::size_t>(K.width) * K.height), rgb(3 * static_cast<std::size_t>(K.width) * K.height),
-      labels(static_cast<std::size_t>(K.width) * K.height), width(K.width)
+    : points(4 * static_cast<std::size_t>(K.width) * K.height),
+      rgb(3 * static_cast<std::size_t>(K.width) * K.height),
+      labels(static_cast<std::size_t>(K.width) * K.height),
+      width(K.width)
   {
   }
   core::FrameBuffers buffers() { return core::FrameBuffers{points.data(), rgb.data(), labels.data()}; }
@@ -174,7 +177,7 @@ TEST(SimRenderer, FrontalBoxRendersAtTheFaceDepth)
   EXPECT_GT(frame.rgb[3 * i], 100);
 }
 
-TEST(SimRenderer, RenderAgreesWithCastRayOnEveryPixelOfTheBay)
+TEST(SimRenderer, RenderAgreesWithCastRayAcrossTheBay)
 {
   // The renderer's fast path (per-row face spans, per-object rectangles) must see exactly what a plain ray
   // cast through the pixel sees, along the whole camera path of the cluttered scene.
@@ -185,9 +188,24 @@ TEST(SimRenderer, RenderAgreesWithCastRayOnEveryPixelOfTheBay)
   int compared = 0;
   int label_mismatch = 0;
   int depth_mismatch = 0;
-  for (double t = 0.0; t < scene.camera_path.duration(); t += 1.5)
+  // The camera path, then random poses all over the bay (near walls, tilted, rolled): the near-plane
+  // clipping of solids that straddle the camera plane is exercised too.
+  std::vector<Eigen::Isometry3d, Eigen::aligned_allocator<Eigen::Isometry3d>> poses;
+  for (double t = 0.0; t < scene.camera_path.duration(); t += 1.5) poses.push_back(scene.camera_path.poseAt(t));
+  const std::uint32_t seed = 20240611u;
+  std::mt19937 random(seed);  // the engine's output is fixed by the standard; std:: distributions are not
+  const auto uniform = [&random](double lo, double hi) { return lo + (hi - lo) * (random() / 4294967296.0); };
+  for (int k = 0; k < 12; ++k)
   {
-    const Eigen::Isometry3d T = scene.camera_path.poseAt(t);
+    core::CameraKeyframe key;
+    key.position = Eigen::Vector3d(uniform(-2.3, 9.8), uniform(-6.8, -0.4), uniform(0.2, 3.0));
+    key.yaw_deg = uniform(0.0, 360.0);
+    key.pitch_deg = uniform(-60.0, 60.0);
+    key.roll_deg = uniform(-30.0, 30.0);
+    poses.push_back(core::opticalPose(key));
+  }
+  for (const Eigen::Isometry3d& T : poses)
+  {
     renderer.render(T, 0, frame.buffers());
     for (int v = 1; v < K.height; v += 7)
       for (int u = 2; u < K.width; u += 7)
@@ -203,8 +221,8 @@ TEST(SimRenderer, RenderAgreesWithCastRayOnEveryPixelOfTheBay)
       }
   }
   // Pixels whose ray grazes an edge may go either way in float; allow a handful in ~60k.
-  EXPECT_LE(label_mismatch, compared / 5000) << compared;
-  EXPECT_LE(depth_mismatch, compared / 5000) << compared;
+  EXPECT_LE(label_mismatch, compared / 5000) << compared << " pixels compared, seed " << seed;
+  EXPECT_LE(depth_mismatch, compared / 5000) << compared << " pixels compared, seed " << seed;
 }
 
 TEST(SimRenderer, LabelsCoverAnObjectWhoseDepthIsInvalid)
@@ -227,9 +245,10 @@ TEST(SimRenderer, GroundTruthPosesVisibilityAndBorderCuts)
   core::Scene scene;
   scene.has_floor = false;
   scene.objects.push_back(box(Eigen::Vector3d(0.8, 0.6, 2.0), Eigen::Vector3d(4, 0.5, 1.2), 30.0, 1));  // in view
-  scene.objects.push_back(box(Eigen::Vector3d(0.4, 0.4, 0.4), Eigen::Vector3d(3, 1.6, 1.0), 0.0, 2));   // at the left border
-  scene.objects.push_back(box(Eigen::Vector3d(0.4, 0.4, 0.4), Eigen::Vector3d(-3, 0, 1.0), 0.0, 3));    // behind
-  scene.objects.push_back(box(Eigen::Vector3d(1, 1, 1), Eigen::Vector3d(9, 0, 0), 0.0, 0));             // clutter
+  scene.objects.push_back(
+      box(Eigen::Vector3d(0.4, 0.4, 0.4), Eigen::Vector3d(3, 1.6, 1.0), 0.0, 2));  // at the left border
+  scene.objects.push_back(box(Eigen::Vector3d(0.4, 0.4, 0.4), Eigen::Vector3d(-3, 0, 1.0), 0.0, 3));  // behind
+  scene.objects.push_back(box(Eigen::Vector3d(1, 1, 1), Eigen::Vector3d(9, 0, 0), 0.0, 0));           // clutter
   const core::CameraIntrinsics K;
   const core::SceneRenderer renderer(scene, K, noNoise());
   const Eigen::Isometry3d T_map_cam = cameraAt(Eigen::Vector3d(0, 0, 1.0));
@@ -302,8 +321,38 @@ TEST(SimRenderer, ShippedScenesShowEveryEnclosure)
     }
     for (const core::SceneObject* e : scene.enclosures())
       EXPECT_GT(most_pixels[e->instance_id], 500) << name << ": " << e->name << " is never seen";
-    if (std::string(name) == "substation_bay") EXPECT_GT(cut_and_visible, 0) << "no box is ever cut by the border";
+    if (std::string(name) == "substation_bay")
+    {
+      EXPECT_GT(cut_and_visible, 0) << "no box is ever cut by the border";
+    }
   }
+}
+
+TEST(SimRenderer, ClutterPartlyOccludesEnclosuresInTheBay)
+{
+  const core::Scene bay = core::loadScene(std::string(SP_SOURCE_DIR) + "/config/scenes/substation_bay.yaml");
+  core::Scene bare = bay;
+  bare.objects.erase(std::remove_if(bare.objects.begin(), bare.objects.end(),
+                                    [](const core::SceneObject& o) { return o.class_name == "clutter"; }),
+                     bare.objects.end());
+  ASSERT_LT(bare.objects.size(), bay.objects.size());
+  const core::CameraIntrinsics K;
+  const core::SceneRenderer with(bay, K, noNoise());
+  const core::SceneRenderer without(bare, K, noNoise());
+  Frame a(K), b(K);
+  int partly_hidden = 0;
+  for (double t = 0.0; t < bay.camera_path.duration(); t += 1.0)
+  {
+    const Eigen::Isometry3d T = bay.camera_path.poseAt(t);
+    with.render(T, 0, a.buffers());
+    without.render(T, 0, b.buffers());
+    const auto seen = with.groundTruth(T, a.labels.data());
+    const auto unoccluded = without.groundTruth(T, b.labels.data());
+    ASSERT_EQ(seen.size(), unoccluded.size());
+    for (std::size_t k = 0; k < seen.size(); ++k)
+      partly_hidden += seen[k].visible_pixels > 0 && seen[k].visible_pixels < 0.95 * unoccluded[k].visible_pixels;
+  }
+  EXPECT_GT(partly_hidden, 3) << "the clutter should hide parts of some enclosures along the path";
 }
 
 TEST(SimRenderer, RejectsBadIntrinsicsAndNoise)
@@ -472,26 +521,26 @@ TEST(SimSegmentation, FalsePositivesGetNewIdsAndCatalogClasses)
   const core::Catalog catalog = testCatalog();
   for (std::uint64_t seed = 1; seed <= 20; ++seed)
   {
-  Labels labels;
-  const auto detections = labels.segment(d, seed, 2);
-  std::set<std::uint16_t> extra;
-  for (const core::Detection2D& det : detections)
-  {
-    if (det.id <= 2)
+    Labels labels;
+    const auto detections = labels.segment(d, seed, 2);
+    std::set<std::uint16_t> extra;
+    for (const core::Detection2D& det : detections)
     {
-      EXPECT_FLOAT_EQ(det.score, 1.0f);
-      continue;
+      if (det.id <= 2)
+      {
+        EXPECT_FLOAT_EQ(det.score, 1.0f);
+        continue;
+      }
+      extra.insert(det.id);
+      EXPECT_TRUE(catalog.contains(det.class_name)) << det.class_name;
+      EXPECT_GE(det.score, 0.5f);
+      EXPECT_LE(det.score, 0.9f);
+      EXPECT_GT(labels.area(det.id), 0);
+      EXPECT_GT(det.roi_width, 0);
     }
-    extra.insert(det.id);
-    EXPECT_TRUE(catalog.contains(det.class_name)) << det.class_name;
-    EXPECT_GE(det.score, 0.5f);
-    EXPECT_LE(det.score, 0.9f);
-    EXPECT_GT(labels.area(det.id), 0);
-    EXPECT_GT(det.roi_width, 0);
-  }
-  EXPECT_EQ(extra.size(), 3u) << "seed " << seed;
-  EXPECT_EQ(labels.area(1), 30 * 30) << "false positives paint background only";
-  EXPECT_EQ(labels.area(2), 30 * 40);
+    EXPECT_EQ(extra.size(), 3u) << "seed " << seed;
+    EXPECT_EQ(labels.area(1), 30 * 30) << "false positives paint background only";
+    EXPECT_EQ(labels.area(2), 30 * 40);
   }
 }
 

@@ -24,7 +24,10 @@ camera:
     - {t: 0.0, position: [0, -3, 1.2], yaw_deg: 90}
 )";
 
-core::Scene parse(const std::string& body) { return core::parseScene(std::string(kCatalog) + body + kCamera); }
+core::Scene parse(const std::string& body)
+{
+  return core::parseScene(std::string(kCatalog) + body + kCamera);
+}
 
 /// The field of the ConfigError that parsing `body` throws ("<no error>" when it parses).
 std::string errorField(const std::string& text)
@@ -40,7 +43,10 @@ std::string errorField(const std::string& text)
   return "<no error>";
 }
 
-std::string bodyError(const std::string& body) { return errorField(std::string(kCatalog) + body + kCamera); }
+std::string bodyError(const std::string& body)
+{
+  return errorField(std::string(kCatalog) + body + kCamera);
+}
 
 std::string writeFile(const std::string& name, const std::string& text)
 {
@@ -167,12 +173,15 @@ TEST(SimScene, ErrorsNameTheField)
   EXPECT_EQ(bodyError("enclosures:\n  - {class: cabinet, position: [0, north]}\n"), "enclosures[0].position[1]");
   EXPECT_EQ(bodyError("enclosures:\n  - {class: cabinet, position: [0, 0], yaw_deg: left}\n"), "enclosures[0].yaw_deg");
   EXPECT_EQ(bodyError("enclosures:\n  - row: {class: cabinet, start: [0, 0], count: 0}\n"), "enclosures[0].row.count");
-  EXPECT_EQ(bodyError("enclosures:\n  - row: {class: cabinet, start: [0, 0], count: 2.5}\n"), "enclosures[0].row.count");
+  EXPECT_EQ(bodyError("enclosures:\n  - row: {class: cabinet, start: [0, 0], count: 2.5}\n"),
+            "enclosures[0].row.count");
   EXPECT_EQ(bodyError("enclosures:\n  - row: {class: cabinet, start: [0, 0], count: 3, gap_m: [0.01]}\n"),
             "enclosures[0].row.gap_m");
   EXPECT_EQ(bodyError("enclosures:\n  - row: {class: nope, start: [0, 0], count: 3}\n"), "enclosures[0].row.class");
-  EXPECT_EQ(bodyError("clutter:\n  - box: {dimensions: [1, -2, 1], position: [0, 0]}\n"), "clutter[0].box.dimensions[1]");
-  EXPECT_EQ(bodyError("clutter:\n  - cylinder: {radius: 0, height: 1, position: [0, 0]}\n"), "clutter[0].cylinder.radius");
+  EXPECT_EQ(bodyError("clutter:\n  - box: {dimensions: [1, -2, 1], position: [0, 0]}\n"),
+            "clutter[0].box.dimensions[1]");
+  EXPECT_EQ(bodyError("clutter:\n  - cylinder: {radius: 0, height: 1, position: [0, 0]}\n"),
+            "clutter[0].cylinder.radius");
   EXPECT_EQ(bodyError("clutter:\n  - sphere: {radius: 1}\n"), "clutter[0].sphere");
   EXPECT_EQ(bodyError("walls:\n  - {from: [0, 0], to: [1, 0], height: -3}\n"), "walls[0].height");
   EXPECT_EQ(bodyError("walls:\n  - {from: [0, 0], to: [0, 0], height: 3}\n"), "walls[0].to");
@@ -236,10 +245,11 @@ TEST(SimScene, LoadSceneNamesTheFileAndResolvesTheCatalogBesideIt)
   ASSERT_EQ(scene.enclosures().size(), 1u);
   EXPECT_TRUE(scene.objects[0].dimensions.isApprox(Eigen::Vector3d(1, 2, 3)));
 
-  const std::string bad = writeFile("sim_scene_test_bad.yaml",
-                                    "catalog_file: sim_scene_test_catalog.yaml\n"
-                                    "enclosures: [{class: crate, position: [0, 0]}, {class: barrel, position: [1, 1]}]\n" +
-                                        std::string(kCamera));
+  const std::string bad =
+      writeFile("sim_scene_test_bad.yaml",
+                "catalog_file: sim_scene_test_catalog.yaml\n"
+                "enclosures: [{class: crate, position: [0, 0]}, {class: barrel, position: [1, 1]}]\n" +
+                    std::string(kCamera));
   try
   {
     core::loadScene(bad);

@@ -87,14 +87,15 @@ struct FaceRectangle
   std::array<bool, 4> side_cut = {{false, false, false, false}};
   std::array<int, 4> side_support = {{0, 0, 0, 0}};
   double edge_rms = 0.0;  ///< RMS distance of the supporting boundary points to their sides (m)
-  /// Area covered by the inliers / rectangle area. Covered area = sum over inliers of the pixel footprint
-  /// on the plane, z^2 / (fx fy |n.ray|) = z^3 / (fx fy offset), with fx, fy read off the organized cloud.
+  /// Inliers per pixel of the rectangle's image: n_inliers / (area of the rectangle projected into the
+  /// image, in pixels), with the intrinsics read off the organized cloud. About 1 for a whole face, lower
+  /// with holes (dropouts, an occluder in front) or when stray inliers stretch the rectangle.
   double fill_ratio = 0.0;
   std::vector<Eigen::Vector3d> hull;  ///< convex hull of the face's boundary points, projected onto the plane
   int n_inliers = 0;      ///< inliers of the face
   double plane_rms = 0.0; ///< their RMS distance to the plane (m)
   double pixel_size_m = 0.0;  ///< footprint of one pixel at the centre's depth (m), for the covariance
-  double fx = 0.0, fy = 0.0;  ///< focal lengths estimated from the cloud (pixels)
+  double fx = 0.0, fy = 0.0;  ///< focal lengths read off the cloud (pixels): u = fx x / z + cx holds per pixel
 
   bool ok() const { return status == FitStatus::kOk; }
   double area() const { return extents.x() * extents.y(); }

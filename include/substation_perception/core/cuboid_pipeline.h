@@ -9,6 +9,7 @@
 #include "substation_perception/core/cloud_view.h"
 #include "substation_perception/core/cuboid_pose.h"
 #include "substation_perception/core/fit_status.h"
+#include "substation_perception/core/frame_crop.h"
 #include "substation_perception/core/mask_crop.h"
 #include "substation_perception/core/plane_segmentation.h"
 #include "substation_perception/core/sim_renderer.h"  // Detection2D, the core twin of the Detection message
@@ -28,17 +29,18 @@ struct CuboidPipelineConfig
   PlaneSegmentationConfig plane_segmentation;
   AxisSearchConfig axis_search;  ///< mask_erode_px is overwritten with mask_crop.erode_px
   CuboidPoseConfig cuboid_pose;
-  /// Use a detection's ROI (roi_width, roi_height > 0) as the search window of its mask instead of one
-  /// scan of the whole label image for all instances. The ROI must enclose the mask.
+  /// FrameCropOptions: use a detection's ROI (roi_width, roi_height > 0) as the search window of its mask
+  /// instead of one scan of the label image for all instances (the ROI must enclose the mask) ...
   bool use_detection_roi = true;
-  /// Limit the depth gate of a catalog class to its box diagonal (MaskCropConfig::max_depth_spread_m).
+  /// ... and limit the depth gate of a catalog class to its box diagonal (MaskCropConfig::max_depth_spread_m).
   bool gate_by_catalog = true;
 
   /// \brief Empty when every stage config is valid, else "stage: field: problem".
   std::string validate() const;
 };
 
-/// \brief Wall time of each stage (milliseconds).
+/// \brief Wall time of each stage (milliseconds). MaskCrop runs for the whole frame at once (cropFrame);
+/// an instance's mask_crop_ms is the frame's crop time apportioned by its share of the mask pixels.
 struct StageTimes
 {
   double mask_crop_ms = 0.0;
@@ -78,15 +80,15 @@ struct FrameFit
   double total_ms = 0.0;    ///< the whole call
 };
 
-/// \brief Runs the chain for one instance. `region`: its mask region (labelRegions()); nullptr scans the
-/// whole label image.
-InstanceFit fitInstance(const CloudView& cloud, const LabelView& labels, const Detection2D& detection,
-                        const Catalog& catalog, const CuboidPipelineConfig& config, const LabelRegion* region = nullptr);
+/// \brief The stages after MaskCrop (PlaneSegmentation, AxisSearch, CuboidPose) for one segment.
+/// An unusable segment is passed through (its status becomes the instance's).
+InstanceFit fitSegment(const CloudView& cloud, const Detection2D& detection, const MaskCropResult& segment,
+                       const Catalog& catalog, const CuboidPipelineConfig& config);
 
-/// \brief Runs the chain for every detection of a frame. Bad frames (unorganized cloud, label image of
-/// another size) and bad instances (duplicated or missing id, empty / whole-image mask, all-NaN segment,
-/// unknown class: face pose only) give a status each; the rest is still fitted. Throws ConfigError for
-/// an invalid config.
+/// \brief Runs the chain for every detection of a frame: cropFrame(), then fitSegment() per instance.
+/// Bad frames (unorganized cloud, label image of another size) and bad instances (duplicated or missing
+/// id, empty / whole-image mask, all-NaN segment) give a status each; the rest is still fitted; an
+/// unknown class gets its face pose only. Throws ConfigError for an invalid config.
 FrameFit fitCuboids(const CloudView& cloud, const LabelView& labels, const std::vector<Detection2D>& detections,
                     const Catalog& catalog, const CuboidPipelineConfig& config);
 

@@ -30,7 +30,7 @@ struct DepthNoiseModel
   double max_incidence_deg = 80.0;    ///< hits at a more grazing angle are invalid
   double dropout_probability = 0.005; ///< random invalid pixels
   double flying_pixel_probability = 0.5;  ///< chance a pixel on a depth edge gets a blended depth
-  double edge_jump_m = 0.05;          ///< depth difference to a 4-neighbour that makes an edge
+  double edge_jump_m = 0.05;          ///< depth step to a 4-neighbour on another surface that makes an edge
 
   std::string validate() const;
   /// \brief Standard deviation of the depth at range z (metres) for focal length fx (pixels).
@@ -102,10 +102,10 @@ private:
   std::uint64_t seed_;
 
   // Per-pixel ray geometry and per-surface colour ramps, fixed at construction.
-  std::vector<float> ray_x_;              ///< (u - cx) / fx per column
-  std::vector<float> ray_y_;              ///< (v - cy) / fy per row
-  std::vector<float> ray_inv_norm_;       ///< 1 / |(ray_x, ray_y, 1)| per pixel
-  std::vector<std::uint32_t> color_ramp_; ///< per object (floor last): packed sRGB at 256 lambert levels
+  std::vector<float> ray_x_;               ///< (u - cx) / fx per column
+  std::vector<float> ray_y_;               ///< (v - cy) / fy per row
+  std::vector<float> ray_inv_norm_;        ///< 1 / |(ray_x, ray_y, 1)| per pixel
+  std::vector<std::uint32_t> color_ramp_;  ///< per object (floor last): packed sRGB at 256 lambert levels
 
   // Scratch of the frame being rendered (see the class comment).
   mutable std::vector<float> depth_;              ///< noise-free depth z of the nearest hit; +inf: none

@@ -15,6 +15,7 @@
 #include <nodelet_topic_tools/nodelet_lazy.h>
 #include <sensor_msgs/PointCloud2.h>
 
+#include <boost/bind/bind.hpp>
 #include <boost/thread/mutex.hpp>
 
 #include <memory>
@@ -49,12 +50,12 @@ protected:
     if (approximate_sync_)
     {
       approx_.reset(new ApproxSync(ApproxPolicy(queue_size_), cloud_sub_, upstream_sub_));
-      approx_->registerCallback(boost::bind(&SyncedCloudStage::onPair, this, _1, _2));
+      approx_->registerCallback(boost::bind(&SyncedCloudStage::onPair, this, boost::placeholders::_1, boost::placeholders::_2));
     }
     else
     {
       exact_.reset(new ExactSync(ExactPolicy(queue_size_), cloud_sub_, upstream_sub_));
-      exact_->registerCallback(boost::bind(&SyncedCloudStage::onPair, this, _1, _2));
+      exact_->registerCallback(boost::bind(&SyncedCloudStage::onPair, this, boost::placeholders::_1, boost::placeholders::_2));
     }
   }
 

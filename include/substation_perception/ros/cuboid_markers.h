@@ -1,0 +1,23 @@
+/// \file
+/// \brief rviz markers of cuboids: the box, its label, and (for fits) the face rectangles and key points.
+#pragma once
+
+#include <substation_perception/CuboidArray.h>
+#include <substation_perception/RectangleArray.h>
+
+#include <visualization_msgs/MarkerArray.h>
+
+#include <string>
+
+namespace substation_perception
+{
+/// \brief A stable colour per class name (the same class is the same colour in every view).
+std_msgs::ColorRGBA classColor(const std::string& class_name, float alpha);
+
+/// \brief Markers of one frame: starts with DELETEALL for `ns`-prefixed namespaces, so stale boxes vanish.
+/// Box (CUBE, class colour; red outline when partial), text "class id", and, when rectangles is given,
+/// the face rectangle (LINE_STRIP) and the 5 key points (SPHERE_LIST) of each fitted face.
+visualization_msgs::MarkerArrayPtr makeCuboidMarkers(const CuboidArray& cuboids, const RectangleArray* rectangles,
+                                                     const std::string& ns);
+
+}  // namespace substation_perception

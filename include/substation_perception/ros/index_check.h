@@ -1,0 +1,30 @@
+/// \file
+/// \brief Checks that organized indices received from an upstream stage fit the cloud they refer to.
+#pragma once
+
+#include <sensor_msgs/PointCloud2.h>
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace substation_perception
+{
+/// \brief "" when every index addresses a point of the cloud, else the problem.
+inline std::string checkIndices(const std::vector<std::uint32_t>& indices, const sensor_msgs::PointCloud2& cloud)
+{
+  const std::uint64_t size = static_cast<std::uint64_t>(cloud.width) * cloud.height;
+  for (const std::uint32_t i : indices)
+    if (i >= size) return "index " + std::to_string(i) + " is outside the " + std::to_string(size) + "-point cloud";
+  return std::string();
+}
+
+/// \brief "" when the upstream result was made for a cloud of this size, else the problem.
+inline std::string checkCloudSize(std::uint32_t width, std::uint32_t height, const sensor_msgs::PointCloud2& cloud)
+{
+  if (width == cloud.width && height == cloud.height) return std::string();
+  return "made for a " + std::to_string(width) + "x" + std::to_string(height) + " cloud, got " +
+         std::to_string(cloud.width) + "x" + std::to_string(cloud.height);
+}
+
+}  // namespace substation_perception

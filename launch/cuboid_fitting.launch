@@ -1,0 +1,53 @@
+<!-- The cuboid-fitting chain as four nodelets (MaskCrop -> PlaneSegmentation -> AxisSearch -> CuboidPose)
+     plus the FitCuboids service, all in one manager. Attach to your camera driver's manager with
+     manager:=<its name> start_manager:=false so the cloud is shared, not copied.
+     Outputs (namespace `ns`): segments, faces, rectangles, cuboids, cuboid_markers, tf cuboid_<id>,
+     service fit_cuboids. -->
+<launch>
+  <arg name="manager" default="perception_manager"/>
+  <arg name="start_manager" default="true" doc="start the manager here (false: attach to a running one)"/>
+  <arg name="respawn" default="false"/>
+  <arg name="ns" default="perception"/>
+  <arg name="points" default="/camera/points" doc="organized PointCloud2 (x y z FLOAT32)"/>
+  <arg name="segmentation" default="/camera/segmentation" doc="substation_perception/InstanceSegmentation"/>
+  <arg name="catalog_file" default="$(find substation_perception)/config/catalog.yaml"/>
+  <arg name="queue_size" default="10"/>
+  <arg name="approximate_sync" default="false" doc="true when cloud and segmentation stamps differ slightly"/>
+  <arg name="publish_tf" default="true"/>
+  <arg name="service" default="true" doc="also offer the whole chain as the fit_cuboids service"/>
+
+  <node if="$(arg start_manager)" pkg="nodelet" type="nodelet" name="$(arg manager)" args="manager"
+        output="screen" respawn="$(arg respawn)"/>
+
+  <group ns="$(arg ns)">
+    <remap from="points" to="$(arg points)"/>
+    <remap from="segmentation" to="$(arg segmentation)"/>
+
+    <node pkg="nodelet" type="nodelet" name="mask_crop" respawn="$(arg respawn)" output="screen"
+          args="load substation_perception/MaskCrop /$(arg manager)">
+      <param name="catalog_file" value="$(arg catalog_file)"/>
+      <param name="queue_size" value="$(arg queue_size)"/>
+      <param name="approximate_sync" value="$(arg approximate_sync)"/>
+    </node>
+    <node pkg="nodelet" type="nodelet" name="plane_segmentation" respawn="$(arg respawn)" output="screen"
+          args="load substation_perception/PlaneSegmentation /$(arg manager)">
+      <param name="queue_size" value="$(arg queue_size)"/>
+      <param name="approximate_sync" value="$(arg approximate_sync)"/>
+    </node>
+    <node pkg="nodelet" type="nodelet" name="axis_search" respawn="$(arg respawn)" output="screen"
+          args="load substation_perception/AxisSearch /$(arg manager)">
+      <param name="queue_size" value="$(arg queue_size)"/>
+      <param name="approximate_sync" value="$(arg approximate_sync)"/>
+    </node>
+    <node pkg="nodelet" type="nodelet" name="cuboid_pose" respawn="$(arg respawn)" output="screen"
+          args="load substation_perception/CuboidPose /$(arg manager)">
+      <param name="catalog_file" value="$(arg catalog_file)"/>
+      <param name="publish_tf" value="$(arg publish_tf)"/>
+      <param name="queue_size" value="$(arg queue_size)"/>
+    </node>
+    <node if="$(arg service)" pkg="nodelet" type="nodelet" name="fit_cuboids_server" respawn="$(arg respawn)"
+          output="screen" args="load substation_perception/FitCuboidsServer /$(arg manager)">
+      <param name="catalog_file" value="$(arg catalog_file)"/>
+    </node>
+  </group>
+</launch>

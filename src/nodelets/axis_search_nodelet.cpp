@@ -1,0 +1,117 @@
+// AxisSearch: points + faces -> rectangles (the minimum-area rectangle of each face's inliers: axes,
+// extents, the 5 key points, corners, cut sides). Thin glue around core::searchAxes; see doc/cuboid_fitting.md.
+#include "substation_perception/core/axis_search.h"
+#include "substation_perception/ros/chain_conversions.h"
+#include "substation_perception/ros/chain_params.h"
+#include "substation_perception/ros/conversions.h"
+#include "substation_perception/ros/index_check.h"
+#include "substation_perception/ros/synced_stage.h"
+
+#include <substation_perception/AxisSearchReconfigureConfig.h>
+#include <substation_perception/FaceArray.h>
+#include <substation_perception/RectangleArray.h>
+
+#include <dynamic_reconfigure/server.h>
+#include <pluginlib/class_list_macros.hpp>
+
+namespace substation_perception
+{
+class AxisSearchNodelet : public SyncedCloudStage<FaceArray>
+{
+private:
+  void onInit() override
+  {
+    NodeletLazy::onInit();
+    try
+    {
+      config_ = readAxisSearchConfig(*pnh_);
+    }
+    catch (const std::exception& e)
+    {
+      NODELET_ERROR("AxisSearch not started: %s", e.what());
+      throw;
+    }
+    readSyncParams("faces");
+    pub_ = advertise<RectangleArray>(*nh_, "rectangles", 1);
+    reconfigure_.reset(new dynamic_reconfigure::Server<AxisSearchReconfigureConfig>(reconfigure_mutex_, *pnh_));
+    reconfigure_->setCallback(boost::bind(&AxisSearchNodelet::onReconfigure, this, boost::placeholders::_1, boost::placeholders::_2));
+    onInitPostProcess();
+  }
+
+  void onReconfigure(const AxisSearchReconfigureConfig& rc, uint32_t)
+  {
+    core::AxisSearchConfig c = config_;
+    c.refine_edges = rc.refine_edges;
+    c.edge_band_px = rc.edge_band_px;
+    c.mask_erode_px = rc.erode_px;
+    const std::string problem = c.validate();
+    if (!problem.empty())
+    {
+      NODELET_ERROR("reconfigure rejected: %s", problem.c_str());
+      return;
+    }
+    boost::mutex::scoped_lock lock(config_mutex_);
+    config_ = c;
+  }
+
+  void process(const CloudConstPtr& cloud, const UpstreamConstPtr& faces) override
+  {
+    NODELET_DEBUG("received cloud %p stamp %.6f", static_cast<const void*>(cloud.get()), cloud->header.stamp.toSec());
+    RectangleArrayPtr out = boost::make_shared<RectangleArray>();
+    out->header = cloud->header;
+    out->cloud_width = cloud->width;
+    out->cloud_height = cloud->height;
+    core::CloudView view;
+    std::string problem = makeCloudView(*cloud, &view);
+    if (!problem.empty()) problem = "points: " + problem;
+    if (problem.empty() && !(problem = checkCloudSize(faces->cloud_width, faces->cloud_height, *cloud)).empty())
+      problem = "faces: " + problem;
+    if (problem.empty() && !acceptStamp(cloud->header.stamp, "points")) problem = "points: out of order";
+    if (!problem.empty())
+    {
+      NODELET_WARN_THROTTLE(5.0, "%s: result empty", problem.c_str());
+      return pub_.publish(out);
+    }
+    core::AxisSearchConfig config;
+    {
+      boost::mutex::scoped_lock lock(config_mutex_);
+      config = config_;
+    }
+    std::string failures;
+    for (const SegmentFaces& f : faces->objects)
+    {
+      ObjectRectangles obj;
+      obj.id = f.id;
+      obj.class_name = f.class_name;
+      obj.score = f.score;
+      obj.touches_border = f.touches_border;
+      obj.n_points = f.n_points;
+      obj.status = f.status;
+      for (const FacePlane& plane : f.planes)
+      {
+        if (!obj.status.empty()) break;
+        obj.status = checkIndices(plane.inlier_indices, *cloud);
+        if (!obj.status.empty()) break;
+        const core::FaceRectangle r = core::searchAxes(view, fromFacePlaneMsg(plane), config);
+        obj.rectangles.push_back(toFaceRectangleMsg(r));
+        // Only the dominant face is essential; a failed side face is just left out of the pose.
+        if (!r.ok() && obj.rectangles.size() == 1) obj.status = obj.rectangles.back().status;
+      }
+      if (obj.status.empty() && obj.rectangles.empty()) obj.status = "no_plane: the segment has no face";
+      if (!obj.status.empty() && f.status.empty())
+        failures += " [id " + std::to_string(f.id) + " " + obj.status + "]";
+      out->objects.push_back(obj);
+    }
+    if (!failures.empty()) NODELET_WARN_THROTTLE(5.0, "faces: no rectangle:%s", failures.c_str());
+    pub_.publish(out);
+  }
+
+  core::AxisSearchConfig config_;
+  ros::Publisher pub_;
+  boost::recursive_mutex reconfigure_mutex_;
+  std::unique_ptr<dynamic_reconfigure::Server<AxisSearchReconfigureConfig>> reconfigure_;
+};
+
+}  // namespace substation_perception
+
+PLUGINLIB_EXPORT_CLASS(substation_perception::AxisSearchNodelet, nodelet::Nodelet)

@@ -1,0 +1,167 @@
+// CuboidPose: rectangles + catalog -> cuboids (which face of the known box is visible, 6-DoF pose with
+// covariance, fit quality), rviz markers and one tf frame per cuboid. Needs no cloud: the rectangles
+// carry all the geometry. Thin glue around core::estimateCuboid; see doc/cuboid_fitting.md.
+#include "substation_perception/core/cuboid_pose.h"
+#include "substation_perception/ros/chain_conversions.h"
+#include "substation_perception/ros/chain_params.h"
+#include "substation_perception/ros/conversions.h"
+#include "substation_perception/ros/cuboid_markers.h"
+
+#include <substation_perception/CuboidArray.h>
+#include <substation_perception/CuboidPoseReconfigureConfig.h>
+#include <substation_perception/RectangleArray.h>
+
+#include <dynamic_reconfigure/server.h>
+#include <nodelet_topic_tools/nodelet_lazy.h>
+#include <pluginlib/class_list_macros.hpp>
+#include <tf2_ros/transform_broadcaster.h>
+
+#include <boost/bind/bind.hpp>
+
+#include <map>
+
+namespace substation_perception
+{
+class CuboidPoseNodelet : public nodelet_topic_tools::NodeletLazy
+{
+private:
+  void onInit() override
+  {
+    NodeletLazy::onInit();
+    try
+    {
+      config_ = readCuboidPoseConfig(*pnh_);
+      catalog_ = readCatalog(*pnh_, true);
+    }
+    catch (const std::exception& e)
+    {
+      NODELET_ERROR("CuboidPose not started: %s", e.what());
+      throw;
+    }
+    pnh_->param("publish_tf", publish_tf_, true);
+    pnh_->param<std::string>("tf_prefix", tf_prefix_, "cuboid_");
+    pnh_->param("queue_size", queue_size_, 10);
+    pnh_->param("track_timeout", track_timeout_, 1.0);
+    cuboid_pub_ = advertise<CuboidArray>(*nh_, "cuboids", 1);
+    marker_pub_ = advertise<visualization_msgs::MarkerArray>(*nh_, "cuboid_markers", 1);
+    tf_.reset(new tf2_ros::TransformBroadcaster());
+    reconfigure_.reset(new dynamic_reconfigure::Server<CuboidPoseReconfigureConfig>(reconfigure_mutex_, *pnh_));
+    reconfigure_->setCallback(boost::bind(&CuboidPoseNodelet::onReconfigure, this, boost::placeholders::_1, boost::placeholders::_2));
+    NODELET_INFO("CuboidPose: %zu catalog classes", catalog_.classes().size());
+    onInitPostProcess();
+  }
+
+  void subscribe() override { sub_ = nh_->subscribe("rectangles", queue_size_, &CuboidPoseNodelet::process, this); }
+  void unsubscribe() override { sub_.shutdown(); }
+
+  void onReconfigure(const CuboidPoseReconfigureConfig& rc, uint32_t)
+  {
+    core::CuboidPoseConfig c = config_;
+    c.partial_tolerance_rel = rc.partial_tolerance;
+    const std::string problem = c.validate();
+    if (!problem.empty())
+    {
+      NODELET_ERROR("reconfigure rejected: %s", problem.c_str());
+      return;
+    }
+    boost::mutex::scoped_lock lock(mutex_);
+    config_ = c;
+    publish_tf_ = rc.publish_tf;
+  }
+
+  void process(const RectangleArrayConstPtr& rects)
+  {
+    boost::mutex::scoped_lock lock(mutex_);  // the track map and the config; one frame at a time
+    CuboidArrayPtr out = boost::make_shared<CuboidArray>();
+    out->header = rects->header;
+    if (!last_stamp_.isZero() && rects->header.stamp < last_stamp_)
+    {
+      NODELET_WARN_THROTTLE(5.0, "rectangles: stamp %.3f older than the last %.3f: out of order, result empty",
+                            rects->header.stamp.toSec(), last_stamp_.toSec());
+      if ((last_stamp_ - rects->header.stamp).toSec() < 1.0) return cuboid_pub_.publish(out);
+      tracks_.clear();  // a clock reset (bag loop): start over
+    }
+    last_stamp_ = rects->header.stamp;
+
+    std::string failures;
+    for (const ObjectRectangles& obj : rects->objects)
+    {
+      if (!obj.status.empty()) continue;  // upstream already said why (throttled there)
+      std::vector<core::FaceRectangle> faces;
+      for (const FaceRectangle& r : obj.rectangles)
+        if (r.status.empty()) faces.push_back(fromFaceRectangleMsg(r));
+      if (faces.empty()) continue;
+      const Eigen::Vector3d* dims = catalog_.find(obj.class_name);
+      if (dims == nullptr)
+        NODELET_WARN_THROTTLE(10.0, "rectangles: class '%s' (id %u) is not in the catalog: face pose only",
+                              obj.class_name.c_str(), obj.id);
+      // The canonical frame among a box's symmetric equivalents follows the same id's last pose.
+      const Track* track = findTrack(obj.id, obj.class_name, rects->header.stamp);
+      const core::CuboidEstimate e =
+          core::estimateCuboid(faces, dims, config_, track != nullptr ? &track->rotation : nullptr);
+      if (!e.ok())
+      {
+        failures += " [id " + std::to_string(obj.id) + " " + statusText(e.status, e.message) + "]";
+        continue;
+      }
+      out->cuboids.push_back(toCuboidMsg(e, obj.id, obj.class_name, obj.score, obj.n_points));
+      tracks_[obj.id] = Track{obj.class_name, e.rotation, rects->header.stamp};
+    }
+    if (!failures.empty()) NODELET_WARN_THROTTLE(5.0, "rectangles: no pose:%s", failures.c_str());
+
+    if (publish_tf_ && !out->cuboids.empty()) publishTf(*out);
+    if (marker_pub_.getNumSubscribers() > 0) marker_pub_.publish(makeCuboidMarkers(*out, rects.get(), "fit"));
+    cuboid_pub_.publish(out);
+  }
+
+  struct Track
+  {
+    std::string class_name;
+    Eigen::Matrix3d rotation;
+    ros::Time stamp;
+  };
+
+  const Track* findTrack(std::uint16_t id, const std::string& class_name, const ros::Time& stamp) const
+  {
+    const auto it = tracks_.find(id);
+    if (it == tracks_.end() || it->second.class_name != class_name) return nullptr;
+    if ((stamp - it->second.stamp).toSec() > track_timeout_) return nullptr;
+    return &it->second;
+  }
+
+  void publishTf(const CuboidArray& cuboids)
+  {
+    std::vector<geometry_msgs::TransformStamped> transforms;
+    for (const Cuboid& c : cuboids.cuboids)
+    {
+      geometry_msgs::TransformStamped t;
+      t.header = cuboids.header;
+      t.child_frame_id = tf_prefix_ + std::to_string(c.id);
+      t.transform.translation.x = c.pose.pose.position.x;
+      t.transform.translation.y = c.pose.pose.position.y;
+      t.transform.translation.z = c.pose.pose.position.z;
+      t.transform.rotation = c.pose.pose.orientation;
+      transforms.push_back(t);
+    }
+    tf_->sendTransform(transforms);
+  }
+
+  core::CuboidPoseConfig config_;
+  core::Catalog catalog_;
+  bool publish_tf_ = true;
+  std::string tf_prefix_;
+  int queue_size_ = 10;
+  double track_timeout_ = 1.0;
+  std::map<std::uint16_t, Track> tracks_;
+  ros::Time last_stamp_;
+  boost::mutex mutex_;
+  ros::Subscriber sub_;
+  ros::Publisher cuboid_pub_, marker_pub_;
+  std::unique_ptr<tf2_ros::TransformBroadcaster> tf_;
+  boost::recursive_mutex reconfigure_mutex_;
+  std::unique_ptr<dynamic_reconfigure::Server<CuboidPoseReconfigureConfig>> reconfigure_;
+};
+
+}  // namespace substation_perception
+
+PLUGINLIB_EXPORT_CLASS(substation_perception::CuboidPoseNodelet, nodelet::Nodelet)

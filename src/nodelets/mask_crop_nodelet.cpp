@@ -1,0 +1,124 @@
+// MaskCrop: points + segmentation -> segments (per instance: organized indices of its valid points after
+// mask erosion and depth gating). Thin glue around core::cropFrame; see doc/cuboid_fitting.md.
+#include "substation_perception/core/frame_crop.h"
+#include "substation_perception/ros/chain_conversions.h"
+#include "substation_perception/ros/chain_params.h"
+#include "substation_perception/ros/conversions.h"
+#include "substation_perception/ros/synced_stage.h"
+
+#include <substation_perception/InstanceSegmentation.h>
+#include <substation_perception/MaskCropReconfigureConfig.h>
+#include <substation_perception/SegmentArray.h>
+
+#include <dynamic_reconfigure/server.h>
+#include <pluginlib/class_list_macros.hpp>
+
+namespace substation_perception
+{
+class MaskCropNodelet : public SyncedCloudStage<InstanceSegmentation>
+{
+private:
+  void onInit() override
+  {
+    NodeletLazy::onInit();
+    try
+    {
+      config_ = readMaskCropConfig(*pnh_);
+      options_ = readFrameCropOptions(*pnh_);
+      catalog_ = readCatalog(*pnh_, false);
+    }
+    catch (const std::exception& e)
+    {
+      NODELET_ERROR("MaskCrop not started: %s", e.what());
+      throw;
+    }
+    readSyncParams("segmentation");
+    pub_ = advertise<SegmentArray>(*nh_, "segments", 1);
+    reconfigure_.reset(new dynamic_reconfigure::Server<MaskCropReconfigureConfig>(reconfigure_mutex_, *pnh_));
+    reconfigure_->setCallback(boost::bind(&MaskCropNodelet::onReconfigure, this, boost::placeholders::_1, boost::placeholders::_2));
+    onInitPostProcess();
+  }
+
+  void onReconfigure(const MaskCropReconfigureConfig& rc, uint32_t)
+  {
+    core::MaskCropConfig c = config_;
+    c.erode_px = rc.erode_px;
+    c.min_points = rc.min_points;
+    c.depth_gating = rc.depth_gating;
+    c.depth_gap_m = rc.depth_gap;
+    c.depth_gap_rel = rc.depth_gap_rel;
+    const std::string problem = c.validate();
+    if (!problem.empty())
+    {
+      NODELET_ERROR("reconfigure rejected: %s", problem.c_str());
+      return;
+    }
+    boost::mutex::scoped_lock lock(config_mutex_);
+    config_ = c;
+  }
+
+  void process(const CloudConstPtr& cloud, const UpstreamConstPtr& seg) override
+  {
+    NODELET_DEBUG("received cloud %p stamp %.6f", static_cast<const void*>(cloud.get()), cloud->header.stamp.toSec());
+    SegmentArrayPtr out = boost::make_shared<SegmentArray>();
+    out->header = cloud->header;
+    out->cloud_width = cloud->width;
+    out->cloud_height = cloud->height;
+    const std::string frame_problem = check(*cloud, *seg);
+    if (!frame_problem.empty())
+    {
+      NODELET_WARN_THROTTLE(5.0, "%s: result empty", frame_problem.c_str());
+      return pub_.publish(out);
+    }
+    core::CloudView cloud_view;
+    core::LabelView label_view;
+    makeCloudView(*cloud, &cloud_view);
+    makeLabelView(seg->labels, &label_view);
+    std::vector<core::Detection2D> detections;
+    detections.reserve(seg->detections.size());
+    for (const Detection& d : seg->detections) detections.push_back(fromDetectionMsg(d));
+
+    core::MaskCropConfig config;
+    {
+      boost::mutex::scoped_lock lock(config_mutex_);
+      config = config_;
+    }
+    const core::FrameCrop crop = core::cropFrame(cloud_view, label_view, detections, catalog_, config, options_);
+    std::string failures;
+    for (std::size_t i = 0; i < crop.segments.size(); ++i)
+    {
+      out->segments.push_back(toSegmentMsg(seg->detections[i], crop.segments[i]));
+      if (!crop.segments[i].ok())
+        failures += " [id " + std::to_string(seg->detections[i].id) + " " + out->segments.back().status + "]";
+    }
+    if (!failures.empty()) NODELET_WARN_THROTTLE(5.0, "segmentation: empty segments:%s", failures.c_str());
+    pub_.publish(out);
+  }
+
+  /// Frame-level checks, each naming the topic; "" when the pair is usable.
+  std::string check(const sensor_msgs::PointCloud2& cloud, const InstanceSegmentation& seg)
+  {
+    if (!acceptStamp(cloud.header.stamp, "points")) return "points: out of order";
+    core::CloudView cv;
+    std::string problem = makeCloudView(cloud, &cv);
+    if (!problem.empty()) return "points: " + problem;
+    core::LabelView lv;
+    problem = makeLabelView(seg.labels, &lv);
+    if (!problem.empty()) return "segmentation: " + problem;
+    if (seg.labels.width != cloud.width || seg.labels.height != cloud.height)
+      return "segmentation: label image " + std::to_string(seg.labels.width) + "x" + std::to_string(seg.labels.height) +
+             " differs from the cloud's " + std::to_string(cloud.width) + "x" + std::to_string(cloud.height);
+    return std::string();
+  }
+
+  core::MaskCropConfig config_;
+  core::FrameCropOptions options_;
+  core::Catalog catalog_;
+  ros::Publisher pub_;
+  boost::recursive_mutex reconfigure_mutex_;
+  std::unique_ptr<dynamic_reconfigure::Server<MaskCropReconfigureConfig>> reconfigure_;
+};
+
+}  // namespace substation_perception
+
+PLUGINLIB_EXPORT_CLASS(substation_perception::MaskCropNodelet, nodelet::Nodelet)

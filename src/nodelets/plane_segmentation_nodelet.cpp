@@ -1,0 +1,117 @@
+// PlaneSegmentation: points + segments -> faces (up to three near-orthogonal RANSAC planes per segment,
+// with inlier indices). Thin glue around core::segmentPlanes; see doc/cuboid_fitting.md.
+#include "substation_perception/core/plane_segmentation.h"
+#include "substation_perception/ros/chain_conversions.h"
+#include "substation_perception/ros/chain_params.h"
+#include "substation_perception/ros/conversions.h"
+#include "substation_perception/ros/index_check.h"
+#include "substation_perception/ros/synced_stage.h"
+
+#include <substation_perception/FaceArray.h>
+#include <substation_perception/PlaneSegmentationReconfigureConfig.h>
+#include <substation_perception/SegmentArray.h>
+
+#include <dynamic_reconfigure/server.h>
+#include <pluginlib/class_list_macros.hpp>
+
+namespace substation_perception
+{
+class PlaneSegmentationNodelet : public SyncedCloudStage<SegmentArray>
+{
+private:
+  void onInit() override
+  {
+    NodeletLazy::onInit();
+    try
+    {
+      config_ = readPlaneSegmentationConfig(*pnh_);
+    }
+    catch (const std::exception& e)
+    {
+      NODELET_ERROR("PlaneSegmentation not started: %s", e.what());
+      throw;
+    }
+    readSyncParams("segments");
+    pub_ = advertise<FaceArray>(*nh_, "faces", 1);
+    reconfigure_.reset(
+        new dynamic_reconfigure::Server<PlaneSegmentationReconfigureConfig>(reconfigure_mutex_, *pnh_));
+    reconfigure_->setCallback(boost::bind(&PlaneSegmentationNodelet::onReconfigure, this, boost::placeholders::_1, boost::placeholders::_2));
+    onInitPostProcess();
+  }
+
+  void onReconfigure(const PlaneSegmentationReconfigureConfig& rc, uint32_t)
+  {
+    core::PlaneSegmentationConfig c = config_;
+    c.distance_threshold = rc.distance_threshold;
+    c.threshold_grows_with_range = rc.threshold_grows_with_range;
+    c.max_iterations = rc.max_iterations;
+    c.min_iterations = std::min(c.min_iterations, c.max_iterations);
+    c.max_planes = rc.max_planes;
+    c.min_inliers = rc.min_inliers;
+    c.orthogonality_tolerance_deg = rc.orthogonality_tolerance_deg;
+    const std::string problem = c.validate();
+    if (!problem.empty())
+    {
+      NODELET_ERROR("reconfigure rejected: %s", problem.c_str());
+      return;
+    }
+    boost::mutex::scoped_lock lock(config_mutex_);
+    config_ = c;
+  }
+
+  void process(const CloudConstPtr& cloud, const UpstreamConstPtr& segments) override
+  {
+    NODELET_DEBUG("received cloud %p stamp %.6f", static_cast<const void*>(cloud.get()), cloud->header.stamp.toSec());
+    FaceArrayPtr out = boost::make_shared<FaceArray>();
+    out->header = cloud->header;
+    out->cloud_width = cloud->width;
+    out->cloud_height = cloud->height;
+    core::CloudView view;
+    std::string problem = makeCloudView(*cloud, &view);
+    if (!problem.empty()) problem = "points: " + problem;
+    if (problem.empty() && !(problem = checkCloudSize(segments->cloud_width, segments->cloud_height, *cloud)).empty())
+      problem = "segments: " + problem;
+    if (problem.empty() && !acceptStamp(cloud->header.stamp, "points")) problem = "points: out of order";
+    if (!problem.empty())
+    {
+      NODELET_WARN_THROTTLE(5.0, "%s: result empty", problem.c_str());
+      return pub_.publish(out);
+    }
+    core::PlaneSegmentationConfig config;
+    {
+      boost::mutex::scoped_lock lock(config_mutex_);
+      config = config_;
+    }
+    std::string failures;
+    for (const Segment& s : segments->segments)
+    {
+      SegmentFaces faces;
+      faces.id = s.id;
+      faces.class_name = s.class_name;
+      faces.score = s.score;
+      faces.touches_border = s.touches_border;
+      faces.n_points = static_cast<std::uint32_t>(s.indices.size());
+      faces.status = s.status;
+      if (faces.status.empty()) faces.status = checkIndices(s.indices, *cloud);
+      if (faces.status.empty())
+      {
+        const core::PlaneSegmentationResult r = core::segmentPlanes(view, toIndices(s.indices), config);
+        for (const core::PlaneFace& f : r.faces) faces.planes.push_back(toFacePlaneMsg(f));
+        faces.status = statusText(r.status, r.message);
+        if (!r.ok()) failures += " [id " + std::to_string(s.id) + " " + faces.status + "]";
+      }
+      out->objects.push_back(faces);
+    }
+    if (!failures.empty()) NODELET_WARN_THROTTLE(5.0, "segments: no plane:%s", failures.c_str());
+    pub_.publish(out);
+  }
+
+  core::PlaneSegmentationConfig config_;
+  ros::Publisher pub_;
+  boost::recursive_mutex reconfigure_mutex_;
+  std::unique_ptr<dynamic_reconfigure::Server<PlaneSegmentationReconfigureConfig>> reconfigure_;
+};
+
+}  // namespace substation_perception
+
+PLUGINLIB_EXPORT_CLASS(substation_perception::PlaneSegmentationNodelet, nodelet::Nodelet)

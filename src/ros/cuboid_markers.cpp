@@ -1,0 +1,90 @@
+#include "substation_perception/ros/cuboid_markers.h"
+
+#include <boost/make_shared.hpp>
+
+namespace substation_perception
+{
+std_msgs::ColorRGBA classColor(const std::string& class_name, float alpha)
+{
+  // A fixed palette indexed by a hash of the name: distinct, stable across runs and machines.
+  static const float palette[][3] = {{0.12f, 0.47f, 0.71f}, {1.0f, 0.50f, 0.05f}, {0.17f, 0.63f, 0.17f},
+                                     {0.58f, 0.40f, 0.74f}, {0.55f, 0.34f, 0.29f}, {0.89f, 0.47f, 0.76f},
+                                     {0.74f, 0.74f, 0.13f}, {0.09f, 0.75f, 0.81f}};
+  std::uint32_t h = 2166136261u;  // FNV-1a: std::hash may differ between standard libraries
+  for (const char c : class_name) h = (h ^ static_cast<std::uint8_t>(c)) * 16777619u;
+  const float* rgb = palette[h % (sizeof(palette) / sizeof(palette[0]))];
+  std_msgs::ColorRGBA color;
+  color.r = rgb[0];
+  color.g = rgb[1];
+  color.b = rgb[2];
+  color.a = alpha;
+  return color;
+}
+
+visualization_msgs::MarkerArrayPtr makeCuboidMarkers(const CuboidArray& cuboids, const RectangleArray* rectangles,
+                                                     const std::string& ns)
+{
+  visualization_msgs::MarkerArrayPtr out = boost::make_shared<visualization_msgs::MarkerArray>();
+  visualization_msgs::Marker clear;
+  clear.header = cuboids.header;
+  clear.action = visualization_msgs::Marker::DELETEALL;
+  out->markers.push_back(clear);
+
+  for (const Cuboid& c : cuboids.cuboids)
+  {
+    visualization_msgs::Marker box;
+    box.header = cuboids.header;
+    box.ns = ns + "/boxes";
+    box.id = c.id;
+    box.type = visualization_msgs::Marker::CUBE;
+    box.pose = c.pose.pose;
+    box.scale = c.dimensions;
+    if (box.scale.z <= 0.0) box.scale.z = 0.01;  // unknown class: the measured face only
+    box.color = classColor(c.class_name, c.partial ? 0.35f : 0.6f);
+    out->markers.push_back(box);
+
+    visualization_msgs::Marker text = box;
+    text.ns = ns + "/labels";
+    text.type = visualization_msgs::Marker::TEXT_VIEW_FACING;
+    text.text = c.class_name + " " + std::to_string(c.id) + (c.partial ? " (partial)" : "");
+    text.scale.x = text.scale.y = 0.0;
+    text.scale.z = 0.1;
+    text.color.r = text.color.g = text.color.b = text.color.a = 1.0f;
+    out->markers.push_back(text);
+  }
+
+  if (rectangles == nullptr) return out;
+  int next_id = 0;
+  for (const ObjectRectangles& obj : rectangles->objects)
+  {
+    for (const FaceRectangle& r : obj.rectangles)
+    {
+      if (!r.status.empty()) continue;
+      visualization_msgs::Marker outline;
+      outline.header = rectangles->header;
+      outline.ns = ns + "/faces";
+      outline.id = next_id++;
+      outline.type = visualization_msgs::Marker::LINE_STRIP;
+      outline.pose.orientation.w = 1.0;
+      outline.scale.x = 0.01;
+      outline.color.r = 1.0f;
+      outline.color.g = 0.9f;
+      outline.color.a = 1.0f;
+      for (int i = 0; i < 5; ++i) outline.points.push_back(r.corners[i % 4]);
+      out->markers.push_back(outline);
+
+      visualization_msgs::Marker keys = outline;
+      keys.ns = ns + "/key_points";
+      keys.type = visualization_msgs::Marker::SPHERE_LIST;
+      keys.scale.x = keys.scale.y = keys.scale.z = 0.03;
+      keys.color.r = 1.0f;
+      keys.color.g = 0.1f;
+      keys.color.b = 0.1f;
+      keys.points.assign(r.key_points.begin(), r.key_points.end());
+      out->markers.push_back(keys);
+    }
+  }
+  return out;
+}
+
+}  // namespace substation_perception
