@@ -412,11 +412,18 @@ FaceRectangle searchAxes(const CloudView& cloud, const PlaneFace& face, const Ax
     step[k] = std::abs(m.x()) >= std::abs(m.y()) ? Eigen::Vector2d(m.x() > 0 ? 1 : -1, 0)
                                                  : Eigen::Vector2d(0, m.y() > 0 ? 1 : -1);
   }
-  int border[4] = {0, 0, 0, 0}, occluded[4] = {0, 0, 0, 0};
+  // Per boundary pixel, a probe a few pixels outwards tells what lies beyond the side: the image border
+  // (cut), something closer (occluded: cut), a surface just behind the plane (a fold: the neighbouring face
+  // of the same box, where the mask was not eroded), or background (the mask's outer edge, eroded).
+  int border[4] = {0, 0, 0, 0}, occluded[4] = {0, 0, 0, 0}, fold[4] = {0, 0, 0, 0};
   double sum_d2 = 0.0;
   int n_support = 0;
   const int probe = config.mask_erode_px + config.occlusion_probe_px;
+  const int fold_probe = config.mask_erode_px + 3 * config.occlusion_probe_px;
   const int margin = config.border_margin_px;
+  const Eigen::Vector3f nf = n.cast<float>();
+  const float offset = static_cast<float>(face.offset);
+  const auto inImage = [&](int u, int v) { return u >= 0 && v >= 0 && u < w && v < h; };
   for (const BoundaryPoint& b : boundary)
   {
     double dist;
@@ -430,24 +437,39 @@ FaceRectangle searchAxes(const CloudView& cloud, const PlaneFace& face, const Ax
       ++border[k];
       continue;
     }
-    const int pu = b.u + static_cast<int>(step[k].x()) * probe, pv = b.v + static_cast<int>(step[k].y()) * probe;
-    if (pu < 0 || pv < 0 || pu >= w || pv >= h) continue;
-    const Eigen::Vector3f q = reader.pixel(pu, pv);
-    const double margin_m = std::max(config.occlusion_margin_m, config.occlusion_margin_rel * b.p.z());
-    if (detail::usable(q) && q.z() < b.p.z() - margin_m) ++occluded[k];
+    const int su = static_cast<int>(step[k].x()), sv = static_cast<int>(step[k].y());
+    if (inImage(b.u + su * probe, b.v + sv * probe))
+    {
+      const Eigen::Vector3f q = reader.pixel(b.u + su * probe, b.v + sv * probe);
+      const double margin_m = std::max(config.occlusion_margin_m, config.occlusion_margin_rel * b.p.z());
+      if (detail::usable(q) && q.z() < b.p.z() - margin_m)
+      {
+        ++occluded[k];
+        continue;
+      }
+    }
+    if (inImage(b.u + su * fold_probe, b.v + sv * fold_probe))
+    {
+      // A fold puts the probe behind the plane by at least its distance in pixels times the pixel size
+      // (the neighbouring face recedes from the edge); a coplanar neighbour box or noise keeps it near 0.
+      const Eigen::Vector3f q = reader.pixel(b.u + su * fold_probe, b.v + sv * fold_probe);
+      const float behind = -(nf.dot(q) + offset);
+      const float expected = static_cast<float>(fold_probe * b.p.z() / f_mean);
+      if (detail::usable(q) && behind > 0.5f * expected && behind < 0.3f) ++fold[k];
+    }
   }
   out.edge_rms = n_support > 0 ? std::sqrt(sum_d2 / n_support) : 0.0;
   for (int k = 0; k < 4; ++k)
   {
     const int support = out.side_support[k];
     out.side_cut[k] = support > 0 && border[k] + occluded[k] >= config.cut_fraction * support;
-    const bool on_border = support > 0 && border[k] >= config.cut_fraction * support;
-    if (on_border) continue;
-    // Add back the erosion (square kernel: r * (|m_x| + |m_y|) pixels along the image normal) and the
-    // half-pixel discretisation, converted to metres along the plane.
+    if (support > 0 && border[k] >= config.cut_fraction * support) continue;  // nothing to add at the border
+    // Add back the erosion (square kernel: r * (|m_x| + |m_y|) pixels along the image normal), except at a
+    // fold, and the half-pixel discretisation, converted to metres along the plane.
+    const bool folded = support > 0 && 2 * fold[k] >= support;
     const Eigen::Vector2d& m = image_normal[k];
-    const double shift_px =
-        config.mask_erode_px * (std::abs(m.x()) + std::abs(m.y())) + config.pixel_bias_px * std::max(std::abs(m.x()), std::abs(m.y()));
+    const double shift_px = (folded ? 0.0 : config.mask_erode_px * (std::abs(m.x()) + std::abs(m.y()))) +
+                            config.pixel_bias_px * std::max(std::abs(m.x()), std::abs(m.y()));
     sides.s[k] += (k % 2 == 0 ? 1.0 : -1.0) * shift_px / px_per_m[k];
   }
 

@@ -27,6 +27,7 @@ std::string PlaneSegmentationConfig::validate() const
   if (!(probability > 0.0 && probability < 1.0)) return "probability: must be in (0, 1)";
   if (sample_size < 10) return "sample_size: must be >= 10";
   if (refit_iterations < 1) return "refit_iterations: must be >= 1";
+  if (!(refit_band_scale >= 1.0 && refit_band_scale <= 10.0)) return "refit_band_scale: must be in [1, 10]";
   if (refit_sample_size != 0 && refit_sample_size < 50) return "refit_sample_size: must be 0 (all) or >= 50";
   if (max_planes < 1 || max_planes > 3) return "max_planes: must be 1, 2 or 3";
   if (min_inliers < 3) return "min_inliers: must be >= 3";
@@ -132,14 +133,15 @@ void orientTowardsCamera(Plane& plane, const Eigen::Vector3d& origin)
   }
 }
 
-/// About min(count, available) random points owned by `owner`: stratified sampling (one random point in
+/// About min(count, available) random points owned by `owner` (count 0: all): stratified sampling (one random point in
 /// each of ~count * n / available equal strata of the gathered order) with a branch-free owner filter.
 /// Nearly sequential memory access, no aliasing with the image rows, and bounded by one pass.
 void subsample(const Workspace& ws, float owner, int available, int count, detail::FastRandom& rng,
                std::vector<int>& out)
 {
   out.clear();
-  if (available <= 0 || count <= 0 || ws.n <= 0) return;
+  if (available <= 0 || ws.n <= 0) return;
+  if (count <= 0) count = available;  // 0: all of them
   const double visits = std::min<double>(ws.n, static_cast<double>(count) * ws.n / available);
   const double stride = ws.n / std::max(1.0, visits);
   out.resize(static_cast<std::size_t>(visits) + 2);
@@ -153,71 +155,82 @@ void subsample(const Workspace& ws, float owner, int available, int count, detai
   out.resize(static_cast<std::size_t>(c));
 }
 
-/// A subsample gathered as structure of arrays (padded with band-0 points), for the 4-lane refit.
+/// A subsample gathered as structure of arrays (padded with weight-0 points) for the 4-lane refit, its
+/// coordinates relative to its own mean so the float moments keep their precision.
 struct Sample
 {
   std::vector<float> x, y, z, inv_t, w;  // w = noise weight (t0 / t)^2
+  Eigen::Vector3d centre = Eigen::Vector3d::Zero();  // in workspace coordinates
   int padded = 0;
 
-  void gather(const Workspace& ws, const std::vector<int>& points)
+  void gather(const Workspace& ws, const std::vector<int>& points, float band_scale)
   {
     const int s = static_cast<int>(points.size());
     padded = (s + 3) / 4 * 4;
     x.assign(padded, 0.0f);
     y.assign(padded, 0.0f);
     z.assign(padded, 0.0f);
-    inv_t.assign(padded, 0.0f);  // 1 / band = 0: |r| * 0 < 1 holds, but the weight below is 0
-    w.assign(padded, 0.0f);
+    inv_t.assign(padded, 0.0f);
+    w.assign(padded, 0.0f);  // padding: weight 0
+    centre.setZero();
+    for (const int i : points) centre += ws.point(i).cast<double>();
+    if (s > 0) centre /= s;
+    const Eigen::Vector3f c = centre.cast<float>();
     for (int k = 0; k < s; ++k)
     {
       const int i = points[k];
-      x[k] = ws.x[i];
-      y[k] = ws.y[i];
-      z[k] = ws.z[i];
-      inv_t[k] = 1.0f / ws.t[i];
-      const float rel = ws.t0 * inv_t[k];
+      x[k] = ws.x[i] - c.x();
+      y[k] = ws.y[i] - c.y();
+      z[k] = ws.z[i] - c.z();
+      inv_t[k] = 1.0f / (band_scale * ws.t[i]);
+      const float rel = ws.t0 / ws.t[i];
       w[k] = rel * rel;
     }
   }
 };
 
 /// Iteratively reweighted least squares on a sample: Tukey weights (1 - (r/t)^2)^2 inside the band times
-/// the noise weight (t0 / t)^2; moments in 4 float lanes (coordinates are relative, so float is ample),
-/// summed in double.
+/// the noise weight (t0 / t)^2. Moments in 4 float lanes over blocks of 256 points, summed in double.
 Plane refit(const Sample& sample, Plane plane, int iterations)
 {
   using namespace detail;
+  // Work relative to the sample centre: d' = d + n . centre.
+  plane.d += plane.n.dot(sample.centre);
   for (int it = 0; it < iterations; ++it)
   {
     F4 coeff[4];
     splatPlane(plane, coeff);
     const F4 zero = splat4(0.0f), one = splat4(1.0f);
-    F4 acc[10];
-    for (F4& a : acc) a = zero;
-    for (int k = 0; k < sample.padded; k += 4)
+    double sum[10] = {0, 0, 0, 0, 0, 0, 0, 0, 0, 0};
+    for (int block = 0; block < sample.padded; block += 256)
     {
-      const F4 x = load4(&sample.x[k]), y = load4(&sample.y[k]), z = load4(&sample.z[k]);
-      const F4 q = (coeff[0] * x + coeff[1] * y + coeff[2] * z + coeff[3]) * load4(&sample.inv_t[k]);
-      const F4 a = one - q * q;
-      const F4 wt = select4(less4(zero, a), a * a * load4(&sample.w[k]), zero);
-      const F4 wx = wt * x, wy = wt * y, wz = wt * z;
-      acc[0] = acc[0] + wt;
-      acc[1] = acc[1] + wx;
-      acc[2] = acc[2] + wy;
-      acc[3] = acc[3] + wz;
-      acc[4] = acc[4] + wx * x;
-      acc[5] = acc[5] + wx * y;
-      acc[6] = acc[6] + wx * z;
-      acc[7] = acc[7] + wy * y;
-      acc[8] = acc[8] + wy * z;
-      acc[9] = acc[9] + wz * z;
-    }
-    double sum[10];
-    for (int m = 0; m < 10; ++m)
-    {
-      float lanes[4];
-      store4(lanes, acc[m]);
-      sum[m] = static_cast<double>(lanes[0]) + lanes[1] + lanes[2] + lanes[3];
+      F4 acc[10];
+      for (F4& a : acc) a = zero;
+      const int end = std::min(sample.padded, block + 256);
+      for (int k = block; k < end; k += 4)
+      {
+        const F4 x = load4(&sample.x[k]), y = load4(&sample.y[k]), z = load4(&sample.z[k]);
+        const F4 q = (coeff[0] * x + coeff[1] * y + coeff[2] * z + coeff[3]) * load4(&sample.inv_t[k]);
+        const F4 a = one - q * q;
+        const F4 wt = select4(less4(zero, a), a * a * load4(&sample.w[k]), zero);
+        const F4 wx = wt * x, wy = wt * y, wz = wt * z;
+        acc[0] = acc[0] + wt;
+        acc[1] = acc[1] + wx;
+        acc[2] = acc[2] + wy;
+        acc[3] = acc[3] + wz;
+        acc[4] = acc[4] + wx * x;
+        acc[5] = acc[5] + wx * y;
+        acc[6] = acc[6] + wx * z;
+        acc[7] = acc[7] + wy * y;
+        acc[8] = acc[8] + wy * z;
+        acc[9] = acc[9] + wz * z;
+      }
+      for (int m = 0; m < 10; ++m)
+      {
+        float lanes[4];
+        store4(lanes, acc[m]);
+        sum[m] += static_cast<double>(lanes[0]) + lanes[1] + lanes[2] + lanes[3];
+      }
     }
     Moments weighted;
     weighted.w = sum[0];
@@ -239,6 +252,9 @@ Plane refit(const Sample& sample, Plane plane, int iterations)
     }
     plane = next;
   }
+  // Back to workspace coordinates.
+  plane.d -= plane.n.dot(sample.centre);
+  plane.centroid += sample.centre;
   return plane;
 }
 
@@ -424,7 +440,7 @@ PlaneSegmentationResult segmentPlanes(const CloudView& cloud, const std::vector<
     // The sample already tells whether the plane can have enough inliers (half of it, for sampling noise).
     if (fraction <= 0.0 || fraction * n_free < 0.5 * needed) break;
     subsample(ws, -1.0f, n_free, config.refit_sample_size, rng, refit_points);
-    sample.gather(ws, refit_points);
+    sample.gather(ws, refit_points, static_cast<float>(config.refit_band_scale));
     plane = refit(sample, plane, config.refit_iterations);
     orientTowardsCamera(plane, ws.origin);
     bool keep = true;
@@ -487,7 +503,7 @@ PlaneSegmentationResult segmentPlanes(const CloudView& cloud, const std::vector<
     for (int j = 0; j < n_planes; ++j)
     {
       subsample(ws, static_cast<float>(j), counts[j], config.refit_sample_size, rng, refit_points);
-      sample.gather(ws, refit_points);
+      sample.gather(ws, refit_points, static_cast<float>(config.refit_band_scale));
       planes[j] = refit(sample, planes[j], 1);
       orientTowardsCamera(planes[j], ws.origin);
       planes[j].inliers = counts[j];

@@ -5,6 +5,7 @@
 #include "substation_perception/ros/chain_params.h"
 #include "substation_perception/ros/conversions.h"
 #include "substation_perception/ros/index_check.h"
+#include "substation_perception/ros/keyed_throttle.h"
 #include "substation_perception/ros/synced_stage.h"
 
 #include <substation_perception/AxisSearchReconfigureConfig.h>
@@ -56,7 +57,7 @@ private:
 
   void process(const CloudConstPtr& cloud, const UpstreamConstPtr& faces) override
   {
-    NODELET_DEBUG("received cloud %p stamp %.6f", static_cast<const void*>(cloud.get()), cloud->header.stamp.toSec());
+    NODELET_DEBUG("AxisSearch: received cloud %p stamp %.6f", static_cast<const void*>(cloud.get()), cloud->header.stamp.toSec());
     RectangleArrayPtr out = boost::make_shared<RectangleArray>();
     out->header = cloud->header;
     out->cloud_width = cloud->width;
@@ -66,10 +67,10 @@ private:
     if (!problem.empty()) problem = "points: " + problem;
     if (problem.empty() && !(problem = checkCloudSize(faces->cloud_width, faces->cloud_height, *cloud)).empty())
       problem = "faces: " + problem;
-    if (problem.empty() && !acceptStamp(cloud->header.stamp, "points")) problem = "points: out of order";
+    if (problem.empty() && !acceptStamp(cloud->header.stamp, "points")) problem = "points: stamp older than the last one: out of order";
     if (!problem.empty())
     {
-      NODELET_WARN_THROTTLE(5.0, "%s: result empty", problem.c_str());
+      if (throttle_.pass(problem)) NODELET_WARN("%s: result empty", problem.c_str());
       return pub_.publish(out);
     }
     core::AxisSearchConfig config;
@@ -77,7 +78,6 @@ private:
       boost::mutex::scoped_lock lock(config_mutex_);
       config = config_;
     }
-    std::string failures;
     for (const SegmentFaces& f : faces->objects)
     {
       ObjectRectangles obj;
@@ -98,16 +98,16 @@ private:
         if (!r.ok() && obj.rectangles.size() == 1) obj.status = obj.rectangles.back().status;
       }
       if (obj.status.empty() && obj.rectangles.empty()) obj.status = "no_plane: the segment has no face";
-      if (!obj.status.empty() && f.status.empty())
-        failures += " [id " + std::to_string(f.id) + " " + obj.status + "]";
+      if (!obj.status.empty() && f.status.empty() && throttle_.pass("faces: id " + std::to_string(f.id) + obj.status))
+        NODELET_WARN("faces: id %u: %s: no rectangle", f.id, obj.status.c_str());
       out->objects.push_back(obj);
     }
-    if (!failures.empty()) NODELET_WARN_THROTTLE(5.0, "faces: no rectangle:%s", failures.c_str());
     pub_.publish(out);
   }
 
   core::AxisSearchConfig config_;
   ros::Publisher pub_;
+  KeyedThrottle throttle_;
   boost::recursive_mutex reconfigure_mutex_;
   std::unique_ptr<dynamic_reconfigure::Server<AxisSearchReconfigureConfig>> reconfigure_;
 };

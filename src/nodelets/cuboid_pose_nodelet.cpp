@@ -6,6 +6,7 @@
 #include "substation_perception/ros/chain_params.h"
 #include "substation_perception/ros/conversions.h"
 #include "substation_perception/ros/cuboid_markers.h"
+#include "substation_perception/ros/keyed_throttle.h"
 
 #include <substation_perception/CuboidArray.h>
 #include <substation_perception/CuboidPoseReconfigureConfig.h>
@@ -76,14 +77,14 @@ private:
     out->header = rects->header;
     if (!last_stamp_.isZero() && rects->header.stamp < last_stamp_)
     {
-      NODELET_WARN_THROTTLE(5.0, "rectangles: stamp %.3f older than the last %.3f: out of order, result empty",
-                            rects->header.stamp.toSec(), last_stamp_.toSec());
+      if (throttle_.pass("rectangles: out of order"))
+        NODELET_WARN("rectangles: stamp %.3f older than the last %.3f: out of order, result empty",
+                     rects->header.stamp.toSec(), last_stamp_.toSec());
       if ((last_stamp_ - rects->header.stamp).toSec() < 1.0) return cuboid_pub_.publish(out);
       tracks_.clear();  // a clock reset (bag loop): start over
     }
     last_stamp_ = rects->header.stamp;
 
-    std::string failures;
     for (const ObjectRectangles& obj : rects->objects)
     {
       if (!obj.status.empty()) continue;  // upstream already said why (throttled there)
@@ -92,22 +93,22 @@ private:
         if (r.status.empty()) faces.push_back(fromFaceRectangleMsg(r));
       if (faces.empty()) continue;
       const Eigen::Vector3d* dims = catalog_.find(obj.class_name);
-      if (dims == nullptr)
-        NODELET_WARN_THROTTLE(10.0, "rectangles: class '%s' (id %u) is not in the catalog: face pose only",
-                              obj.class_name.c_str(), obj.id);
+      if (dims == nullptr && throttle_.pass("rectangles: unknown class " + obj.class_name))
+        NODELET_WARN("rectangles: class '%s' (id %u) is not in the catalog: face pose only", obj.class_name.c_str(),
+                     obj.id);
       // The canonical frame among a box's symmetric equivalents follows the same id's last pose.
       const Track* track = findTrack(obj.id, obj.class_name, rects->header.stamp);
       const core::CuboidEstimate e =
           core::estimateCuboid(faces, dims, config_, track != nullptr ? &track->rotation : nullptr);
       if (!e.ok())
       {
-        failures += " [id " + std::to_string(obj.id) + " " + statusText(e.status, e.message) + "]";
+        if (throttle_.pass("rectangles: id " + std::to_string(obj.id) + core::toString(e.status)))
+          NODELET_WARN("rectangles: id %u: %s: no pose", obj.id, statusText(e.status, e.message).c_str());
         continue;
       }
       out->cuboids.push_back(toCuboidMsg(e, obj.id, obj.class_name, obj.score, obj.n_points));
       tracks_[obj.id] = Track{obj.class_name, e.rotation, rects->header.stamp};
     }
-    if (!failures.empty()) NODELET_WARN_THROTTLE(5.0, "rectangles: no pose:%s", failures.c_str());
 
     if (publish_tf_ && !out->cuboids.empty()) publishTf(*out);
     if (marker_pub_.getNumSubscribers() > 0) marker_pub_.publish(makeCuboidMarkers(*out, rects.get(), "fit"));
@@ -157,6 +158,7 @@ private:
   boost::mutex mutex_;
   ros::Subscriber sub_;
   ros::Publisher cuboid_pub_, marker_pub_;
+  KeyedThrottle throttle_;
   std::unique_ptr<tf2_ros::TransformBroadcaster> tf_;
   boost::recursive_mutex reconfigure_mutex_;
   std::unique_ptr<dynamic_reconfigure::Server<CuboidPoseReconfigureConfig>> reconfigure_;

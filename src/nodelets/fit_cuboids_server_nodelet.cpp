@@ -7,6 +7,7 @@
 #include "substation_perception/ros/chain_conversions.h"
 #include "substation_perception/ros/chain_params.h"
 #include "substation_perception/ros/conversions.h"
+#include "substation_perception/ros/keyed_throttle.h"
 
 #include <substation_perception/FitCuboids.h>
 
@@ -56,7 +57,7 @@ private:
     if (!problem.empty())
     {
       // A bad request is answered (all instances failed, saying why), not refused: the client learns why.
-      NODELET_WARN_THROTTLE(5.0, "fit_cuboids: %s", problem.c_str());
+      if (throttle_.pass(problem)) NODELET_WARN("fit_cuboids: %s", problem.c_str());
       res.status.assign(req.segmentation.detections.size(), problem);
       return true;
     }
@@ -79,6 +80,7 @@ private:
   core::CuboidPipelineConfig config_;
   core::Catalog catalog_;
   ros::ServiceServer server_;
+  KeyedThrottle throttle_;
 };
 
 }  // namespace substation_perception

@@ -4,6 +4,7 @@
 #include "substation_perception/ros/chain_conversions.h"
 #include "substation_perception/ros/chain_params.h"
 #include "substation_perception/ros/conversions.h"
+#include "substation_perception/ros/keyed_throttle.h"
 #include "substation_perception/ros/synced_stage.h"
 
 #include <substation_perception/InstanceSegmentation.h>
@@ -59,7 +60,7 @@ private:
 
   void process(const CloudConstPtr& cloud, const UpstreamConstPtr& seg) override
   {
-    NODELET_DEBUG("received cloud %p stamp %.6f", static_cast<const void*>(cloud.get()), cloud->header.stamp.toSec());
+    NODELET_DEBUG("MaskCrop: received cloud %p stamp %.6f", static_cast<const void*>(cloud.get()), cloud->header.stamp.toSec());
     SegmentArrayPtr out = boost::make_shared<SegmentArray>();
     out->header = cloud->header;
     out->cloud_width = cloud->width;
@@ -67,7 +68,7 @@ private:
     const std::string frame_problem = check(*cloud, *seg);
     if (!frame_problem.empty())
     {
-      NODELET_WARN_THROTTLE(5.0, "%s: result empty", frame_problem.c_str());
+      if (throttle_.pass(frame_problem)) NODELET_WARN("%s: result empty", frame_problem.c_str());
       return pub_.publish(out);
     }
     core::CloudView cloud_view;
@@ -84,21 +85,21 @@ private:
       config = config_;
     }
     const core::FrameCrop crop = core::cropFrame(cloud_view, label_view, detections, catalog_, config, options_);
-    std::string failures;
     for (std::size_t i = 0; i < crop.segments.size(); ++i)
     {
       out->segments.push_back(toSegmentMsg(seg->detections[i], crop.segments[i]));
-      if (!crop.segments[i].ok())
-        failures += " [id " + std::to_string(seg->detections[i].id) + " " + out->segments.back().status + "]";
+      const std::string& status = out->segments.back().status;
+      if (!status.empty() && throttle_.pass("segmentation: id " + std::to_string(seg->detections[i].id) + " " +
+                                            core::toString(crop.segments[i].status)))
+        NODELET_WARN("segmentation: id %u: %s: empty segment", seg->detections[i].id, status.c_str());
     }
-    if (!failures.empty()) NODELET_WARN_THROTTLE(5.0, "segmentation: empty segments:%s", failures.c_str());
     pub_.publish(out);
   }
 
   /// Frame-level checks, each naming the topic; "" when the pair is usable.
   std::string check(const sensor_msgs::PointCloud2& cloud, const InstanceSegmentation& seg)
   {
-    if (!acceptStamp(cloud.header.stamp, "points")) return "points: out of order";
+    if (!acceptStamp(cloud.header.stamp, "points")) return "points: stamp older than the last one: out of order";
     core::CloudView cv;
     std::string problem = makeCloudView(cloud, &cv);
     if (!problem.empty()) return "points: " + problem;
@@ -115,6 +116,7 @@ private:
   core::FrameCropOptions options_;
   core::Catalog catalog_;
   ros::Publisher pub_;
+  KeyedThrottle throttle_;
   boost::recursive_mutex reconfigure_mutex_;
   std::unique_ptr<dynamic_reconfigure::Server<MaskCropReconfigureConfig>> reconfigure_;
 };

@@ -5,6 +5,7 @@
 #include "substation_perception/ros/chain_params.h"
 #include "substation_perception/ros/conversions.h"
 #include "substation_perception/ros/index_check.h"
+#include "substation_perception/ros/keyed_throttle.h"
 #include "substation_perception/ros/synced_stage.h"
 
 #include <substation_perception/FaceArray.h>
@@ -61,7 +62,7 @@ private:
 
   void process(const CloudConstPtr& cloud, const UpstreamConstPtr& segments) override
   {
-    NODELET_DEBUG("received cloud %p stamp %.6f", static_cast<const void*>(cloud.get()), cloud->header.stamp.toSec());
+    NODELET_DEBUG("PlaneSegmentation: received cloud %p stamp %.6f", static_cast<const void*>(cloud.get()), cloud->header.stamp.toSec());
     FaceArrayPtr out = boost::make_shared<FaceArray>();
     out->header = cloud->header;
     out->cloud_width = cloud->width;
@@ -71,10 +72,10 @@ private:
     if (!problem.empty()) problem = "points: " + problem;
     if (problem.empty() && !(problem = checkCloudSize(segments->cloud_width, segments->cloud_height, *cloud)).empty())
       problem = "segments: " + problem;
-    if (problem.empty() && !acceptStamp(cloud->header.stamp, "points")) problem = "points: out of order";
+    if (problem.empty() && !acceptStamp(cloud->header.stamp, "points")) problem = "points: stamp older than the last one: out of order";
     if (!problem.empty())
     {
-      NODELET_WARN_THROTTLE(5.0, "%s: result empty", problem.c_str());
+      if (throttle_.pass(problem)) NODELET_WARN("%s: result empty", problem.c_str());
       return pub_.publish(out);
     }
     core::PlaneSegmentationConfig config;
@@ -82,7 +83,6 @@ private:
       boost::mutex::scoped_lock lock(config_mutex_);
       config = config_;
     }
-    std::string failures;
     for (const Segment& s : segments->segments)
     {
       SegmentFaces faces;
@@ -98,16 +98,17 @@ private:
         const core::PlaneSegmentationResult r = core::segmentPlanes(view, toIndices(s.indices), config);
         for (const core::PlaneFace& f : r.faces) faces.planes.push_back(toFacePlaneMsg(f));
         faces.status = statusText(r.status, r.message);
-        if (!r.ok()) failures += " [id " + std::to_string(s.id) + " " + faces.status + "]";
+        if (!r.ok() && throttle_.pass("segments: id " + std::to_string(s.id) + " " + core::toString(r.status)))
+          NODELET_WARN("segments: id %u: %s: no plane", s.id, faces.status.c_str());
       }
       out->objects.push_back(faces);
     }
-    if (!failures.empty()) NODELET_WARN_THROTTLE(5.0, "segments: no plane:%s", failures.c_str());
     pub_.publish(out);
   }
 
   core::PlaneSegmentationConfig config_;
   ros::Publisher pub_;
+  KeyedThrottle throttle_;
   boost::recursive_mutex reconfigure_mutex_;
   std::unique_ptr<dynamic_reconfigure::Server<PlaneSegmentationReconfigureConfig>> reconfigure_;
 };

@@ -28,11 +28,16 @@ struct PlaneSegmentationConfig
   int min_iterations = 20;        ///< ... and at least
   double probability = 0.999;     ///< adaptive termination: P(an all-inlier sample was drawn)
   int sample_size = 256;          ///< hypotheses are scored on this many random points (MSAC)
-  int refit_iterations = 3;       ///< iteratively reweighted (Tukey, 1/sigma(z)^2) least-squares refits ...
+  int refit_iterations = 5;       ///< iteratively reweighted (Tukey, 1/sigma(z)^2) least-squares refits ...
   /// ... on this many random points of the plane (0: all points). The normal of 2000 points is already
   /// far more precise than the edges that fix the rest of the pose; touching each point once is what
   /// keeps the chain inside its time budget.
   int refit_sample_size = 2048;
+  /// Scale of the Tukey weights of the refit, relative to the inlier band. The band itself is tight
+  /// (~2 sigma of D435 noise) to keep strips of the neighbouring face out of the inliers; a refit
+  /// truncated that tightly creeps towards its start (a 3-point hypothesis), so it weighs points up to
+  /// refit_band_scale bands away.
+  double refit_band_scale = 1.5;
   int max_planes = 3;             ///< 1 disables the search for side faces
   int min_inliers = 30;           ///< every plane needs this many inliers ...
   double min_face_fraction = 0.04;  ///< ... and a second / third plane this fraction of the segment

@@ -71,20 +71,15 @@ protected:
   /// \brief One synchronised (cloud, upstream) pair; must publish exactly one output.
   virtual void process(const CloudConstPtr& cloud, const UpstreamConstPtr& upstream) = 0;
 
-  /// \brief False (with a throttled warning) when the stamp is older than the last one processed; the caller
-  /// then publishes an empty result. A jump back of more than a second is a clock reset (bag loop,
+  /// \brief False when the stamp is older than the last one processed; the caller then warns and publishes
+  /// an empty result. A jump back of more than a second is a clock reset (bag loop,
   /// restarted simulation): it is accepted and followed.
   bool acceptStamp(const ros::Time& stamp, const std::string& topic)
   {
     boost::mutex::scoped_lock lock(stamp_mutex_);
     if (!last_stamp_.isZero() && stamp < last_stamp_)
     {
-      if ((last_stamp_ - stamp).toSec() <= 1.0)
-      {
-        NODELET_WARN_THROTTLE(5.0, "%s: stamp %.3f is older than the last one %.3f: out of order, result empty",
-                              topic.c_str(), stamp.toSec(), last_stamp_.toSec());
-        return false;
-      }
+      if ((last_stamp_ - stamp).toSec() <= 1.0) return false;
       NODELET_WARN_THROTTLE(5.0, "%s: time jumped back by %.1f s: clock reset, following it", topic.c_str(),
                             (last_stamp_ - stamp).toSec());
     }

@@ -1,0 +1,475 @@
+// rostest of the cuboid chain's wiring, all nodelets in this process's nodelet::Loader (one manager).
+#include "substation_perception/core/cuboid_pose.h"
+#include "substation_perception/ros/conversions.h"
+
+#include <substation_perception/CuboidArray.h>
+#include <substation_perception/FaceArray.h>
+#include <substation_perception/FitCuboids.h>
+#include <substation_perception/InstanceSegmentation.h>
+#include <substation_perception/RectangleArray.h>
+#include <substation_perception/SegmentArray.h>
+
+#include <gtest/gtest.h>
+#include <nodelet/loader.h>
+#include <ros/ros.h>
+#include <rosgraph_msgs/Log.h>
+#include <sensor_msgs/PointCloud2.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <limits>
+#include <map>
+#include <mutex>
+#include <string>
+#include <vector>
+
+namespace sp = substation_perception;
+
+namespace
+{
+template <class M>
+struct Recorder
+{
+  std::mutex mutex;
+  std::vector<boost::shared_ptr<const M>> messages;
+  ros::Subscriber sub;
+  void subscribe(ros::NodeHandle& nh, const std::string& topic)
+  {
+    const boost::function<void(const boost::shared_ptr<const M>&)> cb = [this](const boost::shared_ptr<const M>& m) {
+      std::lock_guard<std::mutex> lock(mutex);
+      messages.push_back(m);
+    };
+    sub = nh.subscribe<M>(topic, 100, cb);
+  }
+  std::vector<boost::shared_ptr<const M>> snapshot()
+  {
+    std::lock_guard<std::mutex> lock(mutex);
+    return messages;
+  }
+  std::map<double, boost::shared_ptr<const M>> byStamp()
+  {
+    std::map<double, boost::shared_ptr<const M>> out;
+    for (const auto& m : snapshot()) out[m->header.stamp.toSec()] = m;
+    return out;
+  }
+  void clear()
+  {
+    std::lock_guard<std::mutex> lock(mutex);
+    messages.clear();
+  }
+};
+
+/// Collects /rosout lines (DEBUG and up) of this process.
+struct LogCatcher
+{
+  std::mutex mutex;
+  std::vector<rosgraph_msgs::LogConstPtr> lines;
+  ros::Subscriber sub;
+  void start()
+  {
+    ros::NodeHandle nh;
+    const boost::function<void(const rosgraph_msgs::LogConstPtr&)> cb = [this](const rosgraph_msgs::LogConstPtr& m) {
+      std::lock_guard<std::mutex> lock(mutex);
+      lines.push_back(m);
+    };
+    sub = nh.subscribe<rosgraph_msgs::Log>("/rosout", 10000, cb);
+  }
+  std::vector<rosgraph_msgs::LogConstPtr> snapshot()
+  {
+    std::lock_guard<std::mutex> lock(mutex);
+    return lines;
+  }
+  bool saw(std::uint8_t min_level, const std::string& a, const std::string& b = "")
+  {
+    for (int i = 0; i < 40; ++i)
+    {
+      for (const auto& l : snapshot())
+        if (l->level >= min_level && l->msg.find(a) != std::string::npos && l->msg.find(b) != std::string::npos)
+          return true;
+      ros::WallDuration(0.05).sleep();
+    }
+    return false;
+  }
+};
+
+nodelet::Loader* g_loader = nullptr;
+LogCatcher g_log;
+Recorder<sensor_msgs::PointCloud2> g_cloud;
+Recorder<sp::InstanceSegmentation> g_seg;
+Recorder<sp::SegmentArray> g_segments;
+Recorder<sp::FaceArray> g_faces;
+Recorder<sp::RectangleArray> g_rects;
+Recorder<sp::CuboidArray> g_cuboids, g_truth;
+
+void load(const std::string& name, const std::string& type)
+{
+  ASSERT_TRUE(g_loader->load(name, "substation_perception/" + type, ros::M_string(), {})) << name;
+}
+
+class CuboidChain : public ::testing::Test
+{
+protected:
+  static void SetUpTestCase()
+  {
+    g_log.start();
+    // DEBUG for our loggers: every stage logs the address of the cloud it received.
+    if (ros::console::set_logger_level(ROSCONSOLE_DEFAULT_NAME, ros::console::levels::Debug))
+      ros::console::notifyLoggerLevelsChanged();
+    ros::NodeHandle cam("/camera"), per("/perception");
+    ros::NodeHandle("/perception/mask_crop").setParam("lazy", true);
+    g_loader = new nodelet::Loader(false);
+    // Stages see /camera/points and /camera/segmentation as points / segmentation through the remaps.
+    ros::M_string remap = {{"/perception/points", "/camera/points"}, {"/perception/segmentation", "/camera/segmentation"}};
+    for (const char* stage : {"MaskCrop", "PlaneSegmentation", "AxisSearch", "CuboidPose", "FitCuboidsServer"})
+    {
+      static const std::map<std::string, std::string> names = {
+          {"MaskCrop", "mask_crop"}, {"PlaneSegmentation", "plane_segmentation"}, {"AxisSearch", "axis_search"},
+          {"CuboidPose", "cuboid_pose"}, {"FitCuboidsServer", "fit_cuboids_server"}};
+      ASSERT_TRUE(g_loader->load("/perception/" + names.at(stage), std::string("substation_perception/") + stage,
+                                 remap, {}));
+    }
+    g_cloud.subscribe(cam, "points");
+    g_seg.subscribe(cam, "segmentation");
+    g_truth.subscribe(cam, "ground_truth/cuboids");
+    g_segments.subscribe(per, "segments");
+    g_faces.subscribe(per, "faces");
+    g_rects.subscribe(per, "rectangles");
+    g_cuboids.subscribe(per, "cuboids");
+    load("/camera/simulated_camera", "SimulatedCamera");
+    ros::WallDuration(6.0).sleep();  // ~60 frames at 10 Hz
+  }
+};
+
+TEST_F(CuboidChain, EveryAcceptedInputYieldsExactlyOneOutputPerStage)
+{
+  const auto clouds = g_cloud.snapshot();
+  ASSERT_GE(clouds.size(), 20u);
+  const auto segments = g_segments.byStamp();
+  const auto faces = g_faces.byStamp();
+  const auto rects = g_rects.byStamp();
+  const auto cuboids = g_cuboids.byStamp();
+  EXPECT_EQ(g_segments.snapshot().size(), segments.size()) << "two segment messages for one stamp";
+  EXPECT_EQ(g_cuboids.snapshot().size(), cuboids.size()) << "two cuboid messages for one stamp";
+  int complete = 0;
+  // The first frames may predate the lazy subscriptions, the last may still be in flight.
+  for (std::size_t i = 3; i + 3 < clouds.size(); ++i)
+  {
+    const double t = clouds[i]->header.stamp.toSec();
+    EXPECT_EQ(segments.count(t), 1u) << "no segments for " << t;
+    EXPECT_EQ(faces.count(t), 1u) << "no faces for " << t;
+    EXPECT_EQ(rects.count(t), 1u) << "no rectangles for " << t;
+    EXPECT_EQ(cuboids.count(t), 1u) << "no cuboids for " << t;
+    if (cuboids.count(t)) ++complete;
+  }
+  EXPECT_GE(complete, 10);
+  for (const auto& kv : segments) EXPECT_EQ(kv.second->cloud_width * kv.second->cloud_height, 640u * 480u);
+}
+
+TEST_F(CuboidChain, FittedCuboidsMatchTheGroundTruth)
+{
+  const auto truth = g_truth.byStamp();
+  std::vector<double> trans, rot;
+  for (const auto& fit : g_cuboids.snapshot())
+  {
+    const auto it = truth.find(fit->header.stamp.toSec());
+    if (it == truth.end()) continue;
+    EXPECT_EQ(fit->header.frame_id, it->second->header.frame_id);
+    for (const sp::Cuboid& c : fit->cuboids)
+      for (const sp::Cuboid& t : it->second->cuboids)
+      {
+        if (t.id != c.id || c.partial) continue;
+        EXPECT_EQ(c.class_name, t.class_name);
+        const Eigen::Isometry3d a = sp::fromPoseMsg(c.pose.pose), b = sp::fromPoseMsg(t.pose.pose);
+        double best = M_PI;
+        for (const auto& s : sp::core::boxSymmetries(Eigen::Vector3d(t.dimensions.x, t.dimensions.y, t.dimensions.z), 0.01))
+          best = std::min(best, Eigen::AngleAxisd(b.linear().transpose() * a.linear() * s).angle());
+        trans.push_back((a.translation() - b.translation()).norm());
+        rot.push_back(best * 180.0 / M_PI);
+      }
+  }
+  ASSERT_GE(trans.size(), 20u);
+  std::sort(trans.begin(), trans.end());
+  std::sort(rot.begin(), rot.end());
+  std::printf("chain vs ground truth over %zu whole fits: median %.1f mm, %.2f deg\n", trans.size(),
+              trans[trans.size() / 2] * 1e3, rot[rot.size() / 2]);
+  EXPECT_LT(trans[trans.size() / 2], 0.02);
+  EXPECT_LT(rot[rot.size() / 2], 2.0);
+}
+
+TEST_F(CuboidChain, EveryStageReadsTheCloudTheCameraPublished)
+{
+  // The camera's pointer, as seen by a subscriber in this manager (the simulated camera test shows
+  // that this is the published object), against the address each stage logs at DEBUG.
+  std::map<std::string, const void*> by_stamp;
+  char key[64];
+  for (const auto& c : g_cloud.snapshot())
+  {
+    std::snprintf(key, sizeof(key), "%.6f", c->header.stamp.toSec());
+    by_stamp[key] = c.get();
+  }
+  std::map<std::string, int> checked;
+  for (const auto& l : g_log.snapshot())
+  {
+    void* p = nullptr;
+    char stage[64], stamp[64];
+    if (std::sscanf(l->msg.c_str(), "%63[^:]: received cloud %p stamp %63s", stage, &p, stamp) != 3) continue;
+    const auto it = by_stamp.find(stamp);
+    if (it == by_stamp.end()) continue;
+    EXPECT_EQ(it->second, p) << stage << " got a copy of the cloud of " << stamp;
+    ++checked[stage];
+  }
+  EXPECT_EQ(checked.size(), 3u) << "MaskCrop, PlaneSegmentation and AxisSearch should each report";
+  for (const auto& kv : checked) EXPECT_GE(kv.second, 10) << kv.first;
+}
+
+TEST_F(CuboidChain, ServiceGivesTheSameCuboidsAsTheTopics)
+{
+  ros::NodeHandle nh;
+  ros::ServiceClient client = nh.serviceClient<sp::FitCuboids>("/perception/fit_cuboids");
+  ASSERT_TRUE(client.waitForExistence(ros::Duration(5.0)));
+  const auto clouds = g_cloud.byStamp();
+  const auto segs = g_seg.byStamp();
+  const auto cuboids = g_cuboids.byStamp();
+  int compared = 0;
+  for (const auto& kv : cuboids)
+  {
+    if (!clouds.count(kv.first) || !segs.count(kv.first) || compared >= 5) continue;
+    sp::FitCuboids srv;
+    srv.request.cloud = *clouds.at(kv.first);
+    srv.request.segmentation = *segs.at(kv.first);
+    ASSERT_TRUE(client.call(srv));
+    EXPECT_EQ(srv.response.status.size(), srv.request.segmentation.detections.size());
+    EXPECT_EQ(srv.response.cuboids.header.stamp, srv.request.cloud.header.stamp);
+    ASSERT_EQ(srv.response.cuboids.cuboids.size(), kv.second->cuboids.size());
+    for (std::size_t i = 0; i < kv.second->cuboids.size(); ++i)
+    {
+      const auto& a = srv.response.cuboids.cuboids[i].pose.pose.position;
+      const auto& b = kv.second->cuboids[i].pose.pose.position;
+      EXPECT_EQ(srv.response.cuboids.cuboids[i].id, kv.second->cuboids[i].id);
+      EXPECT_NEAR(a.x, b.x, 1e-3);
+      EXPECT_NEAR(a.y, b.y, 1e-3);
+      EXPECT_NEAR(a.z, b.z, 1e-3);
+    }
+    ++compared;
+  }
+  EXPECT_GE(compared, 3);
+}
+
+// ------------------------------------------------------------------------------------------------ bad input
+// A second chain in /bad, fed by hand. Each bad input must give a throttled warning naming the topic
+// and the problem, an output with the input's stamp, and the chain must keep running.
+
+class BadInput : public ::testing::Test
+{
+protected:
+  static void SetUpTestCase()
+  {
+    for (const char* s : {"mask_crop", "plane_segmentation", "axis_search"})
+      ros::NodeHandle(std::string("/bad/") + s).setParam("lazy", false);
+    load("/bad/mask_crop", "MaskCrop");
+    load("/bad/plane_segmentation", "PlaneSegmentation");
+    load("/bad/axis_search", "AxisSearch");
+    load("/bad/cuboid_pose", "CuboidPose");
+    ros::NodeHandle nh("/bad");
+    points_ = nh.advertise<sensor_msgs::PointCloud2>("points", 5);
+    seg_ = nh.advertise<sp::InstanceSegmentation>("segmentation", 5);
+    segments_.subscribe(nh, "segments");
+    cuboids_.subscribe(nh, "cuboids");
+    ros::WallDuration(1.0).sleep();
+    const auto clouds = g_cloud.snapshot();
+    const auto segs = g_seg.byStamp();
+    for (auto it = clouds.rbegin(); it != clouds.rend(); ++it)
+      if (segs.count((*it)->header.stamp.toSec()))
+      {
+        good_cloud_ = **it;
+        good_seg_ = *segs.at((*it)->header.stamp.toSec());
+        if (good_seg_.detections.size() >= 2) break;
+      }
+  }
+
+  /// Publishes a pair with a fresh stamp; returns the segments output for it (nullptr when none came).
+  sp::SegmentArrayConstPtr feed(sensor_msgs::PointCloud2 cloud, sp::InstanceSegmentation seg, ros::Time stamp = ros::Time(0))
+  {
+    if (stamp.isZero()) stamp = next_stamp_ = next_stamp_ + ros::Duration(0.1);
+    cloud.header.stamp = seg.header.stamp = seg.labels.header.stamp = stamp;
+    points_.publish(cloud);
+    seg_.publish(seg);
+    for (int i = 0; i < 100; ++i)
+    {
+      const auto got = segments_.byStamp();
+      if (got.count(stamp.toSec())) return got.at(stamp.toSec());
+      ros::WallDuration(0.02).sleep();
+    }
+    return nullptr;
+  }
+
+  void expectStillRunning()
+  {
+    const auto out = feed(good_cloud_, good_seg_);
+    ASSERT_TRUE(out != nullptr) << "the chain stopped";
+    int ok = 0;
+    for (const auto& s : out->segments) ok += s.status.empty() ? 1 : 0;
+    EXPECT_GT(ok, 0) << "a good frame after the bad one gives no segment";
+  }
+
+  static sensor_msgs::PointCloud2 good_cloud_;
+  static sp::InstanceSegmentation good_seg_;
+  static ros::Publisher points_, seg_;
+  static Recorder<sp::SegmentArray> segments_;
+  static Recorder<sp::CuboidArray> cuboids_;
+  static ros::Time next_stamp_;
+};
+sensor_msgs::PointCloud2 BadInput::good_cloud_;
+sp::InstanceSegmentation BadInput::good_seg_;
+ros::Publisher BadInput::points_, BadInput::seg_;
+Recorder<sp::SegmentArray> BadInput::segments_;
+Recorder<sp::CuboidArray> BadInput::cuboids_;
+ros::Time BadInput::next_stamp_(1000.0);
+
+TEST_F(BadInput, GoodFrameIsFitted)
+{
+  ASSERT_GE(good_seg_.detections.size(), 2u);
+  expectStillRunning();
+  ros::WallDuration(0.5).sleep();
+  bool fitted = false;
+  for (const auto& c : cuboids_.snapshot()) fitted = fitted || !c->cuboids.empty();
+  EXPECT_TRUE(fitted);
+}
+
+TEST_F(BadInput, UnorganizedCloud)
+{
+  sensor_msgs::PointCloud2 c = good_cloud_;
+  c.width = c.width * c.height;
+  c.height = 1;
+  c.row_step = c.width * c.point_step;
+  const auto out = feed(c, good_seg_);
+  ASSERT_TRUE(out != nullptr);
+  EXPECT_TRUE(out->segments.empty());
+  EXPECT_TRUE(g_log.saw(rosgraph_msgs::Log::WARN, "points:", "not organized"));
+  expectStillRunning();
+}
+
+TEST_F(BadInput, CloudWithoutZ)
+{
+  sensor_msgs::PointCloud2 c = good_cloud_;
+  c.fields[2].name = "intensity";
+  const auto out = feed(c, good_seg_);
+  ASSERT_TRUE(out != nullptr);
+  EXPECT_TRUE(out->segments.empty());
+  EXPECT_TRUE(g_log.saw(rosgraph_msgs::Log::WARN, "points:", "'z' missing"));
+  expectStillRunning();
+}
+
+TEST_F(BadInput, LabelImageOfAnotherSize)
+{
+  sp::InstanceSegmentation s = good_seg_;
+  s.labels.width /= 2;
+  s.labels.height /= 2;
+  s.labels.step /= 2;
+  s.labels.data.resize(s.labels.step * s.labels.height);
+  const auto out = feed(good_cloud_, s);
+  ASSERT_TRUE(out != nullptr);
+  EXPECT_TRUE(out->segments.empty());
+  EXPECT_TRUE(g_log.saw(rosgraph_msgs::Log::WARN, "segmentation:", "differs from the cloud"));
+  expectStillRunning();
+}
+
+TEST_F(BadInput, LabelImageOfAnotherEncoding)
+{
+  sp::InstanceSegmentation s = good_seg_;
+  s.labels.encoding = "rgb8";
+  const auto out = feed(good_cloud_, s);
+  ASSERT_TRUE(out != nullptr);
+  EXPECT_TRUE(out->segments.empty());
+  EXPECT_TRUE(g_log.saw(rosgraph_msgs::Log::WARN, "segmentation:", "rgb8"));
+  expectStillRunning();
+}
+
+TEST_F(BadInput, InstanceProblemsGiveAnEmptySegmentAndTheOthersAreStillCropped)
+{
+  sp::InstanceSegmentation s = good_seg_;
+  sp::Detection missing = s.detections[0];
+  missing.id = 999;
+  missing.roi = sensor_msgs::RegionOfInterest();
+  sp::Detection duplicate = s.detections[0];
+  sp::Detection unknown = s.detections[1];
+  unknown.class_name = "flux_capacitor";
+  s.detections = {s.detections[0], missing, duplicate, unknown};
+  const auto out = feed(good_cloud_, s);
+  ASSERT_TRUE(out != nullptr);
+  ASSERT_EQ(out->segments.size(), 4u);
+  EXPECT_EQ(out->segments[0].status, "");
+  EXPECT_NE(out->segments[1].status.find("id_missing"), std::string::npos) << out->segments[1].status;
+  EXPECT_NE(out->segments[2].status.find("duplicate"), std::string::npos) << out->segments[2].status;
+  EXPECT_EQ(out->segments[3].status, "");  // an unknown class is still cropped; CuboidPose gives its face
+  EXPECT_TRUE(g_log.saw(rosgraph_msgs::Log::WARN, "segmentation:", "999"));
+  EXPECT_TRUE(g_log.saw(rosgraph_msgs::Log::WARN, "rectangles:", "flux_capacitor"));
+}
+
+TEST_F(BadInput, AllNanSegmentEmptyMaskAndWholeImageMask)
+{
+  // id 1: its points NaN; id 2: no pixels; id 3 ... whole image: separate frame
+  sensor_msgs::PointCloud2 c = good_cloud_;
+  sp::InstanceSegmentation s = good_seg_;
+  const std::uint16_t target = s.detections[0].id;
+  const float nan = std::numeric_limits<float>::quiet_NaN();
+  for (std::size_t i = 0; i < static_cast<std::size_t>(c.width) * c.height; ++i)
+  {
+    std::uint16_t l;
+    std::memcpy(&l, &s.labels.data[2 * i], 2);
+    if (l == target)
+      for (int k = 0; k < 3; ++k) std::memcpy(&c.data[i * c.point_step + 4 * k], &nan, 4);
+  }
+  sp::Detection empty = s.detections[1];
+  empty.id = 77;  // listed, but no pixel carries it
+  s.detections = {s.detections[0], empty};
+  auto out = feed(c, s);
+  ASSERT_TRUE(out != nullptr);
+  ASSERT_EQ(out->segments.size(), 2u);
+  EXPECT_NE(out->segments[0].status.find("all_invalid"), std::string::npos) << out->segments[0].status;
+  EXPECT_FALSE(out->segments[1].status.empty());
+  EXPECT_TRUE(g_log.saw(rosgraph_msgs::Log::WARN, "segmentation:", "all_invalid"));
+
+  sp::InstanceSegmentation whole = good_seg_;
+  for (std::size_t i = 0; i < whole.labels.data.size(); i += 2)
+  {
+    whole.labels.data[i] = 5;
+    whole.labels.data[i + 1] = 0;
+  }
+  whole.detections.resize(1);
+  whole.detections[0].id = 5;
+  whole.detections[0].roi = sensor_msgs::RegionOfInterest();
+  out = feed(good_cloud_, whole);
+  ASSERT_TRUE(out != nullptr);
+  ASSERT_EQ(out->segments.size(), 1u);
+  EXPECT_NE(out->segments[0].status.find("full_mask"), std::string::npos) << out->segments[0].status;
+  expectStillRunning();
+}
+
+TEST_F(BadInput, StampsOutOfOrder)
+{
+  const auto first = feed(good_cloud_, good_seg_);
+  ASSERT_TRUE(first != nullptr);
+  const ros::Time older = first->header.stamp - ros::Duration(0.05);
+  const auto out = feed(good_cloud_, good_seg_, older);
+  ASSERT_TRUE(out != nullptr) << "an out-of-order input must still give an (empty) output";
+  EXPECT_TRUE(out->segments.empty());
+  EXPECT_TRUE(g_log.saw(rosgraph_msgs::Log::WARN, "points:", "out of order"));
+  expectStillRunning();
+}
+
+}  // namespace
+
+int main(int argc, char** argv)
+{
+  ::testing::InitGoogleTest(&argc, argv);
+  ros::init(argc, argv, "cuboid_chain_test");
+  ros::AsyncSpinner spinner(4);
+  spinner.start();
+  const int result = RUN_ALL_TESTS();
+  if (g_loader != nullptr) g_loader->clear();
+  ros::shutdown();
+  return result;
+}

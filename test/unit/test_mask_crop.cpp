@@ -1,0 +1,255 @@
+// MaskCrop: label image + id -> valid point indices (erosion, depth gating, bad input).
+#include "substation_perception/core/config_error.h"
+#include "substation_perception/core/mask_crop.h"
+#include "synthetic_frame.h"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+
+namespace sp = substation_perception::core;
+using sp::testing::SynthBox;
+using sp::testing::SynthFrame;
+using sp::testing::SynthPlane;
+
+namespace
+{
+/// A frontal 0.8 x 2.0 m face at 3 m (about 164 x 410 px) in front of a wall at 5 m.
+SynthFrame frontalBox(bool wall = true)
+{
+  SynthBox b;
+  b.R = sp::testing::uprightFacing(0.0);
+  b.t = Eigen::Vector3d(0.0, 0.0, 3.3);
+  std::vector<SynthPlane> planes;
+  if (wall) planes.push_back(SynthPlane{Eigen::Vector3d(0, 0, -1), 5.0, 0});
+  return sp::testing::render({b}, planes);
+}
+
+int count(const SynthFrame& f, std::uint16_t id)
+{
+  return static_cast<int>(std::count(f.labels.begin(), f.labels.end(), id));
+}
+}  // namespace
+
+TEST(MaskCrop, KeepsTheValidPointsOfTheInstanceErodedByErodePx)
+{
+  const SynthFrame f = frontalBox();
+  sp::MaskCropConfig config;
+  config.erode_px = 2;
+  const sp::MaskCropResult r = sp::cropMask(f.cloud(), f.labelView(), 1, config);
+  ASSERT_TRUE(r.ok()) << r.message;
+  EXPECT_EQ(r.mask_pixels, count(f, 1));
+  // A rectangle of W x H pixels eroded by 2 keeps (W - 4) x (H - 4).
+  EXPECT_EQ(r.eroded_pixels, (r.roi_width - 4) * (r.roi_height - 4));
+  EXPECT_EQ(static_cast<int>(r.indices.size()), r.eroded_pixels);
+  EXPECT_TRUE(std::is_sorted(r.indices.begin(), r.indices.end()));
+  for (const int i : r.indices) EXPECT_EQ(f.labels[i], 1);
+  EXPECT_FALSE(r.touchesBorder());
+  EXPECT_NEAR(r.dominant_depth, 3.0, 0.02);  // the front face
+  EXPECT_EQ(r.gated_points, 0);
+}
+
+TEST(MaskCrop, RegionHintGivesTheSameResultAsAFullScan)
+{
+  const SynthFrame f = frontalBox();
+  const sp::MaskCropConfig config;
+  const std::vector<sp::LabelRegion> regions = sp::labelRegions(f.labelView(), 1);
+  ASSERT_EQ(regions.size(), 2u);
+  EXPECT_EQ(regions[1].pixels, count(f, 1));
+  const sp::MaskCropResult full = sp::cropMask(f.cloud(), f.labelView(), 1, config);
+  const sp::MaskCropResult hinted = sp::cropMask(f.cloud(), f.labelView(), 1, config, &regions[1]);
+  ASSERT_TRUE(hinted.ok());
+  EXPECT_EQ(full.indices, hinted.indices);
+  EXPECT_EQ(full.roi_x, hinted.roi_x);
+  EXPECT_EQ(full.roi_height, hinted.roi_height);
+}
+
+TEST(MaskCrop, DepthGateDropsBackgroundSeenThroughTheMask)
+{
+  SynthFrame f = frontalBox();
+  // A mask that bleeds 6 px onto the wall 2 m behind on every side (a sloppy segmentation).
+  const std::vector<sp::LabelRegion> regions = sp::labelRegions(f.labelView(), 1);
+  const sp::LabelRegion r = regions[1];
+  for (int v = r.y0 - 6; v <= r.y1 + 6; ++v)
+    for (int u = r.x0 - 6; u <= r.x1 + 6; ++u) f.setLabel(u, v, 1);
+  sp::MaskCropConfig config;
+  config.erode_px = 0;
+  const sp::MaskCropResult crop = sp::cropMask(f.cloud(), f.labelView(), 1, config);
+  ASSERT_TRUE(crop.ok()) << crop.message;
+  EXPECT_GT(crop.gated_points, 2000);
+  for (const int i : crop.indices) EXPECT_LT(f.points[4 * i + 2], 4.0f) << "a wall point at 5 m was kept";
+  EXPECT_LT(crop.depth_max, 4.0f);
+
+  config.depth_gating = false;
+  const sp::MaskCropResult ungated = sp::cropMask(f.cloud(), f.labelView(), 1, config);
+  EXPECT_EQ(ungated.gated_points, 0);
+  EXPECT_EQ(ungated.indices.size(), crop.indices.size() + crop.gated_points);
+}
+
+TEST(MaskCrop, DepthGateKeepsAFaceThatSpansAWideDepthRange)
+{
+  // A 2 m wide face turned 70 deg: its depth runs continuously over ~1.9 m; nothing of it may be gated.
+  SynthBox b;
+  b.dims = Eigen::Vector3d(2.0, 0.1, 1.0);
+  b.R = sp::testing::uprightFacing(70.0);
+  b.t = Eigen::Vector3d(0.0, 0.0, 3.0);
+  const SynthFrame f = sp::testing::render({b}, {}, 0.0026, 3);
+  sp::MaskCropConfig config;
+  const sp::MaskCropResult r = sp::cropMask(f.cloud(), f.labelView(), 1, config);
+  ASSERT_TRUE(r.ok()) << r.message;
+  EXPECT_EQ(r.gated_points, 0);
+  EXPECT_GT(r.depth_max - r.depth_min, 1.5f);
+}
+
+TEST(MaskCrop, MaxDepthSpreadLimitsTheGate)
+{
+  SynthBox b;
+  b.dims = Eigen::Vector3d(2.0, 0.1, 1.0);
+  b.R = sp::testing::uprightFacing(70.0);
+  b.t = Eigen::Vector3d(0.0, 0.0, 3.0);
+  const SynthFrame f = sp::testing::render({b});
+  sp::MaskCropConfig config;
+  config.max_depth_spread_m = 0.3;
+  const sp::MaskCropResult r = sp::cropMask(f.cloud(), f.labelView(), 1, config);
+  ASSERT_TRUE(r.ok());
+  EXPECT_GT(r.gated_points, 0);
+  EXPECT_LE(r.depth_max - r.dominant_depth, 0.31f);
+  EXPECT_LE(r.dominant_depth - r.depth_min, 0.31f);
+}
+
+TEST(MaskCrop, ImageBorderDoesNotErodeAndIsReported)
+{
+  // The box sticks out of the left image border.
+  SynthBox b;
+  b.R = sp::testing::uprightFacing(0.0);
+  b.t = Eigen::Vector3d(-1.5, 0.0, 3.3);
+  const SynthFrame f = sp::testing::render({b});
+  const sp::MaskCropResult r = sp::cropMask(f.cloud(), f.labelView(), 1, sp::MaskCropConfig());
+  ASSERT_TRUE(r.ok()) << r.message;
+  EXPECT_TRUE(r.touches_left);
+  EXPECT_FALSE(r.touches_right);
+  EXPECT_EQ(r.roi_x, 0);
+  const bool column_zero_kept =
+      std::any_of(r.indices.begin(), r.indices.end(), [&](int i) { return i % f.camera.width == 0; });
+  EXPECT_TRUE(column_zero_kept) << "the image border must not erode the mask";
+}
+
+TEST(MaskCrop, EightBitLabelImagesWork)
+{
+  const SynthFrame f = frontalBox();
+  std::vector<std::uint8_t> labels8(f.labels.begin(), f.labels.end());
+  sp::LabelView v = f.labelView();
+  v.data = labels8.data();
+  v.bytes_per_pixel = 1;
+  v.step = f.camera.width;
+  const sp::MaskCropResult r8 = sp::cropMask(f.cloud(), v, 1, sp::MaskCropConfig());
+  const sp::MaskCropResult r16 = sp::cropMask(f.cloud(), f.labelView(), 1, sp::MaskCropConfig());
+  ASSERT_TRUE(r8.ok());
+  EXPECT_EQ(r8.indices, r16.indices);
+}
+
+TEST(MaskCrop, MissingIdGivesIdMissing)
+{
+  const SynthFrame f = frontalBox();
+  const sp::MaskCropResult r = sp::cropMask(f.cloud(), f.labelView(), 7, sp::MaskCropConfig());
+  EXPECT_EQ(r.status, sp::FitStatus::kIdMissing);
+  EXPECT_TRUE(r.indices.empty());
+  EXPECT_NE(r.message.find("7"), std::string::npos);
+}
+
+TEST(MaskCrop, BackgroundIdIsRejected)
+{
+  const SynthFrame f = frontalBox();
+  EXPECT_EQ(sp::cropMask(f.cloud(), f.labelView(), 0, sp::MaskCropConfig()).status, sp::FitStatus::kInvalidInput);
+}
+
+TEST(MaskCrop, WholeImageMaskIsRejected)
+{
+  SynthFrame f = frontalBox();
+  std::fill(f.labels.begin(), f.labels.end(), 1);
+  const sp::MaskCropResult r = sp::cropMask(f.cloud(), f.labelView(), 1, sp::MaskCropConfig());
+  EXPECT_EQ(r.status, sp::FitStatus::kFullMask);
+  EXPECT_TRUE(r.indices.empty());
+}
+
+TEST(MaskCrop, MaskErodedAwayIsEmpty)
+{
+  SynthFrame f = frontalBox();
+  std::fill(f.labels.begin(), f.labels.end(), 0);
+  for (int v = 100; v < 103; ++v)
+    for (int u = 100; u < 103; ++u) f.setLabel(u, v, 4);  // 3 x 3 px: erode_px 2 leaves nothing
+  const sp::MaskCropResult r = sp::cropMask(f.cloud(), f.labelView(), 4, sp::MaskCropConfig());
+  EXPECT_EQ(r.status, sp::FitStatus::kEmptyMask);
+  EXPECT_EQ(r.mask_pixels, 9);
+}
+
+TEST(MaskCrop, AllNanSegmentIsReported)
+{
+  SynthFrame f = frontalBox(false);
+  for (int v = 10; v < 40; ++v)
+    for (int u = 10; u < 40; ++u) f.setLabel(u, v, 5);  // background: every point is NaN
+  const sp::MaskCropResult r = sp::cropMask(f.cloud(), f.labelView(), 5, sp::MaskCropConfig());
+  EXPECT_EQ(r.status, sp::FitStatus::kAllInvalid);
+  EXPECT_EQ(r.valid_points, 0);
+  EXPECT_GT(r.eroded_pixels, 0);
+}
+
+TEST(MaskCrop, NanAndInfPointsAreSkipped)
+{
+  SynthFrame f = frontalBox();
+  const std::vector<sp::LabelRegion> regions = sp::labelRegions(f.labelView(), 1);
+  const int u = (regions[1].x0 + regions[1].x1) / 2, v = (regions[1].y0 + regions[1].y1) / 2;
+  f.setInvalid(u, v);
+  f.points[4 * f.index(u + 1, v) + 2] = std::numeric_limits<float>::infinity();
+  f.points[4 * f.index(u + 2, v) + 0] = -std::numeric_limits<float>::infinity();
+  const sp::MaskCropResult r = sp::cropMask(f.cloud(), f.labelView(), 1, sp::MaskCropConfig());
+  ASSERT_TRUE(r.ok());
+  for (int k = 0; k < 3; ++k)
+    EXPECT_FALSE(std::binary_search(r.indices.begin(), r.indices.end(), f.index(u + k, v)));
+  EXPECT_EQ(r.valid_points, r.eroded_pixels - 3);
+}
+
+TEST(MaskCrop, TooFewPointsIsReported)
+{
+  const SynthFrame f = frontalBox();
+  sp::MaskCropConfig config;
+  config.min_points = 1000000;
+  const sp::MaskCropResult r = sp::cropMask(f.cloud(), f.labelView(), 1, config);
+  EXPECT_EQ(r.status, sp::FitStatus::kTooFewPoints);
+  EXPECT_TRUE(r.indices.empty());
+}
+
+TEST(MaskCrop, LabelImageOfAnotherSizeIsRejected)
+{
+  const SynthFrame f = frontalBox();
+  sp::LabelView v = f.labelView();
+  v.width = 320;
+  v.height = 240;
+  const sp::MaskCropResult r = sp::cropMask(f.cloud(), v, 1, sp::MaskCropConfig());
+  EXPECT_EQ(r.status, sp::FitStatus::kSizeMismatch);
+  EXPECT_NE(r.message.find("320x240"), std::string::npos);
+}
+
+TEST(MaskCrop, UnorganizedOrEmptyCloudIsRejected)
+{
+  const SynthFrame f = frontalBox();
+  sp::CloudView c = f.cloud();
+  c.width = c.width * c.height;
+  c.height = 1;
+  EXPECT_EQ(sp::cropMask(c, f.labelView(), 1, sp::MaskCropConfig()).status, sp::FitStatus::kInvalidInput);
+  EXPECT_EQ(sp::cropMask(sp::CloudView(), f.labelView(), 1, sp::MaskCropConfig()).status, sp::FitStatus::kInvalidInput);
+  EXPECT_EQ(sp::cropMask(f.cloud(), sp::LabelView(), 1, sp::MaskCropConfig()).status, sp::FitStatus::kInvalidInput);
+}
+
+TEST(MaskCrop, InvalidConfigThrowsConfigError)
+{
+  const SynthFrame f = frontalBox();
+  sp::MaskCropConfig config;
+  config.erode_px = -1;
+  EXPECT_FALSE(config.validate().empty());
+  EXPECT_THROW(sp::cropMask(f.cloud(), f.labelView(), 1, config), sp::ConfigError);
+  config = sp::MaskCropConfig();
+  config.min_points = 0;
+  EXPECT_FALSE(config.validate().empty());
+  EXPECT_TRUE(sp::MaskCropConfig().validate().empty());
+}
