@@ -63,11 +63,7 @@ private:
     out->cloud_width = cloud->width;
     out->cloud_height = cloud->height;
     core::CloudView view;
-    std::string problem = makeCloudView(*cloud, &view);
-    if (!problem.empty()) problem = "points: " + problem;
-    if (problem.empty() && !(problem = checkCloudSize(faces->cloud_width, faces->cloud_height, *cloud)).empty())
-      problem = "faces: " + problem;
-    if (problem.empty() && !acceptStamp(cloud->header.stamp, "points")) problem = "points: stamp older than the last one: out of order";
+    const std::string problem = checkFrame(*cloud, faces->cloud_width, faces->cloud_height, "faces", &view);
     if (!problem.empty())
     {
       if (throttle_.pass(problem)) NODELET_WARN("%s: result empty", problem.c_str());

@@ -8,6 +8,9 @@
 /// guard their mutable state (e.g. reconfigurable config) with config_mutex_.
 #pragma once
 
+#include "substation_perception/ros/conversions.h"
+#include "substation_perception/ros/index_check.h"
+
 #include <message_filters/subscriber.h>
 #include <message_filters/sync_policies/approximate_time.h>
 #include <message_filters/sync_policies/exact_time.h>
@@ -85,6 +88,20 @@ protected:
     }
     last_stamp_ = stamp;
     return true;
+  }
+
+  /// \brief The frame checks of a stage fed by an upstream stage: the cloud can be read in place, it has
+  /// the size the upstream result was made for, and its stamp is in order. "" (and *view set) when usable,
+  /// else the problem naming the topic.
+  std::string checkFrame(const sensor_msgs::PointCloud2& cloud, std::uint32_t made_for_width,
+                         std::uint32_t made_for_height, const std::string& upstream_topic, core::CloudView* view)
+  {
+    std::string problem = makeCloudView(cloud, view);
+    if (!problem.empty()) return "points: " + problem;
+    problem = checkCloudSize(made_for_width, made_for_height, cloud);
+    if (!problem.empty()) return upstream_topic + ": " + problem;
+    if (!acceptStamp(cloud.header.stamp, "points")) return "points: stamp older than the last one: out of order";
+    return std::string();
   }
 
   bool approximate_sync_ = false;

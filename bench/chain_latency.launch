@@ -1,0 +1,35 @@
+<!-- Latency of the cuboid chain on the simulated bay at 30 Hz: all nodelets in one manager (zero copy),
+     or (standalone:=true) every stage in a process of its own, so the cloud is serialised to each.
+     Run by bench/chain_latency, which prints the figures. -->
+<launch>
+  <arg name="standalone" default="false"/>
+  <arg name="duration" default="20"/>
+  <arg name="catalog_file" default="$(find substation_perception)/config/catalog.yaml"/>
+  <arg name="mode" value="standalone" if="$(arg standalone)"/>
+  <arg name="mode" value="load" unless="$(arg standalone)"/>
+  <arg name="manager" value="" if="$(arg standalone)"/>
+  <arg name="manager" value="/perception_manager" unless="$(arg standalone)"/>
+
+  <node pkg="nodelet" type="nodelet" name="perception_manager" args="manager" output="screen"/>
+  <group ns="camera">
+    <node pkg="nodelet" type="nodelet" name="simulated_camera" args="$(arg mode) substation_perception/SimulatedCamera $(arg manager)">
+      <param name="scene_file" value="$(find substation_perception)/config/scenes/substation_bay.yaml"/>
+    </node>
+  </group>
+  <group ns="perception">
+    <remap from="points" to="/camera/points"/>
+    <remap from="segmentation" to="/camera/segmentation"/>
+    <node pkg="nodelet" type="nodelet" name="mask_crop" args="$(arg mode) substation_perception/MaskCrop $(arg manager)">
+      <param name="catalog_file" value="$(arg catalog_file)"/>
+    </node>
+    <node pkg="nodelet" type="nodelet" name="plane_segmentation"
+          args="$(arg mode) substation_perception/PlaneSegmentation $(arg manager)"/>
+    <node pkg="nodelet" type="nodelet" name="axis_search" args="$(arg mode) substation_perception/AxisSearch $(arg manager)"/>
+    <node pkg="nodelet" type="nodelet" name="cuboid_pose" args="$(arg mode) substation_perception/CuboidPose $(arg manager)">
+      <param name="catalog_file" value="$(arg catalog_file)"/>
+    </node>
+  </group>
+  <node pkg="substation_perception" type="demo_monitor" name="monitor" output="screen" required="true">
+    <param name="duration" value="$(arg duration)"/>
+  </node>
+</launch>
