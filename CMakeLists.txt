@@ -36,20 +36,26 @@ find_package(catkin REQUIRED COMPONENTS
 #catkin_lint: ignore uninstalled_script
 find_package(Eigen3 REQUIRED)
 find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs)
-find_package(PCL REQUIRED COMPONENTS common io)
+find_package(PCL REQUIRED COMPONENTS common io sample_consensus segmentation)
 find_package(octomap REQUIRED)
 find_package(yaml-cpp REQUIRED)
+find_package(octomap_msgs QUIET)  # not in Debian: EnclosureMap publishes octomap_msgs/Octomap only where it is found
 
 add_message_files(
   FILES
   Cuboid.msg
   CuboidArray.msg
   Detection.msg
+  Enclosure.msg
+  EnclosureArray.msg
   FaceArray.msg
   FacePlane.msg
   FaceRectangle.msg
   InstanceSegmentation.msg
+  ObjectDistance.msg
+  ObjectDistanceArray.msg
   ObjectRectangles.msg
+  ProximityAlert.msg
   RectangleArray.msg
   Segment.msg
   SegmentArray.msg
@@ -57,11 +63,17 @@ add_message_files(
 )
 add_service_files(
   FILES
+  ClearBox.srv
   FitCuboids.srv
+  GetInspectionPath.srv
+  ListEnclosures.srv
+  LoadMap.srv
+  SaveMap.srv
 )
-generate_messages(DEPENDENCIES geometry_msgs sensor_msgs std_msgs)
+generate_messages(DEPENDENCIES geometry_msgs nav_msgs sensor_msgs std_msgs)
 generate_dynamic_reconfigure_options(
   cfg/AxisSearch.cfg
+  cfg/BoxDepth.cfg
   cfg/CuboidPose.cfg
   cfg/MaskCrop.cfg
   cfg/PlaneSegmentation.cfg
@@ -109,6 +121,10 @@ target_compile_options(${PROJECT_NAME}_nodelets PRIVATE ${SP_WARNINGS})
 target_link_libraries(${PROJECT_NAME}_nodelets ${PROJECT_NAME}_core ${catkin_LIBRARIES})
 add_dependencies(${PROJECT_NAME}_nodelets ${PROJECT_NAME}_generate_messages_cpp ${PROJECT_NAME}_gencfg
   ${catkin_EXPORTED_TARGETS})
+if(octomap_msgs_FOUND)
+  target_compile_definitions(${PROJECT_NAME}_nodelets PRIVATE SP_HAVE_OCTOMAP_MSGS)
+  target_include_directories(${PROJECT_NAME}_nodelets SYSTEM PRIVATE ${octomap_msgs_INCLUDE_DIRS})
+endif()
 
 # ---------------------------------------------------------------- tools and benchmarks
 file(GLOB SP_TOOL_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/tools/*.cpp)
@@ -128,8 +144,11 @@ foreach(bench_src ${SP_BENCH_SOURCES})
   target_compile_definitions(${bench} PRIVATE SP_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
     SP_SHARED_DIR="${PROJECT_SOURCE_DIR}/../shared" ${PCL_DEFINITIONS})
   target_include_directories(${bench} SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
-  target_link_libraries(${bench} ${PROJECT_NAME}_core)
+  # bench_chain measures PCL's SACSegmentation next to our RANSAC.
+  target_link_libraries(${bench} ${PROJECT_NAME}_core ${PCL_SAMPLE_CONSENSUS_LIBRARIES} ${PCL_SEGMENTATION_LIBRARIES})
 endforeach()
+target_include_directories(bench_enclosure_map SYSTEM PRIVATE ${OCTOMAP_INCLUDE_DIRS})
+target_link_libraries(bench_enclosure_map ${OCTOMAP_LIBRARIES})
 
 # ---------------------------------------------------------------- ROS nodes
 add_executable(demo_monitor src/nodes/demo_monitor.cpp)

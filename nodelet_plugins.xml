@@ -23,4 +23,12 @@
          base_class_type="nodelet::Nodelet">
     <description>The whole cuboid chain as the FitCuboids service.</description>
   </class>
+  <class name="substation_perception/BoxDepth" type="substation_perception::BoxDepthNodelet"
+         base_class_type="nodelet::Nodelet">
+    <description>points + detections -> per-object distance (robust or the paper's method), text markers, proximity alerts.</description>
+  </class>
+  <class name="substation_perception/EnclosureMap" type="substation_perception::EnclosureMapNodelet"
+         base_class_type="nodelet::Nodelet">
+    <description>cuboids (+ points) + tf -> OctoMap and lasting enclosure registry in map, markers, tf, inspection path, save/load.</description>
+  </class>
 </library>

@@ -46,6 +46,9 @@ clutter:
   - cylinder: {name: breaker_pole, radius: 0.12, height: 0.9, position: [4.3, -2.5, 1.45], color: [0.60, 0.40, 0.30]}
   - cylinder: {name: post_1, radius: 0.05, height: 1.0, position: [-1.0, -2.0], color: [0.85, 0.70, 0.10]}
   - cylinder: {name: post_2, radius: 0.05, height: 1.0, position: [0.5, -3.8], color: [0.85, 0.70, 0.10]}
+equipment:  # for BoxDepth (detections topic); labelled after the enclosures, never seen by the cuboid chain
+  - {class: disconnector, shape: cylinder, radius: 0.07, height: 1.9, position: [7.9, 0.9], name: disconnector}
+  - {class: trench, shape: box, dimensions: [2.0, 0.5, 0.02], position: [4.0, -4.0], color: [0.25, 0.25, 0.25], name: trench}
 camera:
   loop: true
   path:  # the last keyframe repeats the first, so the loop is seamless

@@ -22,6 +22,7 @@ std::string AxisSearchConfig::validate() const
   if (!(edge_band_px > 0.0)) return "edge_band_px: must be positive";
   if (mask_erode_px < 0) return "mask_erode_px: must be >= 0";
   if (!(pixel_bias_px >= 0.0 && pixel_bias_px <= 1.0)) return "pixel_bias_px: must be in [0, 1]";
+  if (point_stride < 0 || point_stride > 8) return "point_stride: must be in [0, 8] (0: from the inliers)";
   if (border_margin_px < 0) return "border_margin_px: must be >= 0";
   if (occlusion_probe_px < 1) return "occlusion_probe_px: must be >= 1";
   if (!(occlusion_margin_m > 0.0) || !(occlusion_margin_rel >= 0.0)) return "occlusion_margin: must be positive";
@@ -265,12 +266,18 @@ FaceRectangle searchAxes(const CloudView& cloud, const PlaneFace& face, const Ax
   std::vector<int> sorted_copy;
   if (!sorted) sorted_copy.assign(inl.begin(), inl.end()), std::sort(sorted_copy.begin(), sorted_copy.end());
   const std::vector<int>& ordered = sorted ? inl : sorted_copy;
-  int row_v = -1, row_start = 0, row_end = 0;  // current row and its index range [row_start, row_end)
+  int row_v = -1, row_start = 0, row_end = 0;   // current row and its index range [row_start, row_end)
+  int offsets = 0, u_first = -1, v_first = -1;  // OR of the pixel offsets from the first inlier: the stride
   for (const int index : ordered)
   {
     if (index < 0 || index >= n_cloud) continue;
     if (index >= row_end)
     {
+      if (v_first < 0)
+      {
+        v_first = pixel.row(index);
+        u_first = index - v_first * w;
+      }
       row_v = pixel.row(index);
       row_start = row_v * w;
       row_end = row_start + w;
@@ -279,13 +286,15 @@ FaceRectangle searchAxes(const CloudView& cloud, const PlaneFace& face, const Ax
       rows.push_back(index - row_start);
     }
     const int u = index - row_start;
+    offsets |= (u - u_first) | (row_v - v_first);
     rows.back() = u;
     if (col_lo[u] < 0) col_lo[u] = row_v;
     col_hi[u] = row_v;
   }
   std::vector<BoundaryPoint> boundary;
   boundary.reserve(rows.size() / 3 * 2 + 2 * static_cast<std::size_t>(w));
-  const auto add = [&](int u, int v) {
+  const auto add = [&](int u, int v)
+  {
     const Eigen::Vector3f p = reader.pixel(u, v);
     if (detail::usable(p)) boundary.push_back(BoundaryPoint{u, v, p, Eigen::Vector2d::Zero(), 0.0});
   };
@@ -299,6 +308,12 @@ FaceRectangle searchAxes(const CloudView& cloud, const PlaneFace& face, const Ax
     if (col_hi[u] < 0) continue;
     add(u, col_lo[u]);
     if (col_hi[u] != col_lo[u]) add(u, col_hi[u]);
+  }
+  int stride = config.point_stride;
+  if (stride == 0)
+  {
+    stride = 1;
+    while (stride < 8 && (offsets & (2 * stride - 1)) == 0) stride *= 2;
   }
   if (boundary.size() < 3)
   {
@@ -359,7 +374,7 @@ FaceRectangle searchAxes(const CloudView& cloud, const PlaneFace& face, const Ax
     projected[i] = cv::Point2f(static_cast<float>(b.q.x()), static_cast<float>(b.q.y()));
     // Footprint of a pixel on the plane, stretched by the slant (clamped at 70 deg).
     const double cos_incidence = std::max(0.35, std::abs(n.dot(b.p.cast<double>().normalized())));
-    b.band = config.edge_band_px * b.p.z() / f_mean / cos_incidence;
+    b.band = config.edge_band_px * stride * b.p.z() / f_mean / cos_incidence;
   }
   std::vector<int> hull_index;
   cv::convexHull(projected, hull_index);
@@ -384,7 +399,7 @@ FaceRectangle searchAxes(const CloudView& cloud, const PlaneFace& face, const Ax
   {
     std::vector<signed char> side_of;
     std::vector<double> coords[4];
-    for (int it = 0; it < 3; ++it) refineSides(boundary, sides, side_of, coords);
+    for (int it = 0; it < 2; ++it) refineSides(boundary, sides, side_of, coords);  // the second rarely moves it
   }
 
   // Which boundary pixels support which side; cut (image border) / occluded ones; edge residual.
@@ -469,7 +484,7 @@ FaceRectangle searchAxes(const CloudView& cloud, const PlaneFace& face, const Ax
     const bool folded = support > 0 && 2 * fold[k] >= support;
     const Eigen::Vector2d& m = image_normal[k];
     const double shift_px = (folded ? 0.0 : config.mask_erode_px * (std::abs(m.x()) + std::abs(m.y()))) +
-                            config.pixel_bias_px * std::max(std::abs(m.x()), std::abs(m.y()));
+                            stride * config.pixel_bias_px * std::max(std::abs(m.x()), std::abs(m.y()));
     sides.s[k] += (k % 2 == 0 ? 1.0 : -1.0) * shift_px / px_per_m[k];
   }
 
@@ -496,8 +511,7 @@ FaceRectangle searchAxes(const CloudView& cloud, const PlaneFace& face, const Ax
     out.side_cut[k] = cut[map[k]];
     out.side_support[k] = support[map[k]];
   }
-  const Eigen::Vector2d center2 =
-      0.5 * (sides.s[0] + sides.s[1]) * sides.a + 0.5 * (sides.s[2] + sides.s[3]) * sides.b;
+  const Eigen::Vector2d center2 = 0.5 * (sides.s[0] + sides.s[1]) * sides.a + 0.5 * (sides.s[2] + sides.s[3]) * sides.b;
   out.center = c0 + to3(center2);
   out.axis_u = to3(a2).normalized();
   out.axis_v = n.cross(out.axis_u).normalized();
@@ -521,7 +535,8 @@ FaceRectangle searchAxes(const CloudView& cloud, const PlaneFace& face, const Ax
     area_px += ua * vb - ub * va;
   }
   area_px = 0.5 * std::abs(area_px);
-  out.fill_ratio = area_px > 0.0 ? static_cast<double>(face.inliers.size()) / area_px : 0.0;
+  const double per_inlier = static_cast<double>(stride) * stride;
+  out.fill_ratio = area_px > 0.0 ? per_inlier * face.inliers.size() / area_px : 0.0;
   if (!(lv > 0.0) || !out.center.allFinite())
   {
     out.status = FitStatus::kDegenerate;

@@ -55,7 +55,8 @@ public:
   }
   const std::uint8_t* pixelBytes(int u, int v) const
   {
-    return cloud_.data + static_cast<std::size_t>(v) * cloud_.row_step + static_cast<std::size_t>(u) * cloud_.point_step;
+    return cloud_.data + static_cast<std::size_t>(v) * cloud_.row_step +
+           static_cast<std::size_t>(u) * cloud_.point_step;
   }
 
   static float readFloat(const std::uint8_t* p)
@@ -66,7 +67,8 @@ public:
   }
   Eigen::Vector3f fromBytes(const std::uint8_t* p) const
   {
-    return Eigen::Vector3f(readFloat(p + cloud_.x_offset), readFloat(p + cloud_.y_offset), readFloat(p + cloud_.z_offset));
+    return Eigen::Vector3f(readFloat(p + cloud_.x_offset), readFloat(p + cloud_.y_offset),
+                           readFloat(p + cloud_.z_offset));
   }
   Eigen::Vector3f point(int index) const { return fromBytes(pointBytes(index)); }
   Eigen::Vector3f pixel(int u, int v) const { return fromBytes(pixelBytes(u, v)); }
@@ -84,9 +86,11 @@ private:
 /// True when all of p is finite and z is in front of the camera.
 inline bool usable(const Eigen::Vector3f& p)
 {
-  // A NaN fails every comparison, so this rejects NaN and +-Inf without std::isfinite on each coordinate;
-  // & instead of && keeps it branch-free (invalid pixels are common and unpredictable).
-  return (p.z() > 0.0f) & (p.z() < 1e6f) & (std::abs(p.x()) < 1e6f) & (std::abs(p.y()) < 1e6f);
+  // x + y + z is NaN or Inf when any coordinate is (and a - a is 0 only for a finite a); a NaN fails the
+  // comparisons. z < 1e6 rejects absurd depths (flying pixels blended with "no return"). & instead of &&
+  // keeps it branch-free: invalid pixels are common and unpredictable.
+  const float sum = p.x() + p.y() + p.z();
+  return (p.z() > 0.0f) & (p.z() < 1e6f) & (sum - sum == 0.0f);
 }
 
 }  // namespace detail

@@ -72,6 +72,7 @@ InstanceFit fitSegment(const CloudView& cloud, const Detection2D& detection, con
   t0 = Clock::now();
   AxisSearchConfig axis_config = config.axis_search;
   axis_config.mask_erode_px = config.mask_crop.erode_px;
+  axis_config.point_stride = segment.stride;
   fit.rectangles.reserve(fit.planes.faces.size());
   for (const PlaneFace& face : fit.planes.faces) fit.rectangles.push_back(searchAxes(cloud, face, axis_config));
   fit.times.axis_search_ms = msSince(t0);

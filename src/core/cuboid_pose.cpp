@@ -2,8 +2,8 @@
 
 #include "substation_perception/core/config_error.h"
 
-#include <Eigen/SVD>
 #include <Eigen/Geometry>
+#include <Eigen/SVD>
 
 #include <algorithm>
 #include <cmath>
@@ -19,7 +19,8 @@ std::string CuboidPoseConfig::validate() const
   if (!(up.norm() > 0.5) || !up.allFinite()) return "up: must be a non-zero direction";
   if (!(right.norm() > 0.5) || !right.allFinite()) return "right: must be a non-zero direction";
   if (std::abs(up.normalized().dot(right.normalized())) > 0.99) return "right: must not be parallel to up";
-  if (!(symmetry_tolerance_rel >= 0.0 && symmetry_tolerance_rel < 0.5)) return "symmetry_tolerance_rel: must be in [0, 0.5)";
+  if (!(symmetry_tolerance_rel >= 0.0 && symmetry_tolerance_rel < 0.5))
+    return "symmetry_tolerance_rel: must be in [0, 0.5)";
   if (!(partial_tolerance_rel > 0.0 && partial_tolerance_rel < 1.0)) return "partial_tolerance_rel: must be in (0, 1)";
   if (!(max_multi_face_mismatch_rel > 0.0)) return "max_multi_face_mismatch_rel: must be positive";
   if (!(catalog_sigma_m >= 0.0) || !(min_sigma_m > 0.0) || !(min_sigma_rad > 0.0))
@@ -116,14 +117,21 @@ Extent extentAlong(const FaceRectangle& face, const Eigen::Vector3d& axis)
   return e;
 }
 
-/// The face's own axis (+-u, +-v or the normal) closest to a frame axis, signed to point along it.
-Eigen::Vector3d ownAxis(const FaceRectangle& face, const Eigen::Vector3d& axis)
+/// Extent of face f along frame axis m. Where another face g has m as its normal, f meets g at a fold
+/// and the fold is exactly g's plane (frame axis m points out of the box through g): the far side of f
+/// along m is that plane, not f's rectangle side (real box edges are rounded over a few millimetres).
+Extent foldedExtent(const std::vector<const FaceRectangle*>& faces, const Eigen::Matrix3d& frame,
+                    const int* normal_axis, int f, int m)
 {
-  const Eigen::Vector3d cand[3] = {face.axis_u, face.axis_v, face.normal};
-  int best = 0;
-  for (int k = 1; k < 3; ++k)
-    if (std::abs(cand[k].dot(axis)) > std::abs(cand[best].dot(axis))) best = k;
-  return cand[best].dot(axis) >= 0.0 ? cand[best] : Eigen::Vector3d(-cand[best]);
+  Extent e = extentAlong(*faces[f], frame.col(m));
+  for (std::size_t g = 0; g < faces.size(); ++g)
+  {
+    if (static_cast<int>(g) == f || normal_axis[g] != m) continue;
+    e.hi = faces[g]->center.dot(frame.col(m));
+    e.hi_cut = false;
+    e.hi_support = std::max(e.hi_support, faces[g]->n_inliers);
+  }
+  return e;
 }
 
 Eigen::Matrix3d nearestOrthogonal(const Eigen::Matrix3d& m)
@@ -181,8 +189,8 @@ double rotationVariance(const FaceRectangle& f, const Eigen::Matrix3d& frame, in
       const Extent along_a = extentAlong(f, frame.col(a)), along_b = extentAlong(f, frame.col(b));
       const double l = std::max(1e-3, along_a.length());
       const int n = along_b.lo_support + along_b.hi_support;
-      const double var = 12.0 * f.edge_rms * f.edge_rms / (l * l * std::max(1, n)) +
-                         f.pixel_size_m * f.pixel_size_m / (l * l);
+      const double var =
+          12.0 * f.edge_rms * f.edge_rms / (l * l * std::max(1, n)) + f.pixel_size_m * f.pixel_size_m / (l * l);
       info += 1.0 / var;
     }
     return 1.0 / info;
@@ -245,7 +253,7 @@ Assignment bestAssignment(const std::vector<const FaceRectangle*>& faces, const 
       for (int m = 0; m < 3; ++m)
       {
         if (m == normal_axis[f]) continue;
-        const Extent e = extentAlong(*faces[f], frame.col(m));
+        const Extent e = foldedExtent(faces, frame, normal_axis, static_cast<int>(f), m);
         const double d = dims[perm[m]], l = e.length();
         // A cut side is only a lower bound on the true side.
         const double err = e.cut() ? std::max(0.0, l - d) : std::abs(l - d);
@@ -258,9 +266,10 @@ Assignment bestAssignment(const std::vector<const FaceRectangle*>& faces, const 
         }
       }
     }
-    // Among assignments that explain every side equally well, prefer the one that leaves the least
-    // unseen (a partial face matched to the smallest catalog face that can hold it).
-    const double score = worst + 0.1 * (n_slack > 0 ? slack / n_slack : 0.0);
+    // A cut side fits every catalog side at least as long, so a partial face can be consistent with several
+    // faces. Among assignments that explain every side about equally well (within 2 %), prefer the larger
+    // catalog face: an enclosure is mostly seen, and cut by the image border, on its big front.
+    const double score = worst - 0.02 * (n_slack > 0 ? slack / n_slack : 0.0);
     if (score < best.score - 1e-12)
     {
       best.score = score;
@@ -322,7 +331,7 @@ CuboidEstimate fitKnown(const std::vector<const FaceRectangle*>& faces, const Ei
         }
         continue;
       }
-      const Extent e = extentAlong(face, frame.col(m));
+      const Extent e = foldedExtent(faces, frame, normal_axis, f, m);
       const double var_lo = edgeVariance(face, e.lo_support), var_hi = edgeVariance(face, e.hi_support);
       double c, var;
       if (!e.lo_cut && !e.hi_cut)
@@ -359,10 +368,11 @@ CuboidEstimate fitKnown(const std::vector<const FaceRectangle*>& faces, const Ei
     for (int f = 0; f < nf; ++f) best_rot = std::min(best_rot, rotationVariance(*faces[f], frame, normal_axis[f], m));
     var_r[m] = best_rot;
   }
-  const Eigen::Vector3d centre = frame * centre_coord;
 
   // Key points of every face, camera <-> model: the face centre (anchored as above) and the four axis
-  // end points at the catalog half-lengths along the face's own measured axes; one umeyama for all.
+  // end points at the catalog half-lengths; one umeyama for all. The axes are the fit frame's: the single
+  // face's own rectangle axes, or for a corner view the orthogonalised normals (two planes of thousands of
+  // points fix the rotation much better than the edges of a face seen at a slant).
   Eigen::Matrix3d axes_in_box = Eigen::Matrix3d::Zero();  // column m: box-frame direction of frame axis m
   for (int m = 0; m < 3; ++m) axes_in_box(perm[m], m) = 1.0;
   if ((frame * axes_in_box.transpose()).determinant() < 0.0) axes_in_box.col(2) *= -1.0;
@@ -382,10 +392,9 @@ CuboidEstimate fitKnown(const std::vector<const FaceRectangle*>& faces, const Ei
     {
       if (m == nm) continue;
       const double half = 0.5 * dims[perm[m]];
-      const Eigen::Vector3d own = ownAxis(face, frame.col(m));
       for (int s = -1; s <= 1; s += 2)
       {
-        camera.col(col) = cam_centre + s * half * own;
+        camera.col(col) = cam_centre + s * half * frame.col(m);
         model.col(col++) = model_centre + s * half * axes_in_box.col(m);
       }
     }
@@ -399,7 +408,6 @@ CuboidEstimate fitKnown(const std::vector<const FaceRectangle*>& faces, const Ei
     out.message = "umeyama gave a non-finite pose";
     return out;
   }
-  (void)centre;
 
   std::string names;
   double sum_rms2 = 0.0;

@@ -19,6 +19,8 @@ std::string MaskCropConfig::validate() const
 {
   if (erode_px < 0 || erode_px > 50) return "erode_px: must be in [0, 50]";
   if (min_points < 3) return "min_points: must be >= 3";
+  if (stride < 1 || stride > 8) return "stride: must be in [1, 8]";
+  if (stride_min_pixels < 0) return "stride_min_pixels: must be >= 0";
   if (!(depth_bin_rel > 0.0 && depth_bin_rel < 0.5)) return "depth_bin_rel: must be in (0, 0.5)";
   if (!(depth_bin_min_m > 0.0)) return "depth_bin_min_m: must be positive";
   if (!(depth_gap_m > 0.0)) return "depth_gap_m: must be positive";
@@ -43,34 +45,29 @@ inline int labelAt(const std::uint8_t* row, int u)
 template <typename T>
 void scanRegions(const LabelView& labels, int x0, int y0, int x1, int y1, int max_id, int only, LabelRegion* regions)
 {
-  // Background dominates most rows: skip 8 zero bytes at a time.
-  const int block = 8 / static_cast<int>(sizeof(T));
+  // Runs of one label: the region is updated once per run, not per pixel. Background runs cost a compare.
   for (int v = y0; v <= y1; ++v)
   {
     const std::uint8_t* row = labels.data + static_cast<std::size_t>(v) * labels.step;
-    for (int u = x0; u <= x1; ++u)
+    int u = x0;
+    while (u <= x1)
     {
-      if (u + block <= x1 + 1)
-      {
-        std::uint64_t chunk;
-        std::memcpy(&chunk, row + sizeof(T) * u, 8);
-        if (chunk == 0)
-        {
-          u += block - 1;
-          continue;
-        }
-      }
       const int id = labelAt<T>(row, u);
+      const int start = u;
+      while (++u <= x1 && labelAt<T>(row, u) == id)
+      {
+      }
       if (id == 0 || id > max_id || (only > 0 && id != only)) continue;
       LabelRegion& r = regions[only > 0 ? 0 : id];
-      if (r.pixels++ == 0)
+      if (r.pixels == 0)
       {
-        r.x0 = r.x1 = u;
-        r.y0 = r.y1 = v;
-        continue;
+        r.x0 = start;
+        r.y0 = v;
+        r.x1 = u - 1;
       }
-      r.x0 = std::min(r.x0, u);
-      r.x1 = std::max(r.x1, u);
+      r.pixels += u - start;
+      r.x0 = std::min(r.x0, start);
+      r.x1 = std::max(r.x1, u - 1);
       r.y1 = v;  // rows are scanned in order
     }
   }
@@ -126,7 +123,8 @@ void depthGate(const std::vector<float>& zs, double zmin, double zmax, const Mas
   const double median = sorted[sorted.size() / 2];
   double bin = std::max(config.depth_bin_min_m, config.depth_bin_rel * median);
   const int kMaxBins = 4096;
-  int nbins = static_cast<int>((zmax - zmin) / bin) + 1;
+  const double span_bins = (zmax - zmin) / bin;  // in double: an int cast of a huge span would overflow
+  int nbins = span_bins < kMaxBins ? static_cast<int>(span_bins) + 1 : kMaxBins + 1;
   if (nbins > kMaxBins)
   {
     bin = (zmax - zmin) / (kMaxBins - 1);
@@ -248,7 +246,8 @@ MaskCropResult cropMask(const CloudView& cloud, const LabelView& labels, std::ui
       r = scanRegion(labels, id, &hint);
       window_mask = cv::Mat(wy1 - wy0 + 1, wx1 - wx0 + 1, CV_8UC1, cv::Scalar(0));
       for (int v = r.y0; r.pixels > 0 && v <= r.y1; ++v)
-        for (int u = r.x0; u <= r.x1; ++u) window_mask.at<std::uint8_t>(v - wy0, u - wx0) = labels.at(u, v) == id ? 255 : 0;
+        for (int u = r.x0; u <= r.x1; ++u)
+          window_mask.at<std::uint8_t>(v - wy0, u - wx0) = labels.at(u, v) == id ? 255 : 0;
     }
   }
   result.mask_pixels = r.pixels;
@@ -289,15 +288,22 @@ MaskCropResult cropMask(const CloudView& cloud, const LabelView& labels, std::ui
   const detail::PointReader reader(cloud);
   // Depths of the kept points: per-thread scratch, so a frame's crops allocate nothing but their results.
   thread_local std::vector<float> zs;
-  zs.resize(static_cast<std::size_t>(r.pixels));
-  result.indices.resize(static_cast<std::size_t>(r.pixels));
+  const int stride = r.pixels >= config.stride_min_pixels ? config.stride : 1;
+  result.stride = stride;
+  // At most the mask pixels on the kept grid.
+  const std::size_t grid = static_cast<std::size_t>((result.roi_width + stride - 1) / stride + 1) *
+                           static_cast<std::size_t>((result.roi_height + stride - 1) / stride + 1);
+  const std::size_t capacity = std::min(grid, static_cast<std::size_t>(r.pixels));
+  if (zs.size() < capacity) zs.resize(capacity);
+  result.indices.resize(capacity);
   int kept = 0;
   float zmin = std::numeric_limits<float>::infinity(), zmax = -zmin;
-  for (int v = r.y0; v <= r.y1; ++v)
+  const int first_v = (r.y0 + stride - 1) / stride * stride, first_u = (r.x0 + stride - 1) / stride * stride;
+  for (int v = first_v; v <= r.y1; v += stride)
   {
     const std::uint8_t* row = mask.ptr<std::uint8_t>(v - my0) - mx0;
     const std::uint8_t* points = reader.pixelBytes(0, v);
-    for (int u = r.x0; u <= r.x1; ++u)
+    for (int u = first_u; u <= r.x1; u += stride)
     {
       if (row[u] == 0) continue;
       ++result.eroded_pixels;
@@ -310,7 +316,7 @@ MaskCropResult cropMask(const CloudView& cloud, const LabelView& labels, std::ui
     }
   }
   result.indices.resize(static_cast<std::size_t>(kept));
-  zs.resize(static_cast<std::size_t>(kept));
+  zs.resize(static_cast<std::size_t>(kept));  // keeps its capacity for the next segment
   result.valid_points = static_cast<int>(result.indices.size());
   if (result.eroded_pixels == 0)
   {
@@ -319,30 +325,39 @@ MaskCropResult cropMask(const CloudView& cloud, const LabelView& labels, std::ui
   }
   if (result.valid_points == 0)
   {
-    msg << "all-invalid segment: " << result.eroded_pixels << " mask pixels of id " << id << ", none with a finite point";
+    msg << "all-invalid segment: " << result.eroded_pixels << " mask pixels of id " << id
+        << ", none with a finite point";
     return failure(result, FitStatus::kAllInvalid, msg.str());
   }
 
-  if (config.depth_gating)
+  const double z_range = zmax - zmin;
+  // A segment shallower than the smallest gap (and than the spread limit) has nothing to gate.
+  const bool can_gate =
+      z_range >=
+      std::min(config.depth_gap_m, config.max_depth_spread_m > 0.0 ? config.max_depth_spread_m : config.depth_gap_m);
+  if (config.depth_gating && can_gate)
   {
     float lo, hi;
     depthGate(zs, zmin, zmax, config, result.dominant_depth, lo, hi);
-    std::size_t kept = 0;
-    for (std::size_t i = 0; i < zs.size(); ++i)
+    if (lo > zmin || hi < zmax)
     {
-      if (zs[i] < lo || zs[i] > hi) continue;
-      result.indices[kept++] = result.indices[i];
+      std::size_t kept = 0;
+      for (std::size_t i = 0; i < zs.size(); ++i)
+      {
+        result.indices[kept] = result.indices[i];
+        kept += (zs[i] >= lo) & (zs[i] <= hi);  // branch-free compaction
+      }
+      result.indices.resize(kept);
     }
-    result.indices.resize(kept);
-    result.depth_min = lo;
-    result.depth_max = hi;
+    result.depth_min = std::max(lo, zmin);
+    result.depth_max = std::min(hi, zmax);
   }
   else
   {
     result.depth_min = zmin;
     result.depth_max = zmax;
     std::nth_element(zs.begin(), zs.begin() + zs.size() / 2, zs.end());
-    result.dominant_depth = zs[zs.size() / 2];  // gating off: the median stands for the dominant depth
+    result.dominant_depth = zs[zs.size() / 2];  // nothing gated: the median stands for the dominant depth
   }
   result.gated_points = result.valid_points - static_cast<int>(result.indices.size());
   if (static_cast<int>(result.indices.size()) < config.min_points)

@@ -19,8 +19,7 @@ namespace core
 {
 std::string PlaneSegmentationConfig::validate() const
 {
-  if (!(distance_threshold > 0.0) || !std::isfinite(distance_threshold))
-    return "distance_threshold: must be positive";
+  if (!(distance_threshold > 0.0) || !std::isfinite(distance_threshold)) return "distance_threshold: must be positive";
   if (!(threshold_range_m > 0.0)) return "threshold_range_m: must be positive";
   if (max_iterations < 1) return "max_iterations: must be >= 1";
   if (min_iterations < 1 || min_iterations > max_iterations) return "min_iterations: must be in [1, max_iterations]";
@@ -91,11 +90,11 @@ struct Workspace
 {
   Eigen::Vector3d origin = Eigen::Vector3d::Zero();
   std::vector<float> x, y, z;
-  std::vector<float> t;          // inlier band at the point's depth
+  std::vector<float> t;  // inlier band at the point's depth
   std::vector<float> owner;
-  std::vector<int> organized;    // organized index of each gathered point
-  int n = 0;                     // real points
-  int padded = 0;                // n rounded up to 4
+  std::vector<int> organized;  // organized index of each gathered point
+  int n = 0;                   // real points
+  int padded = 0;              // n rounded up to 4
   float t0 = 0.005f;
 
   Eigen::Vector3f point(int i) const { return Eigen::Vector3f(x[i], y[i], z[i]); }
@@ -121,7 +120,10 @@ void splatPlane(const Plane& p, detail::F4* out)
 }
 
 /// Signed distance of a point to a plane, both relative to the workspace origin (> 0: camera side).
-inline double sideOf(const Plane& plane, const Eigen::Vector3d& p) { return plane.n.dot(p) + plane.d; }
+inline double sideOf(const Plane& plane, const Eigen::Vector3d& p)
+{
+  return plane.n.dot(p) + plane.d;
+}
 
 /// Normal towards the camera: the camera (at -origin in workspace coordinates) is on the positive side.
 void orientTowardsCamera(Plane& plane, const Eigen::Vector3d& origin)
@@ -143,12 +145,15 @@ void subsample(const Workspace& ws, float owner, int available, int count, detai
   if (available <= 0 || ws.n <= 0) return;
   if (count <= 0) count = available;  // 0: all of them
   const double visits = std::min<double>(ws.n, static_cast<double>(count) * ws.n / available);
-  const double stride = ws.n / std::max(1.0, visits);
+  // Strata of equal width in 32.32 fixed point; a random offset inside each (integer arithmetic only).
+  const std::uint64_t step = static_cast<std::uint64_t>(ws.n / std::max(1.0, visits) * 4294967296.0);
+  const std::uint64_t end = static_cast<std::uint64_t>(ws.n) << 32;
   out.resize(static_cast<std::size_t>(visits) + 2);
   int c = 0;
-  for (double pos = 0.0; pos < ws.n && c + 1 < static_cast<int>(out.size()); pos += stride)
+  for (std::uint64_t pos = 0; pos < end && c + 1 < static_cast<int>(out.size()); pos += step)
   {
-    const int i = std::min(ws.n - 1, static_cast<int>(pos + (stride > 1.0 ? rng.uniform() * stride : 0.0)));
+    const std::uint64_t jitter = ((rng.next() >> 32) * step) >> 32;  // uniform in [0, step)
+    const int i = std::min(ws.n - 1, static_cast<int>((pos + jitter) >> 32));
     out[c] = i;
     c += ws.owner[i] == owner ? 1 : 0;
   }
@@ -159,7 +164,7 @@ void subsample(const Workspace& ws, float owner, int available, int count, detai
 /// coordinates relative to its own mean so the float moments keep their precision.
 struct Sample
 {
-  std::vector<float> x, y, z, inv_t, w;  // w = noise weight (t0 / t)^2
+  std::vector<float> x, y, z, inv_t, w;              // w = noise weight (t0 / t)^2
   Eigen::Vector3d centre = Eigen::Vector3d::Zero();  // in workspace coordinates
   int padded = 0;
 
@@ -167,11 +172,8 @@ struct Sample
   {
     const int s = static_cast<int>(points.size());
     padded = (s + 3) / 4 * 4;
-    x.assign(padded, 0.0f);
-    y.assign(padded, 0.0f);
-    z.assign(padded, 0.0f);
-    inv_t.assign(padded, 0.0f);
-    w.assign(padded, 0.0f);  // padding: weight 0
+    for (std::vector<float>* v : {&x, &y, &z, &inv_t, &w}) v->resize(static_cast<std::size_t>(padded));
+    for (int k = s; k < padded; ++k) x[k] = y[k] = z[k] = inv_t[k] = w[k] = 0.0f;  // padding: weight 0
     centre.setZero();
     for (const int i : points) centre += ws.point(i).cast<double>();
     if (s > 0) centre /= s;
@@ -264,7 +266,7 @@ int claimInliers(Workspace& ws, const Plane& plane, float mark)
   using namespace detail;
   F4 coeff[4];
   splatPlane(plane, coeff);
-  const F4 free_owner = splat4(-1.0f), mark4 = splat4(mark), zero = splat4(0.0f);
+  const F4 mark4 = splat4(mark), zero = splat4(0.0f);
   int count = 0;
   for (int i = 0; i < ws.padded; i += 4)
   {
@@ -274,7 +276,6 @@ int claimInliers(Workspace& ws, const Plane& plane, float mark)
     count += count4(bits4(in));
     store4(&ws.owner[i], select4(in, mark4, owner));
   }
-  (void)free_owner;
   return count;
 }
 
@@ -393,22 +394,41 @@ PlaneSegmentationResult segmentPlanes(const CloudView& cloud, const std::vector<
   ws.organized.resize(capacity, 0);
   Eigen::Vector3f origin = Eigen::Vector3f::Zero();
   ws.t0 = static_cast<float>(config.distance_threshold);
+  // Room for the 4-lane passes to read (and ignore) up to 3 points past the end.
   const float inv_range2 = config.threshold_grows_with_range
                                ? static_cast<float>(1.0 / (config.threshold_range_m * config.threshold_range_m))
                                : 0.0f;
   int n = 0;
+  bool ascending = true;
+  int previous = -1;
   for (const int index : indices)
   {
     if (index < 0 || index >= n_cloud) continue;
     const Eigen::Vector3f q = reader.point(index);
     if (!detail::usable(q)) continue;
-    if (n == 0) origin = q;
-    ws.x[n] = q.x() - origin.x();
-    ws.y[n] = q.y() - origin.y();
-    ws.z[n] = q.z() - origin.z();
-    ws.t[n] = ws.t0 * std::max(1.0f, q.z() * q.z() * inv_range2);
+    ws.x[n] = q.x();
+    ws.y[n] = q.y();
+    ws.z[n] = q.z();
     ws.organized[n] = index;
+    ascending = ascending && index > previous;
+    previous = index;
     ++n;
+  }
+  if (n > 0) origin = Eigen::Vector3f(ws.x[0], ws.y[0], ws.z[0]);
+  {
+    // Relative coordinates and the z^2-growing band, 4 points at a time.
+    using namespace detail;
+    const F4 ox = splat4(origin.x()), oy = splat4(origin.y()), oz = splat4(origin.z());
+    const F4 t0 = splat4(ws.t0), k = splat4(inv_range2), one = splat4(1.0f);
+    for (int i = 0; i < n; i += 4)
+    {
+      const F4 z = load4(&ws.z[i]);
+      const F4 s2 = k * z * z;
+      store4(&ws.t[i], t0 * select4(less4(one, s2), s2, one));
+      store4(&ws.x[i], load4(&ws.x[i]) - ox);
+      store4(&ws.y[i], load4(&ws.y[i]) - oy);
+      store4(&ws.z[i], z - oz);
+    }
   }
   ws.origin = origin.cast<double>();
   ws.n = n;
@@ -435,8 +455,8 @@ PlaneSegmentationResult segmentPlanes(const CloudView& cloud, const std::vector<
                               : std::max(config.min_inliers, static_cast<int>(std::ceil(config.min_face_fraction * n)));
     if (n_free < needed) break;
     Plane plane;
-    const double fraction =
-        ransac(ws, n_free, k == 0 ? 0.0 : static_cast<double>(needed) / n_free, planes, config, rng, plane, result.iterations);
+    const double fraction = ransac(ws, n_free, k == 0 ? 0.0 : static_cast<double>(needed) / n_free, planes, config, rng,
+                                   plane, result.iterations);
     // The sample already tells whether the plane can have enough inliers (half of it, for sampling noise).
     if (fraction <= 0.0 || fraction * n_free < 0.5 * needed) break;
     subsample(ws, -1.0f, n_free, config.refit_sample_size, rng, refit_points);
@@ -472,7 +492,8 @@ PlaneSegmentationResult segmentPlanes(const CloudView& cloud, const std::vector<
   using namespace detail;
   const int n_planes = static_cast<int>(planes.size());
   F4 coeff[3][4];
-  const auto splatAll = [&]() {
+  const auto splatAll = [&]()
+  {
     for (int j = 0; j < n_planes; ++j) splatPlane(planes[j], coeff[j]);
   };
   splatAll();
@@ -560,7 +581,7 @@ PlaneSegmentationResult segmentPlanes(const CloudView& cloud, const std::vector<
     face.normal = planes[j].n;
     face.offset = planes[j].d - planes[j].n.dot(ws.origin);
     face.centroid = planes[j].centroid + ws.origin;
-    if (!std::is_sorted(face.inliers.begin(), face.inliers.end())) std::sort(face.inliers.begin(), face.inliers.end());
+    if (!ascending) std::sort(face.inliers.begin(), face.inliers.end());  // output follows the input order
     face.inlier_ratio = static_cast<double>(face.inliers.size()) / n;
     face.rms = std::sqrt(sum2[j] / face.inliers.size());
     result.faces.push_back(std::move(face));

@@ -3,10 +3,10 @@
 
 #include "substation_perception/core/config_error.h"
 
-#include <opencv2/imgcodecs.hpp>
 #include <pcl/PCLPointCloud2.h>
 #include <pcl/io/pcd_io.h>
 #include <yaml-cpp/yaml.h>
+#include <opencv2/imgcodecs.hpp>
 
 #include <sys/stat.h>
 
@@ -113,8 +113,18 @@ std::vector<double> numbers(const YAML::Node& node, const std::string& path, con
 void readCloud(const std::string& path, SceneFolder& scene)
 {
   if (!fileExists(path)) throw ConfigError(path, "missing");
+  // The header first: PCL 1.13's PCDReader::read crashes on a file whose header it could not parse.
+  pcl::PCDReader reader;
+  pcl::PCLPointCloud2 header;
+  Eigen::Vector4f origin;
+  Eigen::Quaternionf orientation;
+  int version = 0, data_type = 0;
+  unsigned int data_index = 0;
+  if (reader.readHeader(path, header, origin, orientation, version, data_type, data_index) < 0 ||
+      header.fields.empty() || header.width == 0 || header.height == 0)
+    throw ConfigError(path, "not a PCD file (no FIELDS / WIDTH / HEIGHT / POINTS header)");
   pcl::PCLPointCloud2 cloud;
-  if (pcl::io::loadPCDFile(path, cloud) < 0) throw ConfigError(path, "cannot be read as a PCD file");
+  if (reader.read(path, cloud) < 0) throw ConfigError(path, "cannot be read as a PCD file");
   if (cloud.height <= 1) throw ConfigError(path, "cloud is not organized (HEIGHT must be > 1)");
   int offset[4] = {-1, -1, -1, -1};
   const char* names[4] = {"x", "y", "z", "rgb"};
@@ -214,7 +224,8 @@ void readGroundTruth(const std::string& path, SceneFolder& scene)
 {
   const YAML::Node root = loadYaml(path);
   const YAML::Node instances = root["instances"];
-  if (!instances || !instances.IsMap()) throw ConfigError(path, "instances: must be a map id -> {class, T_cam_box, dims}");
+  if (!instances || !instances.IsMap())
+    throw ConfigError(path, "instances: must be a map id -> {class, T_cam_box, dims}");
   for (const auto& entry : instances)
   {
     const std::string field = "instances." + entry.first.as<std::string>();
@@ -317,7 +328,8 @@ void writeSceneFolder(const std::string& directory, const SceneFolder& scene, co
        << "\ndistortion_model: plumb_bob\nD: [0.0, 0.0, 0.0, 0.0, 0.0]\n"
        << "K: [" << c.fx << ", 0.0, " << c.cx << ", 0.0, " << c.fy << ", " << c.cy << ", 0.0, 0.0, 1.0]\n"
        << "R: [1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0]\n"
-       << "P: [" << c.fx << ", 0.0, " << c.cx << ", 0.0, 0.0, " << c.fy << ", " << c.cy << ", 0.0, 0.0, 0.0, 1.0, 0.0]\n"
+       << "P: [" << c.fx << ", 0.0, " << c.cx << ", 0.0, 0.0, " << c.fy << ", " << c.cy
+       << ", 0.0, 0.0, 0.0, 1.0, 0.0]\n"
        << "binning_x: 0\nbinning_y: 0\nroi:\n  x_offset: 0\n  y_offset: 0\n  height: 0\n  width: 0\n"
        << "  do_rectify: false\n";
 

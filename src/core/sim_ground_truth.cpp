@@ -18,7 +18,7 @@ std::vector<GroundTruthBox, Eigen::aligned_allocator<GroundTruthBox>> SceneRende
   std::vector<int> slot_of_id;
   for (const SceneObject& o : scene_.objects)
   {
-    if (o.instance_id == 0) continue;
+    if (o.instance_id == 0 || o.equipment) continue;  // equipment truth: sim_equipment.cpp
     GroundTruthBox box;
     box.instance_id = o.instance_id;
     box.class_name = o.class_name;

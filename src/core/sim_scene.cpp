@@ -82,7 +82,7 @@ std::vector<const SceneObject*> Scene::enclosures() const
 {
   std::vector<const SceneObject*> result;
   for (const SceneObject& o : objects)
-    if (o.instance_id > 0) result.push_back(&o);
+    if (o.instance_id > 0 && !o.equipment) result.push_back(&o);
   return result;
 }
 

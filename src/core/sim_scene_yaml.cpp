@@ -188,13 +188,15 @@ public:
   {
     if (!root || root.IsNull()) throw ConfigError("", "scene is empty");
     requireMap(root, "");
-    checkKeys(root, "", {"frame_id", "catalog_file", "catalog", "floor", "walls", "enclosures", "clutter", "camera"});
+    checkKeys(root, "", {"frame_id", "catalog_file", "catalog", "floor", "walls", "enclosures", "clutter", "equipment",
+                         "camera"});
     scene_.frame_id = optionalString(root, "frame_id", "", "map");
     parseCatalog(root);
     parseFloor(root["floor"]);
     forEach(root, "walls", [this](const YAML::Node& n, const std::string& p) { parseWall(n, p); });
     forEach(root, "enclosures", [this](const YAML::Node& n, const std::string& p) { parseEnclosure(n, p); });
     forEach(root, "clutter", [this](const YAML::Node& n, const std::string& p) { parseClutter(n, p); });
+    forEach(root, "equipment", [this](const YAML::Node& n, const std::string& p) { parseEquipment(n, p); });
     if (!root["camera"]) throw ConfigError("camera", "missing");
     parseCamera(root["camera"], "camera");
     return scene_;
@@ -415,6 +417,49 @@ private:
     {
       throw ConfigError(path, "must hold exactly one of 'box' or 'cylinder'");
     }
+    scene_.objects.push_back(object);
+  }
+
+  /// Equipment for BoxDepth: a box or an upright cylinder with a class name, labelled after the enclosures.
+  void parseEquipment(const YAML::Node& node, const std::string& path)
+  {
+    checkKeys(node, path, {"class", "shape", "dimensions", "radius", "height", "position", "yaw_deg", "color", "name"});
+    if (!node["class"]) throw ConfigError(child(path, "class"), "missing");
+    SceneObject object;
+    object.class_name = optionalString(node, "class", path, "");
+    object.equipment = true;
+    const std::string shape = optionalString(node, "shape", path, "box");
+    double half_z = 0.0;
+    if (shape == "box")
+    {
+      if (node["radius"] || node["height"]) throw ConfigError(path, "a box takes 'dimensions', not radius/height");
+      const std::vector<double> d = requiredList(node, "dimensions", path, {3}, "[x, y, z]");
+      for (int i = 0; i < 3; ++i)
+        if (d[i] <= 0.0) throw ConfigError(item(child(path, "dimensions"), i), "must be positive");
+      object.dimensions = Eigen::Vector3d(d[0], d[1], d[2]);
+      half_z = 0.5 * d[2];
+    }
+    else if (shape == "cylinder")
+    {
+      if (node["dimensions"]) throw ConfigError(child(path, "dimensions"), "a cylinder takes 'radius' and 'height'");
+      const double radius = positiveNumber(node, "radius", path);
+      const double height = positiveNumber(node, "height", path);
+      object.shape = ShapeType::kCylinder;
+      object.dimensions = Eigen::Vector3d(2.0 * radius, 2.0 * radius, height);
+      half_z = 0.5 * height;
+    }
+    else
+    {
+      throw ConfigError(child(path, "shape"), "must be 'box' or 'cylinder', got '" + shape + "'");
+    }
+    const std::vector<double> position = requiredList(node, "position", path, {2, 3}, "[x, y] or [x, y, z]");
+    object.T_map_object = poseFromYaw(centreFrom(position, half_z, scene_.floor_height),
+                                      optionalNumber(node, "yaw_deg", path, 0.0));
+    object.color = optionalColor(node, "color", path, kClutterColor);
+    if (instance_count_ >= 65535) throw ConfigError(path, "more than 65535 labelled objects");
+    object.instance_id = static_cast<std::uint16_t>(++instance_count_);
+    const std::string fallback = object.class_name + "_" + std::to_string(object.instance_id);
+    object.name = uniqueName(optionalString(node, "name", path, fallback), path);
     scene_.objects.push_back(object);
   }
 

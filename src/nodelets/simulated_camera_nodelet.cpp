@@ -4,11 +4,13 @@
 // Threading: one ros::Timer on the nodelet's single-threaded queue does all the work, so no locking.
 #include "substation_perception/core/camera_info_file.h"
 #include "substation_perception/core/config_error.h"
+#include "substation_perception/core/sim_equipment.h"
 #include "substation_perception/core/sim_renderer.h"
 #include "substation_perception/ros/conversions.h"
 
 #include <substation_perception/CuboidArray.h>
 #include <substation_perception/InstanceSegmentation.h>
+#include <substation_perception/ObjectDistanceArray.h>
 
 #include <geometry_msgs/TransformStamped.h>
 #include <nodelet/nodelet.h>
@@ -54,6 +56,12 @@ private:
     gt_cam_pub_ = nh.advertise<CuboidArray>("ground_truth/cuboids", 2);
     gt_map_pub_ = nh.advertise<CuboidArray>("ground_truth/cuboids_map", 2);
     gt_marker_pub_ = nh.advertise<visualization_msgs::MarkerArray>("ground_truth/markers", 2);
+    if (has_equipment_)
+    {
+      // Equipment for BoxDepth on its own topics, so the cuboid chain never sees it (doc/simulated_camera.md).
+      equipment_pub_ = nh.advertise<InstanceSegmentation>("detections", 2);
+      gt_distance_pub_ = nh.advertise<ObjectDistanceArray>("ground_truth/distances", 2);
+    }
 
     publishStaticTf();
     timer_ = nh.createTimer(ros::Duration(1.0 / rate_), &SimulatedCameraNodelet::onTimer, this);
@@ -118,6 +126,10 @@ private:
     const std::string seg_problem = degradation_.validate();
     if (!seg_problem.empty()) throw core::ConfigError("~segmentation", seg_problem);
 
+    has_equipment_ = !core::equipmentObjects(scene).empty();
+    pnh.param("equipment/masks", equipment_masks_, true);
+    pnh.param("equipment/truth_stride", equipment_truth_stride_, 4);
+    if (equipment_truth_stride_ < 1) throw core::ConfigError("~equipment/truth_stride", "must be >= 1");
     seed_ = static_cast<std::uint64_t>(seed);
     renderer_.reset(new core::SceneRenderer(scene, intrinsics_, noise, seed_));
   }
@@ -194,6 +206,8 @@ private:
     buffers.labels = reinterpret_cast<std::uint16_t*>(labels.data.data());
     renderer_->render(T_map_cam, frame_index_, buffers);
 
+    // Before the enclosures' segmentation: takes the equipment ids out of the label image.
+    if (has_equipment_) publishEquipment(T_map_cam, buffers.labels, cloud->header);
     const auto truth = renderer_->groundTruth(T_map_cam, buffers.labels);
     const std::vector<core::Detection2D> detections = core::makeSegmentation(
         buffers.labels, w, h, truth, degradation_, renderer_->scene().catalog, seed_, frame_index_);
@@ -222,6 +236,47 @@ private:
     ++frame_index_;
     NODELET_DEBUG_THROTTLE(5.0, "SimulatedCamera: frame %lu, %zu enclosures visible",
                            static_cast<unsigned long>(frame_index_), gt_cam->cuboids.size());
+  }
+
+  /// Equipment detections (label image of its own unless ~equipment/masks is false) and true distances.
+  void publishEquipment(const Eigen::Isometry3d& T_map_cam, std::uint16_t* labels, const std_msgs::Header& header)
+  {
+    InstanceSegmentationPtr seg = boost::make_shared<InstanceSegmentation>();
+    seg->header = header;
+    std::uint16_t* equipment_labels = nullptr;
+    if (equipment_masks_)
+    {
+      sensor_msgs::Image& image = seg->labels;
+      image.header = header;
+      image.width = static_cast<uint32_t>(intrinsics_.width);
+      image.height = static_cast<uint32_t>(intrinsics_.height);
+      image.encoding = sensor_msgs::image_encodings::MONO16;
+      image.step = image.width * 2;
+      image.data.resize(static_cast<std::size_t>(image.step) * image.height);
+      equipment_labels = reinterpret_cast<std::uint16_t*>(image.data.data());
+    }
+    const auto truth = core::splitEquipment(*renderer_, T_map_cam, labels, equipment_labels, equipment_truth_stride_);
+    ObjectDistanceArrayPtr gt = boost::make_shared<ObjectDistanceArray>();
+    gt->header = header;
+    for (const auto& t : truth)
+    {
+      seg->detections.push_back(toDetectionMsg(t.detection));
+      ObjectDistance o;
+      o.id = t.detection.id;
+      o.class_name = t.detection.class_name;
+      o.score = 1.0f;
+      o.position.x = t.centroid.x();
+      o.position.y = t.centroid.y();
+      o.position.z = t.centroid.z();
+      o.distance = static_cast<float>(t.distance);
+      o.n_points = static_cast<uint32_t>(t.visible_pixels);
+      o.method = "ground_truth";
+      o.status = "ok";
+      o.valid = t.distance > 0.0;
+      gt->objects.push_back(o);
+    }
+    equipment_pub_.publish(seg);
+    gt_distance_pub_.publish(gt);
   }
 
   sensor_msgs::CameraInfoPtr makeCameraInfo(const std_msgs::Header& header) const
@@ -303,9 +358,13 @@ private:
   double rate_ = 30.0;
   double time_scale_ = 1.0;
   bool publish_tf_ = true;
+  bool has_equipment_ = false;
+  bool equipment_masks_ = true;
+  int equipment_truth_stride_ = 4;
   std::string camera_frame_, body_frame_, base_frame_, map_frame_;
 
   ros::Publisher cloud_pub_, image_pub_, info_pub_, seg_pub_, gt_cam_pub_, gt_map_pub_, gt_marker_pub_;
+  ros::Publisher equipment_pub_, gt_distance_pub_;
   tf2_ros::TransformBroadcaster tf_;
   tf2_ros::StaticTransformBroadcaster static_tf_;
   ros::Timer timer_;

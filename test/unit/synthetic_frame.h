@@ -97,7 +97,8 @@ inline double hitBox(const SynthBox& b, const Eigen::Vector3d& ray)
 
 /// \brief Renders boxes and planes. noise_k: depth sigma = noise_k * z^2 (m; 0.0026 is a D435 at 640 px).
 inline SynthFrame render(const std::vector<SynthBox>& boxes, const std::vector<SynthPlane>& planes = {},
-                         double noise_k = 0.0, std::uint64_t seed = 1, const CameraIntrinsics& camera = CameraIntrinsics())
+                         double noise_k = 0.0, std::uint64_t seed = 1,
+                         const CameraIntrinsics& camera = CameraIntrinsics())
 {
   SynthFrame f;
   f.camera = camera;

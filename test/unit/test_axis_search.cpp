@@ -24,12 +24,15 @@ struct Fitted
   sp::FaceRectangle rect;
 };
 
-/// The dominant face's rectangle of a box (mask eroded by 2 px, as in the chain).
-Fitted fit(const std::vector<SynthBox>& boxes, double noise = 0.0, std::uint64_t seed = 1)
+/// The dominant face's rectangle of a box (mask eroded by 2 px and decimated by `stride`, as in the chain;
+/// AxisSearch reads the stride off the inliers).
+Fitted fit(const std::vector<SynthBox>& boxes, double noise = 0.0, std::uint64_t seed = 1, int stride = 2)
 {
   Fitted out;
   out.frame = sp::testing::render(boxes, {}, noise, seed);
-  const sp::MaskCropResult crop = sp::cropMask(out.frame.cloud(), out.frame.labelView(), 1, sp::MaskCropConfig());
+  sp::MaskCropConfig crop_config;
+  crop_config.stride = stride;
+  const sp::MaskCropResult crop = sp::cropMask(out.frame.cloud(), out.frame.labelView(), 1, crop_config);
   EXPECT_TRUE(crop.ok()) << crop.message;
   out.planes = sp::segmentPlanes(out.frame.cloud(), crop.indices, sp::PlaneSegmentationConfig());
   EXPECT_TRUE(out.planes.ok()) << out.planes.message;
@@ -106,10 +109,10 @@ TEST(AxisSearch, FrontalFaceGivesTheCatalogSidesAndConsistentKeyPoints)
   SynthBox b;
   b.R = sp::testing::uprightFacing(0.0);
   b.t = Eigen::Vector3d(0.05, -0.1, 3.3);
-  const Fitted f = fit({b});
+  const Fitted f = fit({b}, 0.0, 1, 1);
   const sp::FaceRectangle& r = f.rect;
   ASSERT_TRUE(r.ok()) << r.message;
-  // Sides back to full size: the 2 px erosion and the half-pixel bias are added back.
+  // Sides back to full size: the 2 px erosion and the half-pixel bias are added back (1 px = 4.9 mm here).
   EXPECT_NEAR(r.extents.x(), 2.0, 0.006);
   EXPECT_NEAR(r.extents.y(), 0.8, 0.006);
   EXPECT_LT(angleDeg(r.axis_u, b.R.col(2), true), 0.2);  // the long side is the 2 m height
@@ -133,6 +136,24 @@ TEST(AxisSearch, FrontalFaceGivesTheCatalogSidesAndConsistentKeyPoints)
   EXPECT_NEAR(r.fy, 615.0, 1e-3);
   EXPECT_GE(r.hull.size(), 4u);
   EXPECT_EQ(r.n_inliers, static_cast<int>(f.planes.faces[0].inliers.size()));
+}
+
+TEST(AxisSearch, DecimatedSegmentKeepsTheSidesWithinAPixel)
+{
+  // Stride 2 (the chain's default): the outermost kept pixel lies 0-2 px inside an edge; its mean is added
+  // back, so each side is off by at most about a pixel for a given edge-to-grid phase.
+  for (const double shift : {0.0, 0.0021, 0.0043})
+  {
+    SynthBox b;
+    b.R = sp::testing::uprightFacing(0.0);
+    b.t = Eigen::Vector3d(0.05 + shift, -0.1 + shift, 3.3);
+    const Fitted f = fit({b}, 0.0, 1, 2);
+    ASSERT_TRUE(f.rect.ok());
+    EXPECT_NEAR(f.rect.extents.x(), 2.0, 0.011) << "shift " << shift;
+    EXPECT_NEAR(f.rect.extents.y(), 0.8, 0.011) << "shift " << shift;
+    EXPECT_GT(f.rect.fill_ratio, 0.9);  // each kept inlier stands for 4 pixels
+    EXPECT_LT(f.rect.fill_ratio, 1.05);
+  }
 }
 
 TEST(AxisSearch, NoisySlantedFaceKeepsItsOrientation)

@@ -4,8 +4,8 @@
 #include "substation_perception/core/cuboid_pose.h"
 #include "synthetic_frame.h"
 
-#include <Eigen/Eigenvalues>
 #include <gtest/gtest.h>
+#include <Eigen/Cholesky>
 
 #include <algorithm>
 #include <random>
@@ -81,7 +81,8 @@ Eigen::Matrix3d facing(int k, int s, std::mt19937_64& rng)
   std::uniform_real_distribution<double> u(-1.0, 1.0);
   // Map box axis k (signed) to camera -z, then spin about it and tilt by up to 30 deg.
   const Eigen::Vector3d axis = s * Eigen::Vector3d::Unit(k);
-  const Eigen::Matrix3d to_camera = Eigen::Quaterniond::FromTwoVectors(axis, -Eigen::Vector3d::UnitZ()).toRotationMatrix();
+  const Eigen::Matrix3d to_camera =
+      Eigen::Quaterniond::FromTwoVectors(axis, -Eigen::Vector3d::UnitZ()).toRotationMatrix();
   return sp::testing::rot(Eigen::Vector3d(u(rng), u(rng), 0.0), 30.0 * std::abs(u(rng))) *
          sp::testing::rot(Eigen::Vector3d::UnitZ(), 180.0 * u(rng)) * to_camera;
 }
@@ -254,8 +255,8 @@ TEST(CuboidPose, CovarianceIsSymmetricPositiveAndLargestWhereTheFitKnowsLeast)
   Eigen::Matrix<double, 6, 6> c;
   for (int i = 0; i < 36; ++i) c(i / 6, i % 6) = e.covariance[i];
   EXPECT_LT((c - c.transpose()).norm(), 1e-15);
-  Eigen::SelfAdjointEigenSolver<Eigen::Matrix<double, 6, 6>> eig(c);
-  EXPECT_GT(eig.eigenvalues().minCoeff(), 0.0);
+  const Eigen::LLT<Eigen::Matrix<double, 6, 6>> llt(c);
+  EXPECT_EQ(llt.info(), Eigen::Success) << "not positive definite";
   // The plane fixes the depth (camera z here) better than the edges fix the face's in-plane position.
   EXPECT_LT(c(2, 2), c(0, 0));
   EXPECT_LT(c(2, 2), c(1, 1));

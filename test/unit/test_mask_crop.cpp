@@ -36,6 +36,7 @@ TEST(MaskCrop, KeepsTheValidPointsOfTheInstanceErodedByErodePx)
   const SynthFrame f = frontalBox();
   sp::MaskCropConfig config;
   config.erode_px = 2;
+  config.stride = 1;
   const sp::MaskCropResult r = sp::cropMask(f.cloud(), f.labelView(), 1, config);
   ASSERT_TRUE(r.ok()) << r.message;
   EXPECT_EQ(r.mask_pixels, count(f, 1));
@@ -47,6 +48,26 @@ TEST(MaskCrop, KeepsTheValidPointsOfTheInstanceErodedByErodePx)
   EXPECT_FALSE(r.touchesBorder());
   EXPECT_NEAR(r.dominant_depth, 3.0, 0.02);  // the front face
   EXPECT_EQ(r.gated_points, 0);
+}
+
+TEST(MaskCrop, StrideKeepsEveryOtherRowAndColumn)
+{
+  const SynthFrame f = frontalBox();
+  sp::MaskCropConfig config;
+  config.stride = 1;
+  const sp::MaskCropResult all = sp::cropMask(f.cloud(), f.labelView(), 1, config);
+  config.stride = 2;
+  const sp::MaskCropResult half = sp::cropMask(f.cloud(), f.labelView(), 1, config);
+  ASSERT_TRUE(all.ok() && half.ok());
+  for (const int i : half.indices)
+  {
+    EXPECT_EQ(i % f.camera.width % 2, 0);
+    EXPECT_EQ(i / f.camera.width % 2, 0);
+    EXPECT_TRUE(std::binary_search(all.indices.begin(), all.indices.end(), i));
+  }
+  EXPECT_NEAR(static_cast<double>(half.indices.size()) / all.indices.size(), 0.25, 0.01);
+  EXPECT_EQ(half.mask_pixels, all.mask_pixels);  // the mask itself is counted in full
+  EXPECT_EQ(sp::MaskCropConfig().stride, 2);     // the chain's default
 }
 
 TEST(MaskCrop, RegionHintGivesTheSameResultAsAFullScan)
@@ -74,6 +95,7 @@ TEST(MaskCrop, DepthGateDropsBackgroundSeenThroughTheMask)
     for (int u = r.x0 - 6; u <= r.x1 + 6; ++u) f.setLabel(u, v, 1);
   sp::MaskCropConfig config;
   config.erode_px = 0;
+  config.stride = 1;
   const sp::MaskCropResult crop = sp::cropMask(f.cloud(), f.labelView(), 1, config);
   ASSERT_TRUE(crop.ok()) << crop.message;
   EXPECT_GT(crop.gated_points, 2000);
@@ -110,6 +132,7 @@ TEST(MaskCrop, MaxDepthSpreadLimitsTheGate)
   const SynthFrame f = sp::testing::render({b});
   sp::MaskCropConfig config;
   config.max_depth_spread_m = 0.3;
+  config.stride = 1;
   const sp::MaskCropResult r = sp::cropMask(f.cloud(), f.labelView(), 1, config);
   ASSERT_TRUE(r.ok());
   EXPECT_GT(r.gated_points, 0);
@@ -202,11 +225,13 @@ TEST(MaskCrop, NanAndInfPointsAreSkipped)
   f.setInvalid(u, v);
   f.points[4 * f.index(u + 1, v) + 2] = std::numeric_limits<float>::infinity();
   f.points[4 * f.index(u + 2, v) + 0] = -std::numeric_limits<float>::infinity();
-  const sp::MaskCropResult r = sp::cropMask(f.cloud(), f.labelView(), 1, sp::MaskCropConfig());
+  f.points[4 * f.index(u + 3, v) + 2] = 3e7f;  // a flying pixel blended with "no return"
+  sp::MaskCropConfig config;
+  config.stride = 1;
+  const sp::MaskCropResult r = sp::cropMask(f.cloud(), f.labelView(), 1, config);
   ASSERT_TRUE(r.ok());
-  for (int k = 0; k < 3; ++k)
-    EXPECT_FALSE(std::binary_search(r.indices.begin(), r.indices.end(), f.index(u + k, v)));
-  EXPECT_EQ(r.valid_points, r.eroded_pixels - 3);
+  for (int k = 0; k < 4; ++k) EXPECT_FALSE(std::binary_search(r.indices.begin(), r.indices.end(), f.index(u + k, v)));
+  EXPECT_EQ(r.valid_points, r.eroded_pixels - 4);
 }
 
 TEST(MaskCrop, TooFewPointsIsReported)
@@ -250,6 +275,9 @@ TEST(MaskCrop, InvalidConfigThrowsConfigError)
   EXPECT_THROW(sp::cropMask(f.cloud(), f.labelView(), 1, config), sp::ConfigError);
   config = sp::MaskCropConfig();
   config.min_points = 0;
+  EXPECT_FALSE(config.validate().empty());
+  config = sp::MaskCropConfig();
+  config.stride = 0;
   EXPECT_FALSE(config.validate().empty());
   EXPECT_TRUE(sp::MaskCropConfig().validate().empty());
 }

@@ -31,6 +31,11 @@ struct AxisSearchConfig
   int mask_erode_px = 2;
   /// The outermost pixel centre lies on average half a pixel inside the true edge: added back likewise.
   double pixel_bias_px = 0.5;
+  /// The segment kept every point_stride-th row and column (MaskCropConfig::stride): the outermost kept
+  /// pixel lies point_stride * pixel_bias_px inside the edge, and each inlier stands for point_stride^2
+  /// pixels of the fill ratio. 0 (default): read it off the inliers (the largest power of two, <= 8, that
+  /// divides every inlier's pixel offset from the first).
+  int point_stride = 0;
   int border_margin_px = 1;  ///< boundary pixels this close to the image border make a side "cut"
   /// A boundary pixel is occluded when the point a few pixels beyond it (mask_erode_px +
   /// occlusion_probe_px, outwards) is closer than it by max(occlusion_margin_m, occlusion_margin_rel * z).
@@ -73,11 +78,11 @@ struct FaceRectangle
 {
   FitStatus status = FitStatus::kOk;
   std::string message;
-  Eigen::Vector3d center = Eigen::Vector3d::Zero();  ///< crossing of the two axes, on the plane
-  Eigen::Vector3d axis_u = Eigen::Vector3d::UnitX();  ///< unit, along the longer side
-  Eigen::Vector3d axis_v = Eigen::Vector3d::UnitY();  ///< unit, normal x axis_u
+  Eigen::Vector3d center = Eigen::Vector3d::Zero();    ///< crossing of the two axes, on the plane
+  Eigen::Vector3d axis_u = Eigen::Vector3d::UnitX();   ///< unit, along the longer side
+  Eigen::Vector3d axis_v = Eigen::Vector3d::UnitY();   ///< unit, normal x axis_u
   Eigen::Vector3d normal = -Eigen::Vector3d::UnitZ();  ///< unit, towards the camera
-  Eigen::Vector2d extents = Eigen::Vector2d::Zero();  ///< side lengths along axis_u, axis_v (m), [0] >= [1]
+  Eigen::Vector2d extents = Eigen::Vector2d::Zero();   ///< side lengths along axis_u, axis_v (m), [0] >= [1]
   /// The paper's 5 key points: centre + extents/2 along +u, -u, +v, -v (axis end points), then the centre.
   std::array<Eigen::Vector3d, 5> key_points;
   /// Corners (+u+v, -u+v, -u-v, +u-v): counter-clockwise seen from the camera side of the normal.
@@ -92,10 +97,10 @@ struct FaceRectangle
   /// with holes (dropouts, an occluder in front) or when stray inliers stretch the rectangle.
   double fill_ratio = 0.0;
   std::vector<Eigen::Vector3d> hull;  ///< convex hull of the face's boundary points, projected onto the plane
-  int n_inliers = 0;      ///< inliers of the face
-  double plane_rms = 0.0; ///< their RMS distance to the plane (m)
-  double pixel_size_m = 0.0;  ///< footprint of one pixel at the centre's depth (m), for the covariance
-  double fx = 0.0, fy = 0.0;  ///< focal lengths read off the cloud (pixels): u = fx x / z + cx holds per pixel
+  int n_inliers = 0;                  ///< inliers of the face
+  double plane_rms = 0.0;             ///< their RMS distance to the plane (m)
+  double pixel_size_m = 0.0;          ///< footprint of one pixel at the centre's depth (m), for the covariance
+  double fx = 0.0, fy = 0.0;          ///< focal lengths read off the cloud (pixels): u = fx x / z + cx holds per pixel
 
   bool ok() const { return status == FitStatus::kOk; }
   double area() const { return extents.x() * extents.y(); }

@@ -27,7 +27,7 @@ struct CuboidPipelineConfig
 {
   MaskCropConfig mask_crop;
   PlaneSegmentationConfig plane_segmentation;
-  AxisSearchConfig axis_search;  ///< mask_erode_px is overwritten with mask_crop.erode_px
+  AxisSearchConfig axis_search;  ///< mask_erode_px and point_stride are overwritten from mask_crop
   CuboidPoseConfig cuboid_pose;
   /// FrameCropOptions: use a detection's ROI (roi_width, roi_height > 0) as the search window of its mask
   /// instead of one scan of the label image for all instances (the ROI must enclose the mask) ...

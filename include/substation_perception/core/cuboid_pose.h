@@ -32,8 +32,8 @@ struct CuboidPoseConfig
   /// A second / third face is used only when the best face assignment explains every side within
   /// this relative mismatch; otherwise the pose rests on the dominant face alone.
   double max_multi_face_mismatch_rel = 0.3;
-  double catalog_sigma_m = 0.002;   ///< standard deviation of the true box edges around the catalog
-  double min_sigma_m = 0.0005;      ///< covariance floors (translation, rotation)
+  double catalog_sigma_m = 0.002;  ///< standard deviation of the true box edges around the catalog
+  double min_sigma_m = 0.0005;     ///< covariance floors (translation, rotation)
   double min_sigma_rad = 0.0005;
 
   /// \brief Empty when valid, else "field: problem".
@@ -48,18 +48,18 @@ struct CuboidEstimate
   FitStatus status = FitStatus::kOk;
   std::string message;
   bool known_class = false;
-  Eigen::Vector3d position = Eigen::Vector3d::Zero();     ///< T_cam_box translation: the box centre
+  Eigen::Vector3d position = Eigen::Vector3d::Zero();      ///< T_cam_box translation: the box centre
   Eigen::Matrix3d rotation = Eigen::Matrix3d::Identity();  ///< T_cam_box rotation: box axes in the camera frame
-  Eigen::Vector3d dimensions = Eigen::Vector3d::Zero();   ///< catalog [x, y, z] (or measured face sides)
+  Eigen::Vector3d dimensions = Eigen::Vector3d::Zero();    ///< catalog [x, y, z] (or measured face sides)
   /// Visible faces by their outward normal in the box frame, e.g. "-y" or "-y,+x"; "measured" for a
   /// class without catalog dimensions.
   std::string face;
   int faces_used = 0;
-  bool partial = false;              ///< some matched side is shorter than the catalog side (cut / occluded)
-  double dimension_mismatch = 0.0;   ///< max |measured - catalog| over whole sides (cut sides: the excess only), m
-  double fill_ratio = 0.0;           ///< of the dominant face (AxisSearch)
-  double rms_residual = 0.0;         ///< point-to-plane RMS over the faces used (m)
-  int n_inliers = 0;                 ///< inliers of the faces used
+  bool partial = false;             ///< some matched side is shorter than the catalog side (cut / occluded)
+  double dimension_mismatch = 0.0;  ///< max |measured - catalog| over whole sides (cut sides: the excess only), m
+  double fill_ratio = 0.0;          ///< of the dominant face (AxisSearch)
+  double rms_residual = 0.0;        ///< point-to-plane RMS over the faces used (m)
+  int n_inliers = 0;                ///< inliers of the faces used
   /// Row-major 6x6 covariance of (x, y, z, rot_x, rot_y, rot_z) in the camera frame, as in
   /// geometry_msgs/PoseWithCovariance (rotation about the fixed camera axes).
   std::array<double, 36> covariance;

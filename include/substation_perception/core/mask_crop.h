@@ -22,13 +22,20 @@ struct MaskCropConfig
   int erode_px = 2;
   /// Fewer valid points than this after gating -> kTooFewPoints.
   int min_points = 50;
+  /// Keep the pixels of every stride-th row and column only (1: all), for masks of at least
+  /// stride_min_pixels pixels. Big segments dominate the chain's time and lose nothing at stride 2 (their
+  /// faces have thousands of points and hundreds of edge pixels: bench/eval_accuracy --stride 1 vs 2);
+  /// small ones cost little and need every point (a 0.3 m box at 3-4 m). AxisSearch reads the stride
+  /// off the indices.
+  int stride = 2;
+  int stride_min_pixels = 10000;
   /// Depth gating: keep the depth cluster around the dominant depth (the mode of a z histogram) and
   /// drop what is separated from it by an empty depth gap (background seen through the mask, a
   /// neighbour box behind or in front). The gap that separates grows with z because depth noise does.
   bool depth_gating = true;
-  double depth_bin_rel = 0.005;   ///< histogram bin width, relative to the median z (0.5 %: 5 mm at 1 m)
-  double depth_bin_min_m = 0.002; ///< lower bound of the bin width
-  double depth_gap_m = 0.03;      ///< a gap in depth at least max(depth_gap_m, depth_gap_rel * z) separates
+  double depth_bin_rel = 0.005;    ///< histogram bin width, relative to the median z (0.5 %: 5 mm at 1 m)
+  double depth_bin_min_m = 0.002;  ///< lower bound of the bin width
+  double depth_gap_m = 0.03;       ///< a gap in depth at least max(depth_gap_m, depth_gap_rel * z) separates
   double depth_gap_rel = 0.02;
   /// Points farther than this from the dominant depth (either side) are dropped even without a gap
   /// (<= 0: no limit). The pipeline sets it from the catalog box diagonal when the class is known.
@@ -51,16 +58,17 @@ struct LabelRegion
 struct MaskCropResult
 {
   FitStatus status = FitStatus::kOk;
-  std::string message;            ///< what went wrong, empty on success
-  std::vector<int> indices;       ///< organized indices (v * width + u) of the kept points, ascending
-  int mask_pixels = 0;            ///< pixels of the id in the label image
-  int eroded_pixels = 0;          ///< mask pixels left after erosion
-  int valid_points = 0;           ///< of those, pixels with a finite point
-  int gated_points = 0;           ///< of those, dropped by the depth gate
-  float dominant_depth = 0.0f;    ///< z of the mode of the depth histogram (m)
-  float depth_min = 0.0f;         ///< z range kept by the gate (m)
+  std::string message;          ///< what went wrong, empty on success
+  std::vector<int> indices;     ///< organized indices (v * width + u) of the kept points, ascending
+  int mask_pixels = 0;          ///< pixels of the id in the label image
+  int eroded_pixels = 0;        ///< mask pixels left after erosion
+  int valid_points = 0;         ///< of those, pixels with a finite point
+  int gated_points = 0;         ///< of those, dropped by the depth gate
+  float dominant_depth = 0.0f;  ///< z of the mode of the depth histogram (m)
+  float depth_min = 0.0f;       ///< z range kept by the gate (m)
   float depth_max = 0.0f;
   int roi_x = 0, roi_y = 0, roi_width = 0, roi_height = 0;  ///< bounding box of the mask (before erosion)
+  int stride = 1;  ///< every stride-th row and column of the mask was kept (MaskCropConfig::stride)
   /// The mask reaches the image border on that side: the object may be cut there (a hint for CuboidPose).
   bool touches_left = false, touches_top = false, touches_right = false, touches_bottom = false;
 

@@ -23,6 +23,7 @@ enum class ShapeType
 };
 
 /// \brief One solid in the scene. Catalog enclosures have instance_id > 0; clutter and walls have 0.
+/// Equipment (transformers, breakers... for BoxDepth, not catalog boxes) has instance_id > 0 and equipment = true.
 struct SceneObject
 {
   EIGEN_MAKE_ALIGNED_OPERATOR_NEW
@@ -33,6 +34,7 @@ struct SceneObject
   Eigen::Isometry3d T_map_object = Eigen::Isometry3d::Identity();  ///< pose of the centre; cylinder axis = local z
   Eigen::Vector3f color = Eigen::Vector3f(0.7f, 0.7f, 0.7f);       ///< linear RGB in [0, 1]
   std::uint16_t instance_id = 0;                                   ///< label value; 0 = not segmented
+  bool equipment = false;  ///< an `equipment:` entry: labelled, but not a catalog enclosure (sim_equipment.h)
 };
 
 /// \brief A camera keyframe: position of the optical centre in map and body yaw/pitch/roll.
@@ -72,7 +74,7 @@ struct Scene
   std::vector<SceneObject, Eigen::aligned_allocator<SceneObject>> objects;  ///< walls, enclosures, clutter
   CameraPath camera_path;
 
-  /// \brief Objects with instance_id > 0 (the segmented catalog enclosures).
+  /// \brief Objects with instance_id > 0 that are not equipment (the segmented catalog enclosures).
   std::vector<const SceneObject*> enclosures() const;
 };
 

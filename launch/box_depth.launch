@@ -1,0 +1,36 @@
+<!-- BoxDepth: the distance of every detected object (transformers, breakers, disconnectors...) from the
+     organized cloud, text markers and proximity alerts (doc/box_depth.md). Attach to your camera driver's
+     manager with manager:=<its name> start_manager:=false so the cloud is shared, not copied.
+     Outputs (namespace `ns`): distances, distance_markers, proximity_alerts. -->
+<launch>
+  <arg name="manager" default="perception_manager"/>
+  <arg name="start_manager" default="true" doc="start the manager here (false: attach to a running one)"/>
+  <arg name="respawn" default="false"/>
+  <arg name="ns" default="perception"/>
+  <arg name="points" default="/camera/points" doc="organized PointCloud2 (x y z FLOAT32)"/>
+  <arg name="detections" default="/camera/detections" doc="substation_perception/InstanceSegmentation (boxes, optional masks)"/>
+  <arg name="method" default="robust" doc="robust | paper"/>
+  <arg name="downsample" default="1"/>
+  <arg name="use_masks" default="true"/>
+  <arg name="alerts_file" default="$(find substation_perception)/config/proximity_alerts.yaml"
+       doc="per-class clearances (~alerts/CLASS/clearance) and ~alert_hysteresis"/>
+  <arg name="queue_size" default="10"/>
+  <arg name="approximate_sync" default="false"/>
+
+  <node if="$(arg start_manager)" pkg="nodelet" type="nodelet" name="$(arg manager)" args="manager"
+        output="screen" respawn="$(arg respawn)"/>
+
+  <group ns="$(arg ns)">
+    <remap from="points" to="$(arg points)"/>
+    <remap from="detections" to="$(arg detections)"/>
+    <node pkg="nodelet" type="nodelet" name="box_depth" respawn="$(arg respawn)" output="screen"
+          args="load substation_perception/BoxDepth /$(arg manager)">
+      <rosparam command="load" file="$(arg alerts_file)"/>
+      <param name="method" value="$(arg method)"/>
+      <param name="downsample" value="$(arg downsample)"/>
+      <param name="use_masks" value="$(arg use_masks)"/>
+      <param name="queue_size" value="$(arg queue_size)"/>
+      <param name="approximate_sync" value="$(arg approximate_sync)"/>
+    </node>
+  </group>
+</launch>
