@@ -140,7 +140,8 @@ int main(int argc, char** argv)
     pose.push_back(f.times.cuboid_pose_ms);
     total.push_back(f.total_ms);
   }
-  std::printf("\nchain over %d runs, one core, MaskCrop stride %d (ms)   median     p90\n", reps, stride);
+  std::printf("\nchain over %d runs, one core, MaskCrop stride %d for masks >= %d px (ms)   median     p90\n", reps,
+              stride, config.mask_crop.stride_min_pixels);
   std::printf("  MaskCrop (whole frame)           %8.3f %8.3f\n", pct(crop, 0.5), pct(crop, 0.9));
   std::printf("  PlaneSegmentation                %8.3f %8.3f\n", pct(plane, 0.5), pct(plane, 0.9));
   std::printf("  AxisSearch                       %8.3f %8.3f\n", pct(axis, 0.5), pct(axis, 0.9));

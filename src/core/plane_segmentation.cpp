@@ -1,3 +1,9 @@
+// Own RANSAC instead of pcl::SACSegmentation, measured with bench/bench_chain on this project's machines
+// (one core, shared with other builds): PCL (RANSAC plane, 5 mm, 1000 iterations max, coefficient
+// refinement) took 1.7-15 ms per box on the real scenes of ../shared/data/boxes (4.7k-31k points) and
+// 26 ms-1.5 s per box on the simulated bay (1.3k-71k points at 3-6 m, where the noise exceeds the band and
+// adaptive termination never stops it early); this file took 0.3-1.4 ms and 0.08-2.1 ms on the same
+// segments, finding up to three planes.
 #include "substation_perception/core/plane_segmentation.h"
 
 #include "cloud_access.h"

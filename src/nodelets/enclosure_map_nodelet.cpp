@@ -113,6 +113,7 @@ private:
     pnh.param("association/min_iou", rc.min_iou, rc.min_iou);
     pnh.param("association/max_rotation_deg", rc.max_rotation_deg, rc.max_rotation_deg);
     pnh.param("insert_cloud", insert_cloud_, true);
+    pnh.param("cloud_insert_period", cloud_insert_period_, 0.5);
     pnh.param("use_partial", use_partial_, false);
     pnh.param("insert_enclosures", insert_enclosures_, true);
     pnh.param<std::string>("map_directory", map_directory_, "");
@@ -291,6 +292,15 @@ private:
 
   void onCloud(const sensor_msgs::PointCloud2ConstPtr& msg)
   {
+    // A full 640x480 insertion costs far more than a 30 Hz frame: insert at most every
+    // ~cloud_insert_period seconds (stamp time) so the map never starves the rest of the manager.
+    {
+      boost::mutex::scoped_lock lock(cloud_rate_mutex_);
+      if (!last_cloud_stamp_.isZero() && msg->header.stamp >= last_cloud_stamp_ &&
+          (msg->header.stamp - last_cloud_stamp_).toSec() < cloud_insert_period_)
+        return;
+      last_cloud_stamp_ = msg->header.stamp;
+    }
     core::CloudView view;
     const std::string problem = makeCloudView(*msg, &view);
     if (!problem.empty())
@@ -645,6 +655,9 @@ private:
 
   // Parameters
   std::string map_frame_, map_directory_, map_name_, tf_prefix_;
+  double cloud_insert_period_ = 0.5;
+  ros::Time last_cloud_stamp_;
+  boost::mutex cloud_rate_mutex_;
   bool insert_cloud_ = true, insert_enclosures_ = true, load_on_start_ = true, autosave_on_shutdown_ = true;
   bool publish_tf_ = true, use_partial_ = false;
   double autosave_period_ = 30.0, publish_period_ = 1.0;

@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 #include <opencv2/imgcodecs.hpp>
 
+#include <ftw.h>
 #include <unistd.h>
 
 #include <cstdio>
@@ -18,13 +19,31 @@ namespace sp = substation_perception::core;
 
 namespace
 {
-std::string tempDir()
+int removeEntry(const char* path, const struct stat*, int, struct FTW*)
 {
-  char tmpl[] = "/tmp/sp_scene_folder_XXXXXX";
-  const char* d = ::mkdtemp(tmpl);
-  EXPECT_NE(d, nullptr);
-  return d ? std::string(d) : std::string("/tmp");
+  return ::remove(path);
 }
+
+/// A fresh directory under /tmp, removed with everything in it when the test ends.
+class TempDir
+{
+public:
+  TempDir()
+  {
+    char tmpl[] = "/tmp/sp_scene_folder_XXXXXX";
+    const char* d = ::mkdtemp(tmpl);
+    EXPECT_NE(d, nullptr);
+    path_ = d ? d : "";
+  }
+  ~TempDir()
+  {
+    if (!path_.empty()) ::nftw(path_.c_str(), removeEntry, 16, FTW_DEPTH | FTW_PHYS);
+  }
+  const std::string& path() const { return path_; }
+
+private:
+  std::string path_;
+};
 
 sp::SceneFolder sampleScene()
 {
@@ -70,7 +89,8 @@ void expectErrorNaming(const std::string& dir, const std::string& file)
 
 TEST(SceneFolder, WritesAndReadsBackAFrameExactly)
 {
-  const std::string dir = tempDir() + "/frame_0";
+  const TempDir tmp;
+  const std::string dir = tmp.path() + "/frame_0";
   const sp::SceneFolder s = sampleScene();
   sp::writeSceneFolder(dir, s, "synthetic test frame");
   const sp::SceneFolder r = sp::readSceneFolder(dir);
@@ -101,7 +121,8 @@ TEST(SceneFolder, WritesAndReadsBackAFrameExactly)
 
 TEST(SceneFolder, ReadsEightBitLabelImages)
 {
-  const std::string dir = tempDir() + "/eight_bit";
+  const TempDir tmp;
+  const std::string dir = tmp.path() + "/eight_bit";
   const sp::SceneFolder s = sampleScene();
   sp::writeSceneFolder(dir, s);
   cv::Mat labels8(s.height, s.width, CV_8UC1);
@@ -112,7 +133,8 @@ TEST(SceneFolder, ReadsEightBitLabelImages)
 
 TEST(SceneFolder, ErrorsNameTheFile)
 {
-  const std::string root = tempDir();
+  const TempDir tmp;
+  const std::string root = tmp.path();
   expectErrorNaming(root + "/nothing_here", "cloud.pcd");
 
   const sp::SceneFolder s = sampleScene();
@@ -151,5 +173,6 @@ TEST(SceneFolder, WriterRejectsInconsistentBuffers)
 {
   sp::SceneFolder s = sampleScene();
   s.labels.pop_back();
-  EXPECT_THROW(sp::writeSceneFolder(tempDir() + "/bad", s), sp::ConfigError);
+  const TempDir tmp;
+  EXPECT_THROW(sp::writeSceneFolder(tmp.path() + "/bad", s), sp::ConfigError);
 }
