@@ -3,7 +3,7 @@ uint16 id                        # Detection.id
 string class_name
 float32 score                    # detector confidence
 geometry_msgs/Point position     # centroid of the points used (camera frame of the header, m)
-float32 distance                 # mean range sqrt(x^2+y^2+z^2) of the points used (m); 0 when not valid
+float32 distance                 # range sqrt(x^2+y^2+z^2) (m): mean of the nearest points (paper), median of the layer (robust); 0 when not valid
 uint32 n_points                  # points used
 float32 spread                   # standard deviation of their ranges (m)
 string method                    # "robust_mask", "robust_box" or "paper"

@@ -3,6 +3,7 @@ uint16 id                          # Detection.id / label value
 string class_name
 float32 score
 uint32[] indices                   # v * width + u of the valid points kept after erosion and depth gating
+                                   # (every 2nd row and column of masks >= 10000 px: MaskCrop ~stride)
 float32 dominant_depth             # the instance's dominant depth (m, camera z)
 float32 depth_min                  # z range kept by the depth gate (m)
 float32 depth_max

@@ -15,7 +15,8 @@ namespace
 Catalog fromNode(const YAML::Node& root, const std::string& where)
 {
   const std::string prefix = where.empty() ? std::string() : where + ": ";
-  if (!root || !root.IsMap() || !root["classes"]) throw ConfigError(prefix + "classes", "missing (expected a map of class names)");
+  if (!root || !root.IsMap() || !root["classes"])
+    throw ConfigError(prefix + "classes", "missing (expected a map of class names)");
   const YAML::Node classes = root["classes"];
   if (!classes.IsMap()) throw ConfigError(prefix + "classes", "must be a map of class names");
   Catalog catalog;

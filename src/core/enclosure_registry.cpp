@@ -29,9 +29,11 @@ std::string EnclosureRegistryConfig::validate() const
   if (!(tentative_timeout_s > 0.0)) return "tentative_timeout: must be > 0";
   if (!(max_centre_distance_rel > 0.0)) return "association/max_centre_distance_rel: must be > 0";
   if (!(min_iou >= 0.0 && min_iou < 1.0)) return "association/min_iou: must be in [0, 1)";
-  if (!(max_rotation_deg > 0.0 && max_rotation_deg <= 180.0)) return "association/max_rotation_deg: must be in (0, 180]";
+  if (!(max_rotation_deg > 0.0 && max_rotation_deg <= 180.0))
+    return "association/max_rotation_deg: must be in (0, 180]";
   if (!(symmetry_tolerance_rel >= 0.0)) return "symmetry_tolerance_rel: must be >= 0";
-  if (!(max_rival_overlap >= 0.0 && max_rival_overlap <= 1.0)) return "association/max_rival_overlap: must be in [0, 1]";
+  if (!(max_rival_overlap >= 0.0 && max_rival_overlap <= 1.0))
+    return "association/max_rival_overlap: must be in [0, 1]";
   if (!(min_sigma_m > 0.0) || !(min_sigma_rad > 0.0)) return "min_sigma: must be > 0";
   return std::string();
 }
@@ -85,7 +87,10 @@ double boxIoU(const Eigen::Isometry3d& a, const Eigen::Vector3d& dims_a, const E
 
 namespace
 {
-bool finite(const Eigen::Vector3d& v) { return v.allFinite(); }
+bool finite(const Eigen::Vector3d& v)
+{
+  return v.allFinite();
+}
 
 Eigen::Matrix3d block(const std::array<double, 36>& c, int r0)
 {
@@ -279,7 +284,8 @@ ObserveResult EnclosureRegistry::observe(const EnclosureObservation& o)
     result.newly_confirmed = true;
     const Enclosure winner = e;  // erasing below invalidates the reference
     enclosures_.erase(std::remove_if(enclosures_.begin(), enclosures_.end(),
-                                     [&](const Enclosure& r) {
+                                     [&](const Enclosure& r)
+                                     {
                                        return !r.confirmed && r.id != winner.id &&
                                               overlapOfSmaller(r.pose(), r.dimensions, winner.pose(),
                                                                winner.dimensions) > config_.max_rival_overlap;
@@ -293,9 +299,8 @@ int EnclosureRegistry::expire(double now)
 {
   const auto old = enclosures_.size();
   enclosures_.erase(std::remove_if(enclosures_.begin(), enclosures_.end(),
-                                   [&](const Enclosure& e) {
-                                     return !e.confirmed && now - e.last_seen > config_.tentative_timeout_s;
-                                   }),
+                                   [&](const Enclosure& e)
+                                   { return !e.confirmed && now - e.last_seen > config_.tentative_timeout_s; }),
                     enclosures_.end());
   return static_cast<int>(old - enclosures_.size());
 }
@@ -312,7 +317,10 @@ int EnclosureRegistry::clearBox(const Eigen::Vector3d& min, const Eigen::Vector3
   return static_cast<int>(old - enclosures_.size());
 }
 
-void EnclosureRegistry::clear() { enclosures_.clear(); }
+void EnclosureRegistry::clear()
+{
+  enclosures_.clear();
+}
 
 const Enclosure* EnclosureRegistry::find(std::uint32_t id) const
 {

@@ -58,7 +58,8 @@ InspectionPath inspectionPath(const Enclosure& enclosure, const InspectionPathRe
   orientation.col(1) = z.cross(x);
   orientation.col(2) = z;
 
-  const auto push = [&](const Eigen::Vector3d& p_box) {
+  const auto push = [&](const Eigen::Vector3d& p_box)
+  {
     Eigen::Isometry3d t = Eigen::Isometry3d::Identity();
     t.linear() = orientation;
     t.translation() = enclosure.position + r * p_box;

@@ -114,10 +114,10 @@ InsertStats OccupancyMap::insertCloud(const CloudView& cloud, const Eigen::Isome
   // 2. Free cells along the rays from the camera to each endpoint voxel centre (the endpoint voxel excluded).
   octomap::KeySet& free_cells = impl_->free_cells;
   free_cells.clear();
-  const auto cast = [&](const octomap::OcTreeKey& k, bool include_end) {
+  const auto cast = [&](const octomap::OcTreeKey& k, bool include_end)
+  {
     const octomap::point3d end = tree.keyToCoord(k);
-    if (tree.computeRayKeys(origin, end, impl_->ray))
-      free_cells.insert(impl_->ray.begin(), impl_->ray.end());
+    if (tree.computeRayKeys(origin, end, impl_->ray)) free_cells.insert(impl_->ray.begin(), impl_->ray.end());
     if (include_end) free_cells.insert(k);
   };
   for (const octomap::OcTreeKey& k : endpoints) cast(k, false);
@@ -214,7 +214,10 @@ int OccupancyMap::clearBox(const Eigen::Vector3d& min, const Eigen::Vector3d& ma
   return n;
 }
 
-void OccupancyMap::clear() { impl_->tree.clear(); }
+void OccupancyMap::clear()
+{
+  impl_->tree.clear();
+}
 
 std::vector<OccupiedVoxel> OccupancyMap::occupiedVoxels() const
 {
@@ -232,10 +235,22 @@ std::vector<OccupiedVoxel> OccupancyMap::occupiedVoxels() const
   return out;
 }
 
-std::size_t OccupancyMap::leafCount() const { return impl_->tree.getNumLeafNodes(); }
-std::size_t OccupancyMap::memoryBytes() const { return impl_->tree.memoryUsage(); }
-int OccupancyMap::treeDepth() const { return static_cast<int>(impl_->tree.getTreeDepth()); }
-double OccupancyMap::resolution() const { return impl_->tree.getResolution(); }
+std::size_t OccupancyMap::leafCount() const
+{
+  return impl_->tree.getNumLeafNodes();
+}
+std::size_t OccupancyMap::memoryBytes() const
+{
+  return impl_->tree.memoryUsage();
+}
+int OccupancyMap::treeDepth() const
+{
+  return static_cast<int>(impl_->tree.getTreeDepth());
+}
+double OccupancyMap::resolution() const
+{
+  return impl_->tree.getResolution();
+}
 
 double OccupancyMap::occupancy(const Eigen::Vector3d& p) const
 {
@@ -274,9 +289,12 @@ OccupancyMap OccupancyMap::fromBinary(const std::string& bytes, const OccupancyM
     std::istringstream ls(line);
     std::string token;
     ls >> token;
-    if (token == "id") ls >> id;
-    else if (token == "res") ls >> res;
-    else if (token == "data") break;
+    if (token == "id")
+      ls >> id;
+    else if (token == "res")
+      ls >> res;
+    else if (token == "data")
+      break;
   }
   if (!s.good() || res <= 0.0) throw ConfigError("octree", "truncated or corrupt .bt header");
   if (id != "OcTree") throw ConfigError("octree", "tree type '" + id + "' is not OcTree");

@@ -188,8 +188,9 @@ public:
   {
     if (!root || root.IsNull()) throw ConfigError("", "scene is empty");
     requireMap(root, "");
-    checkKeys(root, "", {"frame_id", "catalog_file", "catalog", "floor", "walls", "enclosures", "clutter", "equipment",
-                         "camera"});
+    checkKeys(
+        root, "",
+        {"frame_id", "catalog_file", "catalog", "floor", "walls", "enclosures", "clutter", "equipment", "camera"});
     scene_.frame_id = optionalString(root, "frame_id", "", "map");
     parseCatalog(root);
     parseFloor(root["floor"]);
@@ -453,8 +454,8 @@ private:
       throw ConfigError(child(path, "shape"), "must be 'box' or 'cylinder', got '" + shape + "'");
     }
     const std::vector<double> position = requiredList(node, "position", path, {2, 3}, "[x, y] or [x, y, z]");
-    object.T_map_object = poseFromYaw(centreFrom(position, half_z, scene_.floor_height),
-                                      optionalNumber(node, "yaw_deg", path, 0.0));
+    object.T_map_object =
+        poseFromYaw(centreFrom(position, half_z, scene_.floor_height), optionalNumber(node, "yaw_deg", path, 0.0));
     object.color = optionalColor(node, "color", path, kClutterColor);
     if (instance_count_ >= 65535) throw ConfigError(path, "more than 65535 labelled objects");
     object.instance_id = static_cast<std::uint16_t>(++instance_count_);

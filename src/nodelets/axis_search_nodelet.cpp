@@ -35,7 +35,8 @@ private:
     readSyncParams("faces");
     pub_ = advertise<RectangleArray>(*nh_, "rectangles", 1);
     reconfigure_.reset(new dynamic_reconfigure::Server<AxisSearchReconfigureConfig>(reconfigure_mutex_, *pnh_));
-    reconfigure_->setCallback(boost::bind(&AxisSearchNodelet::onReconfigure, this, boost::placeholders::_1, boost::placeholders::_2));
+    reconfigure_->setCallback(
+        boost::bind(&AxisSearchNodelet::onReconfigure, this, boost::placeholders::_1, boost::placeholders::_2));
     onInitPostProcess();
   }
 
@@ -57,7 +58,8 @@ private:
 
   void process(const CloudConstPtr& cloud, const UpstreamConstPtr& faces) override
   {
-    NODELET_DEBUG("AxisSearch: received cloud %p stamp %.6f", static_cast<const void*>(cloud.get()), cloud->header.stamp.toSec());
+    NODELET_DEBUG("AxisSearch: received cloud %p stamp %.6f", static_cast<const void*>(cloud.get()),
+                  cloud->header.stamp.toSec());
     RectangleArrayPtr out = boost::make_shared<RectangleArray>();
     out->header = cloud->header;
     out->cloud_width = cloud->width;

@@ -14,8 +14,8 @@
 
 #include <dynamic_reconfigure/server.h>
 #include <nodelet_topic_tools/nodelet_lazy.h>
-#include <pluginlib/class_list_macros.hpp>
 #include <tf2_ros/transform_broadcaster.h>
+#include <pluginlib/class_list_macros.hpp>
 
 #include <boost/bind/bind.hpp>
 
@@ -47,7 +47,8 @@ private:
     marker_pub_ = advertise<visualization_msgs::MarkerArray>(*nh_, "cuboid_markers", 1);
     tf_.reset(new tf2_ros::TransformBroadcaster());
     reconfigure_.reset(new dynamic_reconfigure::Server<CuboidPoseReconfigureConfig>(reconfigure_mutex_, *pnh_));
-    reconfigure_->setCallback(boost::bind(&CuboidPoseNodelet::onReconfigure, this, boost::placeholders::_1, boost::placeholders::_2));
+    reconfigure_->setCallback(
+        boost::bind(&CuboidPoseNodelet::onReconfigure, this, boost::placeholders::_1, boost::placeholders::_2));
     NODELET_INFO("CuboidPose: %zu catalog classes", catalog_.classes().size());
     onInitPostProcess();
   }

@@ -25,7 +25,6 @@
 #include <message_filters/subscriber.h>
 #include <nav_msgs/Path.h>
 #include <nodelet/nodelet.h>
-#include <pluginlib/class_list_macros.hpp>
 #include <sensor_msgs/PointCloud2.h>
 #include <sensor_msgs/point_cloud2_iterator.h>
 #include <std_srvs/Empty.h>
@@ -35,6 +34,7 @@
 #include <tf2_ros/transform_broadcaster.h>
 #include <tf2_ros/transform_listener.h>
 #include <visualization_msgs/MarkerArray.h>
+#include <pluginlib/class_list_macros.hpp>
 #ifdef SP_HAVE_OCTOMAP_MSGS
 #include <octomap_msgs/Octomap.h>
 #endif
@@ -70,10 +70,26 @@ std_msgs::ColorRGBA heightColor(double h)
   c.a = 1.0;
   switch (std::min(i, 3))
   {
-    case 0: c.r = 1; c.g = f; c.b = 0; break;
-    case 1: c.r = 1 - f; c.g = 1; c.b = 0; break;
-    case 2: c.r = 0; c.g = 1; c.b = f; break;
-    default: c.r = 0; c.g = 1 - f; c.b = 1; break;
+    case 0:
+      c.r = 1;
+      c.g = f;
+      c.b = 0;
+      break;
+    case 1:
+      c.r = 1 - f;
+      c.g = 1;
+      c.b = 0;
+      break;
+    case 2:
+      c.r = 0;
+      c.g = 1;
+      c.b = f;
+      break;
+    default:
+      c.r = 0;
+      c.g = 1 - f;
+      c.b = 1;
+      break;
   }
   return c;
 }
@@ -159,9 +175,10 @@ private:
       {
         // Never overwrite a map that could not be read: it may be the only copy of a day's work.
         autosave_blocked_ = true;
-        NODELET_ERROR("EnclosureMap: %s; starting with an empty map, autosave off until save_map, load_map or "
-                      "reset is called",
-                      message.c_str());
+        NODELET_ERROR(
+            "EnclosureMap: %s; starting with an empty map, autosave off until save_map, load_map or "
+            "reset is called",
+            message.c_str());
       }
     }
 
@@ -186,17 +203,20 @@ private:
     services_.push_back(pnh.advertiseService("get_inspection_path", &EnclosureMapNodelet::onGetPath, this));
 
     cuboid_sub_.subscribe(nh, "cuboids", queue_size_);
-    cuboid_filter_.reset(new tf2_ros::MessageFilter<CuboidArray>(cuboid_sub_, *tf_buffer_, map_frame_, queue_size_, nh));
+    cuboid_filter_.reset(
+        new tf2_ros::MessageFilter<CuboidArray>(cuboid_sub_, *tf_buffer_, map_frame_, queue_size_, nh));
     cuboid_filter_->registerCallback(&EnclosureMapNodelet::onCuboids, this);
-    cuboid_filter_->registerFailureCallback(
-        boost::bind(&EnclosureMapNodelet::onTfFailure<CuboidArray>, this, "cuboids", boost::placeholders::_1, boost::placeholders::_2));
+    cuboid_filter_->registerFailureCallback(boost::bind(&EnclosureMapNodelet::onTfFailure<CuboidArray>, this, "cuboids",
+                                                        boost::placeholders::_1, boost::placeholders::_2));
     if (insert_cloud_)
     {
       cloud_sub_.subscribe(nh, "points", 2);  // a slow map drops clouds rather than lagging behind
-      cloud_filter_.reset(new tf2_ros::MessageFilter<sensor_msgs::PointCloud2>(cloud_sub_, *tf_buffer_, map_frame_, 2, nh));
+      cloud_filter_.reset(
+          new tf2_ros::MessageFilter<sensor_msgs::PointCloud2>(cloud_sub_, *tf_buffer_, map_frame_, 2, nh));
       cloud_filter_->registerCallback(&EnclosureMapNodelet::onCloud, this);
-      cloud_filter_->registerFailureCallback(
-          boost::bind(&EnclosureMapNodelet::onTfFailure<sensor_msgs::PointCloud2>, this, "points", boost::placeholders::_1, boost::placeholders::_2));
+      cloud_filter_->registerFailureCallback(boost::bind(&EnclosureMapNodelet::onTfFailure<sensor_msgs::PointCloud2>,
+                                                         this, "points", boost::placeholders::_1,
+                                                         boost::placeholders::_2));
     }
     publish_timer_ = nh.createTimer(ros::Duration(publish_period_), &EnclosureMapNodelet::onPublish, this);
     if (autosave_period_ > 0.0 && !map_directory_.empty())
@@ -210,7 +230,7 @@ private:
   void onTfFailure(const std::string& topic, const boost::shared_ptr<const M>& msg,
                    tf2_ros::filter_failure_reasons::FilterFailureReason reason)
   {
-    const char* why = reason == tf2_ros::filter_failure_reasons::OutTheBack ? "older than the tf buffer"
+    const char* why = reason == tf2_ros::filter_failure_reasons::OutTheBack     ? "older than the tf buffer"
                       : reason == tf2_ros::filter_failure_reasons::EmptyFrameID ? "empty frame_id"
                                                                                 : "no transform";
     if (throttle_.pass(topic + ": tf " + why + msg->header.frame_id))
@@ -536,8 +556,8 @@ private:
       if (map_directory_.empty()) throw core::ConfigError("map_directory", "not set: nowhere to load from");
       core::loadMap(map_directory_, name, map_.get(), registry_.get());
       *message = "loaded '" + name + "' from " + map_directory_ + ": " +
-                 std::to_string(registry_->enclosures().size()) + " enclosures, " +
-                 std::to_string(map_->leafCount()) + " leaves";
+                 std::to_string(registry_->enclosures().size()) + " enclosures, " + std::to_string(map_->leafCount()) +
+                 " leaves";
       return true;
     }
     catch (const std::exception& e)

@@ -72,8 +72,8 @@ private:
             toCuboidMsg(i.cuboid, i.id, i.class_name, i.score, static_cast<std::uint32_t>(i.segment.indices.size())));
     }
     res.time_ms = static_cast<float>(fit.total_ms);
-    NODELET_DEBUG("fit_cuboids: %zu of %zu instances fitted in %.2f ms", res.cuboids.cuboids.size(),
-                  detections.size(), fit.total_ms);
+    NODELET_DEBUG("fit_cuboids: %zu of %zu instances fitted in %.2f ms", res.cuboids.cuboids.size(), detections.size(),
+                  fit.total_ms);
     return true;
   }
 

@@ -36,7 +36,8 @@ private:
     readSyncParams("segmentation");
     pub_ = advertise<SegmentArray>(*nh_, "segments", 1);
     reconfigure_.reset(new dynamic_reconfigure::Server<MaskCropReconfigureConfig>(reconfigure_mutex_, *pnh_));
-    reconfigure_->setCallback(boost::bind(&MaskCropNodelet::onReconfigure, this, boost::placeholders::_1, boost::placeholders::_2));
+    reconfigure_->setCallback(
+        boost::bind(&MaskCropNodelet::onReconfigure, this, boost::placeholders::_1, boost::placeholders::_2));
     onInitPostProcess();
   }
 
@@ -60,7 +61,8 @@ private:
 
   void process(const CloudConstPtr& cloud, const UpstreamConstPtr& seg) override
   {
-    NODELET_DEBUG("MaskCrop: received cloud %p stamp %.6f", static_cast<const void*>(cloud.get()), cloud->header.stamp.toSec());
+    NODELET_DEBUG("MaskCrop: received cloud %p stamp %.6f", static_cast<const void*>(cloud.get()),
+                  cloud->header.stamp.toSec());
     SegmentArrayPtr out = boost::make_shared<SegmentArray>();
     out->header = cloud->header;
     out->cloud_width = cloud->width;

@@ -34,9 +34,9 @@ private:
     }
     readSyncParams("segments");
     pub_ = advertise<FaceArray>(*nh_, "faces", 1);
-    reconfigure_.reset(
-        new dynamic_reconfigure::Server<PlaneSegmentationReconfigureConfig>(reconfigure_mutex_, *pnh_));
-    reconfigure_->setCallback(boost::bind(&PlaneSegmentationNodelet::onReconfigure, this, boost::placeholders::_1, boost::placeholders::_2));
+    reconfigure_.reset(new dynamic_reconfigure::Server<PlaneSegmentationReconfigureConfig>(reconfigure_mutex_, *pnh_));
+    reconfigure_->setCallback(
+        boost::bind(&PlaneSegmentationNodelet::onReconfigure, this, boost::placeholders::_1, boost::placeholders::_2));
     onInitPostProcess();
   }
 
@@ -62,7 +62,8 @@ private:
 
   void process(const CloudConstPtr& cloud, const UpstreamConstPtr& segments) override
   {
-    NODELET_DEBUG("PlaneSegmentation: received cloud %p stamp %.6f", static_cast<const void*>(cloud.get()), cloud->header.stamp.toSec());
+    NODELET_DEBUG("PlaneSegmentation: received cloud %p stamp %.6f", static_cast<const void*>(cloud.get()),
+                  cloud->header.stamp.toSec());
     FaceArrayPtr out = boost::make_shared<FaceArray>();
     out->header = cloud->header;
     out->cloud_width = cloud->width;

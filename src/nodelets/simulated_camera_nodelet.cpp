@@ -14,7 +14,6 @@
 
 #include <geometry_msgs/TransformStamped.h>
 #include <nodelet/nodelet.h>
-#include <pluginlib/class_list_macros.hpp>
 #include <ros/ros.h>
 #include <sensor_msgs/CameraInfo.h>
 #include <sensor_msgs/Image.h>
@@ -24,6 +23,7 @@
 #include <tf2_ros/static_transform_broadcaster.h>
 #include <tf2_ros/transform_broadcaster.h>
 #include <visualization_msgs/MarkerArray.h>
+#include <pluginlib/class_list_macros.hpp>
 
 #include <memory>
 #include <stdexcept>
@@ -302,8 +302,8 @@ private:
     const Eigen::Vector3d forward = T_map_body.linear().col(0);
     const double yaw = std::atan2(forward.y(), forward.x());
     Eigen::Isometry3d T_map_base = Eigen::Isometry3d::Identity();
-    T_map_base.translation() = Eigen::Vector3d(T_map_body.translation().x(), T_map_body.translation().y(),
-                                               renderer_->scene().floor_height);
+    T_map_base.translation() =
+        Eigen::Vector3d(T_map_body.translation().x(), T_map_body.translation().y(), renderer_->scene().floor_height);
     T_map_base.linear() = Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()).toRotationMatrix();
 
     geometry_msgs::TransformStamped base = tf2::eigenToTransform(T_map_base);

@@ -2,6 +2,7 @@
 // (frames, objects, rates), every few seconds and at the end. The headless demo's eyes.
 #include <substation_perception/CuboidArray.h>
 #include <substation_perception/InstanceSegmentation.h>
+#include <substation_perception/ObjectDistanceArray.h>
 
 #include "substation_perception/core/cuboid_pose.h"
 #include "substation_perception/ros/conversions.h"
@@ -71,6 +72,8 @@ void compare(const substation_perception::CuboidArray& fit)
 }
 std::set<std::string> g_classes_seen;
 std::set<int> g_ids_seen;
+std::size_t g_enclosures_in_map = 0;
+std::string g_last_distances;
 
 void count(const std::string& topic, std::size_t items)
 {
@@ -93,9 +96,12 @@ void printSummary(double elapsed, bool final_summary)
     std::printf("\n");
   }
   if (g_fitted > 0)
-    std::printf("  fitted cuboids: %d; %d whole fits matched to ground truth: median error %.1f mm, %.2f deg; "
-                "median latency stamp->cuboids %.1f ms\n",
-                g_fitted, g_matched, median(g_trans_err_mm), median(g_rot_err_deg), median(g_latency_ms));
+    std::printf(
+        "  fitted cuboids: %d; %d whole fits matched to ground truth: median error %.1f mm, %.2f deg; "
+        "median latency stamp->cuboids %.1f ms\n",
+        g_fitted, g_matched, median(g_trans_err_mm), median(g_rot_err_deg), median(g_latency_ms));
+  if (g_enclosures_in_map > 0) std::printf("  enclosures in the map: %zu\n", g_enclosures_in_map);
+  if (!g_last_distances.empty()) std::printf("  distances (last frame): %s\n", g_last_distances.c_str());
   std::string classes;
   for (const auto& c : g_classes_seen) classes += (classes.empty() ? "" : ", ") + c;
   std::printf("  enclosures seen: %zu distinct ids, classes: %s\n", g_ids_seen.size(), classes.c_str());
@@ -113,28 +119,54 @@ int main(int argc, char** argv)
 
   std::vector<ros::Subscriber> subs;
   subs.push_back(subscribe<sensor_msgs::PointCloud2>(
-      nh, "camera/points", [](const sensor_msgs::PointCloud2ConstPtr& m) {
-        count("camera/points (" + std::to_string(m->width) + "x" + std::to_string(m->height) + ")", 0);
-      }));
+      nh, "camera/points",
+      [](const sensor_msgs::PointCloud2ConstPtr& m)
+      { count("camera/points (" + std::to_string(m->width) + "x" + std::to_string(m->height) + ")", 0); }));
   subs.push_back(subscribe<substation_perception::InstanceSegmentation>(
-      nh, "camera/segmentation", [](const substation_perception::InstanceSegmentationConstPtr& m) {
-        count("camera/segmentation", m->detections.size());
-      }));
-  subs.push_back(subscribe<substation_perception::CuboidArray>(
-      nh, "camera/ground_truth/cuboids", [](const substation_perception::CuboidArrayConstPtr& m) {
-        count("camera/ground_truth/cuboids", m->cuboids.size());
-        g_truth[m->header.stamp.toSec()] = m;
-        while (g_truth.size() > 100) g_truth.erase(g_truth.begin());
-        for (const auto& c : m->cuboids)
+      nh, "camera/segmentation",
+      [](const substation_perception::InstanceSegmentationConstPtr& m)
+      { count("camera/segmentation", m->detections.size()); }));
+  subs.push_back(subscribe<substation_perception::CuboidArray>(nh, "camera/ground_truth/cuboids",
+                                                               [](const substation_perception::CuboidArrayConstPtr& m)
+                                                               {
+                                                                 count("camera/ground_truth/cuboids",
+                                                                       m->cuboids.size());
+                                                                 g_truth[m->header.stamp.toSec()] = m;
+                                                                 while (g_truth.size() > 100)
+                                                                   g_truth.erase(g_truth.begin());
+                                                                 for (const auto& c : m->cuboids)
+                                                                 {
+                                                                   g_ids_seen.insert(c.id);
+                                                                   g_classes_seen.insert(c.class_name);
+                                                                 }
+                                                               }));
+  subs.push_back(subscribe<substation_perception::CuboidArray>(nh, "perception/cuboids",
+                                                               [](const substation_perception::CuboidArrayConstPtr& m)
+                                                               {
+                                                                 count("perception/cuboids", m->cuboids.size());
+                                                                 compare(*m);
+                                                               }));
+  subs.push_back(subscribe<substation_perception::CuboidArray>(nh, "perception/enclosures",
+                                                               [](const substation_perception::CuboidArrayConstPtr& m)
+                                                               {
+                                                                 count("perception/enclosures (map)",
+                                                                       m->cuboids.size());
+                                                                 g_enclosures_in_map = m->cuboids.size();
+                                                               }));
+  subs.push_back(subscribe<substation_perception::ObjectDistanceArray>(
+      nh, "perception/distances",
+      [](const substation_perception::ObjectDistanceArrayConstPtr& m)
+      {
+        count("perception/distances", m->objects.size());
+        g_last_distances.clear();
+        char item[96];
+        for (const auto& o : m->objects)
         {
-          g_ids_seen.insert(c.id);
-          g_classes_seen.insert(c.class_name);
+          if (!o.valid) continue;
+          std::snprintf(item, sizeof(item), "%s%s %.2f m", g_last_distances.empty() ? "" : ", ", o.class_name.c_str(),
+                        o.distance);
+          g_last_distances += item;
         }
-      }));
-  subs.push_back(subscribe<substation_perception::CuboidArray>(
-      nh, "perception/cuboids", [](const substation_perception::CuboidArrayConstPtr& m) {
-        count("perception/cuboids", m->cuboids.size());
-        compare(*m);
       }));
   std::vector<std::string> extra;
   pnh.param("cuboid_topics", extra, extra);

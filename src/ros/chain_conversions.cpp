@@ -22,8 +22,14 @@ geometry_msgs::Vector3 toVector(const Eigen::Vector3d& v)
   p.z = v.z();
   return p;
 }
-Eigen::Vector3d fromPoint(const geometry_msgs::Point& p) { return Eigen::Vector3d(p.x, p.y, p.z); }
-Eigen::Vector3d fromVector(const geometry_msgs::Vector3& p) { return Eigen::Vector3d(p.x, p.y, p.z); }
+Eigen::Vector3d fromPoint(const geometry_msgs::Point& p)
+{
+  return Eigen::Vector3d(p.x, p.y, p.z);
+}
+Eigen::Vector3d fromVector(const geometry_msgs::Vector3& p)
+{
+  return Eigen::Vector3d(p.x, p.y, p.z);
+}
 }  // namespace
 
 std::string statusText(core::FitStatus status, const std::string& message)

@@ -37,7 +37,8 @@ std::string makeCloudView(const sensor_msgs::PointCloud2& msg, core::CloudView* 
   v.height = static_cast<int>(msg.height);
   v.point_step = static_cast<int>(msg.point_step);
   v.row_step = static_cast<int>(msg.row_step);
-  if (msg.data.size() < static_cast<std::size_t>(msg.row_step) * msg.height) return "data is shorter than row_step * height";
+  if (msg.data.size() < static_cast<std::size_t>(msg.row_step) * msg.height)
+    return "data is shorter than row_step * height";
   const std::string problem = v.validate();
   if (!problem.empty()) return problem;
   *view = v;
@@ -49,7 +50,8 @@ std::string makeLabelView(const sensor_msgs::Image& msg, core::LabelView* view)
   core::LabelView v;
   if (msg.encoding == sensor_msgs::image_encodings::MONO8 || msg.encoding == sensor_msgs::image_encodings::TYPE_8UC1)
     v.bytes_per_pixel = 1;
-  else if (msg.encoding == sensor_msgs::image_encodings::MONO16 || msg.encoding == sensor_msgs::image_encodings::TYPE_16UC1)
+  else if (msg.encoding == sensor_msgs::image_encodings::MONO16 ||
+           msg.encoding == sensor_msgs::image_encodings::TYPE_16UC1)
     v.bytes_per_pixel = 2;
   else
     return "label encoding '" + msg.encoding + "' is not mono8 or mono16";
@@ -58,14 +60,18 @@ std::string makeLabelView(const sensor_msgs::Image& msg, core::LabelView* view)
   v.width = static_cast<int>(msg.width);
   v.height = static_cast<int>(msg.height);
   v.step = static_cast<int>(msg.step);
-  if (msg.data.size() < static_cast<std::size_t>(msg.step) * msg.height) return "label data is shorter than step * height";
+  if (msg.data.size() < static_cast<std::size_t>(msg.step) * msg.height)
+    return "label data is shorter than step * height";
   const std::string problem = v.validate();
   if (!problem.empty()) return problem;
   *view = v;
   return std::string();
 }
 
-geometry_msgs::Pose toPoseMsg(const Eigen::Isometry3d& pose) { return tf2::toMsg(pose); }
+geometry_msgs::Pose toPoseMsg(const Eigen::Isometry3d& pose)
+{
+  return tf2::toMsg(pose);
+}
 
 Eigen::Isometry3d fromPoseMsg(const geometry_msgs::Pose& pose)
 {

@@ -7,7 +7,7 @@ namespace substation_perception
 std_msgs::ColorRGBA classColor(const std::string& class_name, float alpha)
 {
   // A fixed palette indexed by a hash of the name: distinct, stable across runs and machines.
-  static const float palette[][3] = {{0.12f, 0.47f, 0.71f}, {1.0f, 0.50f, 0.05f}, {0.17f, 0.63f, 0.17f},
+  static const float palette[][3] = {{0.12f, 0.47f, 0.71f}, {1.0f, 0.50f, 0.05f},  {0.17f, 0.63f, 0.17f},
                                      {0.58f, 0.40f, 0.74f}, {0.55f, 0.34f, 0.29f}, {0.89f, 0.47f, 0.76f},
                                      {0.74f, 0.74f, 0.13f}, {0.09f, 0.75f, 0.81f}};
   std::uint32_t h = 2166136261u;  // FNV-1a: std::hash may differ between standard libraries

@@ -37,7 +37,8 @@ struct Recorder
   ros::Subscriber sub;
   void subscribe(ros::NodeHandle& nh, const std::string& topic)
   {
-    const boost::function<void(const boost::shared_ptr<const M>&)> cb = [this](const boost::shared_ptr<const M>& m) {
+    const boost::function<void(const boost::shared_ptr<const M>&)> cb = [this](const boost::shared_ptr<const M>& m)
+    {
       std::lock_guard<std::mutex> lock(mutex);
       messages.push_back(m);
     };
@@ -70,7 +71,8 @@ struct LogCatcher
   void start()
   {
     ros::NodeHandle nh;
-    const boost::function<void(const rosgraph_msgs::LogConstPtr&)> cb = [this](const rosgraph_msgs::LogConstPtr& m) {
+    const boost::function<void(const rosgraph_msgs::LogConstPtr&)> cb = [this](const rosgraph_msgs::LogConstPtr& m)
+    {
       std::lock_guard<std::mutex> lock(mutex);
       lines.push_back(m);
     };
@@ -121,14 +123,17 @@ protected:
     ros::NodeHandle("/perception/mask_crop").setParam("lazy", true);
     g_loader = new nodelet::Loader(false);
     // Stages see /camera/points and /camera/segmentation as points / segmentation through the remaps.
-    ros::M_string remap = {{"/perception/points", "/camera/points"}, {"/perception/segmentation", "/camera/segmentation"}};
+    ros::M_string remap = {{"/perception/points", "/camera/points"},
+                           {"/perception/segmentation", "/camera/segmentation"}};
     for (const char* stage : {"MaskCrop", "PlaneSegmentation", "AxisSearch", "CuboidPose", "FitCuboidsServer"})
     {
-      static const std::map<std::string, std::string> names = {
-          {"MaskCrop", "mask_crop"}, {"PlaneSegmentation", "plane_segmentation"}, {"AxisSearch", "axis_search"},
-          {"CuboidPose", "cuboid_pose"}, {"FitCuboidsServer", "fit_cuboids_server"}};
-      ASSERT_TRUE(g_loader->load("/perception/" + names.at(stage), std::string("substation_perception/") + stage,
-                                 remap, {}));
+      static const std::map<std::string, std::string> names = {{"MaskCrop", "mask_crop"},
+                                                               {"PlaneSegmentation", "plane_segmentation"},
+                                                               {"AxisSearch", "axis_search"},
+                                                               {"CuboidPose", "cuboid_pose"},
+                                                               {"FitCuboidsServer", "fit_cuboids_server"}};
+      ASSERT_TRUE(
+          g_loader->load("/perception/" + names.at(stage), std::string("substation_perception/") + stage, remap, {}));
     }
     g_cloud.subscribe(cam, "points");
     g_seg.subscribe(cam, "segmentation");
@@ -183,7 +188,8 @@ TEST_F(CuboidChain, FittedCuboidsMatchTheGroundTruth)
         EXPECT_EQ(c.class_name, t.class_name);
         const Eigen::Isometry3d a = sp::fromPoseMsg(c.pose.pose), b = sp::fromPoseMsg(t.pose.pose);
         double best = M_PI;
-        for (const auto& s : sp::core::boxSymmetries(Eigen::Vector3d(t.dimensions.x, t.dimensions.y, t.dimensions.z), 0.01))
+        for (const auto& s :
+             sp::core::boxSymmetries(Eigen::Vector3d(t.dimensions.x, t.dimensions.y, t.dimensions.z), 0.01))
           best = std::min(best, Eigen::AngleAxisd(b.linear().transpose() * a.linear() * s).angle());
         trans.push_back((a.translation() - b.translation()).norm());
         rot.push_back(best * 180.0 / M_PI);
@@ -290,7 +296,8 @@ protected:
   }
 
   /// Publishes a pair with a fresh stamp; returns the segments output for it (nullptr when none came).
-  sp::SegmentArrayConstPtr feed(sensor_msgs::PointCloud2 cloud, sp::InstanceSegmentation seg, ros::Time stamp = ros::Time(0))
+  sp::SegmentArrayConstPtr feed(sensor_msgs::PointCloud2 cloud, sp::InstanceSegmentation seg,
+                                ros::Time stamp = ros::Time(0))
   {
     if (stamp.isZero()) stamp = next_stamp_ = next_stamp_ + ros::Duration(0.1);
     cloud.header.stamp = seg.header.stamp = seg.labels.header.stamp = stamp;

@@ -42,7 +42,8 @@ struct LogCatcher
   ros::Subscriber sub;
   void start()
   {
-    const boost::function<void(const rosgraph_msgs::LogConstPtr&)> cb = [this](const rosgraph_msgs::LogConstPtr& m) {
+    const boost::function<void(const rosgraph_msgs::LogConstPtr&)> cb = [this](const rosgraph_msgs::LogConstPtr& m)
+    {
       std::lock_guard<std::mutex> lock(mutex);
       lines.push_back(m);
     };
@@ -291,7 +292,8 @@ TEST_F(EnclosureMap, SigkillRestoresTheLastAutosave)
   p.setParam("confirm_sightings", 3);
   p.setParam("insert_cloud", false);
   p.setParam("autosave_period", 0.5);
-  const auto spawn = [] {
+  const auto spawn = []
+  {
     const pid_t pid = ::fork();
     if (pid == 0)
     {
@@ -347,7 +349,8 @@ int main(int argc, char** argv)
   spinner.start();
   const int result = RUN_ALL_TESTS();
   if (g_loader != nullptr) g_loader->clear();
-  if (!g_dir.empty() && std::system(("rm -rf " + g_dir).c_str()) != 0) std::fprintf(stderr, "cannot remove %s\n", g_dir.c_str());
+  if (!g_dir.empty() && std::system(("rm -rf " + g_dir).c_str()) != 0)
+    std::fprintf(stderr, "cannot remove %s\n", g_dir.c_str());
   ros::shutdown();
   return result;
 }

@@ -32,7 +32,7 @@ namespace sp = substation_perception;
 namespace
 {
 const char* kCamera = "/camera/simulated_camera";  // private namespace of the .test params
-const char* kCameraNs = "/camera";                   // its topics live in the parent namespace
+const char* kCameraNs = "/camera";                 // its topics live in the parent namespace
 
 template <class M>
 struct Recorder
@@ -42,7 +42,8 @@ struct Recorder
   ros::Subscriber sub;
   void subscribe(ros::NodeHandle& nh, const std::string& topic)
   {
-    const boost::function<void(const boost::shared_ptr<const M>&)> cb = [this](const boost::shared_ptr<const M>& m) {
+    const boost::function<void(const boost::shared_ptr<const M>&)> cb = [this](const boost::shared_ptr<const M>& m)
+    {
       std::lock_guard<std::mutex> lock(mutex);
       messages.push_back(m);
     };
@@ -112,11 +113,13 @@ Recorder<visualization_msgs::MarkerArray> SimulatedCameraTest::markers_;
 TEST_F(SimulatedCameraTest, PublishesEveryTopicAtTheConfiguredRate)
 {
   const double expected = 10.0 * duration_;
-  const std::map<std::string, std::size_t> counts = {
-      {"points", cloud_.snapshot().size()},           {"color/image_raw", image_.snapshot().size()},
-      {"color/camera_info", info_.snapshot().size()}, {"segmentation", seg_.snapshot().size()},
-      {"ground_truth/cuboids", gt_cam_.snapshot().size()}, {"ground_truth/cuboids_map", gt_map_.snapshot().size()},
-      {"ground_truth/markers", markers_.snapshot().size()}};
+  const std::map<std::string, std::size_t> counts = {{"points", cloud_.snapshot().size()},
+                                                     {"color/image_raw", image_.snapshot().size()},
+                                                     {"color/camera_info", info_.snapshot().size()},
+                                                     {"segmentation", seg_.snapshot().size()},
+                                                     {"ground_truth/cuboids", gt_cam_.snapshot().size()},
+                                                     {"ground_truth/cuboids_map", gt_map_.snapshot().size()},
+                                                     {"ground_truth/markers", markers_.snapshot().size()}};
   for (const auto& kv : counts)
   {
     // Wide band: a loaded CI machine delays timers, but a wrong rate (e.g. 30 Hz or 1 Hz) fails.
@@ -258,7 +261,8 @@ struct LogCatcher
   LogCatcher()
   {
     ros::NodeHandle nh;
-    const boost::function<void(const rosgraph_msgs::LogConstPtr&)> cb = [this](const rosgraph_msgs::LogConstPtr& m) {
+    const boost::function<void(const rosgraph_msgs::LogConstPtr&)> cb = [this](const rosgraph_msgs::LogConstPtr& m)
+    {
       if (m->level < rosgraph_msgs::Log::ERROR) return;
       std::lock_guard<std::mutex> lock(mutex);
       errors.push_back(m->msg);

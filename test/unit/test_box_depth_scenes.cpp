@@ -147,7 +147,7 @@ camera:
     EXPECT_LE(labels[i], 1) << "equipment left in the enclosures' label image";
     EXPECT_TRUE(equipment_labels[i] == 0 || equipment_labels[i] >= 2);
   }
-  EXPECT_EQ(renderer.groundTruth(T, labels.data()).size(), 1u);  // the cuboid chain's truth: the cabinet only
+  EXPECT_EQ(renderer.groundTruth(T, labels.data()).size(), 1u);            // the cuboid chain's truth: the cabinet only
   EXPECT_NEAR(truth[0].distance, std::sqrt(1.9 * 1.9 + 0.4 * 0.4), 0.15);  // the post's visible front
 
   EXPECT_THROW(core::parseScene("equipment:\n  - {class: x, shape: cone, position: [0, 0]}\ncamera: {path: [{t: 0, "

@@ -27,7 +27,10 @@ namespace
 {
 const Eigen::Vector3d kCabinet(0.80, 0.60, 2.00);
 
-Eigen::Matrix3d yawRot(double deg) { return Eigen::AngleAxisd(deg * M_PI / 180.0, Eigen::Vector3d::UnitZ()).toRotationMatrix(); }
+Eigen::Matrix3d yawRot(double deg)
+{
+  return Eigen::AngleAxisd(deg * M_PI / 180.0, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+}
 
 sp::EnclosureObservation obs(const Eigen::Vector3d& p, double yaw_deg = 0.0, double stamp = 0.0, double sigma = 0.01,
                              const std::string& face = "-y")
@@ -158,8 +161,7 @@ TEST(EnclosureRegistry, AdjacentBoxesAFewCentimetresApartStaySeparate)
   std::mt19937 rng(3);
   std::normal_distribution<double> noise(0.0, 0.01);
   for (int i = 0; i < 20; ++i)
-    for (int b = 0; b < 4; ++b)
-      reg.observe(obs(Eigen::Vector3d(b * 0.81 + noise(rng), noise(rng), 1.0), 0.0, i));
+    for (int b = 0; b < 4; ++b) reg.observe(obs(Eigen::Vector3d(b * 0.81 + noise(rng), noise(rng), 1.0), 0.0, i));
   ASSERT_EQ(reg.enclosures().size(), 4u);
   for (int b = 0; b < 4; ++b)
   {
@@ -197,8 +199,8 @@ TEST(EnclosureRegistry, GatesOnRotationAndOverlap)
 {
   sp::EnclosureRegistry reg;
   reg.observe(obs(Eigen::Vector3d(0, 0, 1)));
-  EXPECT_TRUE(reg.observe(obs(Eigen::Vector3d(0, 0, 1), 45.0)).created);    // 45 deg off: not the same box
-  EXPECT_TRUE(reg.observe(obs(Eigen::Vector3d(0.3, 0, 1), 0.0)).created);   // centre 30 cm off (> 0.35 * 0.6)
+  EXPECT_TRUE(reg.observe(obs(Eigen::Vector3d(0, 0, 1), 45.0)).created);   // 45 deg off: not the same box
+  EXPECT_TRUE(reg.observe(obs(Eigen::Vector3d(0.3, 0, 1), 0.0)).created);  // centre 30 cm off (> 0.35 * 0.6)
   EXPECT_NEAR(sp::boxIoU(Eigen::Isometry3d::Identity(), kCabinet, Eigen::Isometry3d::Identity(), kCabinet), 1.0, 1e-12);
   Eigen::Isometry3d shifted = Eigen::Isometry3d::Identity();
   shifted.translation().x() = 0.81;
@@ -293,11 +295,11 @@ TEST(InspectionPath, ClosedLoopAtStandoffFacingTheFace)
   for (std::size_t i = 0; i < path.poses.size(); ++i)
   {
     const Eigen::Vector3d p = path.poses[i].translation() - e.position;
-    EXPECT_NEAR(p.dot(normal), 0.4 + 0.15, 1e-9);                             // on the standoff plane
-    EXPECT_NEAR(path.poses[i].linear().col(0).dot(-normal), 1.0, 1e-9);        // looking at the face
-    EXPECT_NEAR(path.poses[i].linear().col(2).z(), 1.0, 1e-9);                 // upright on a vertical face
+    EXPECT_NEAR(p.dot(normal), 0.4 + 0.15, 1e-9);                        // on the standoff plane
+    EXPECT_NEAR(path.poses[i].linear().col(0).dot(-normal), 1.0, 1e-9);  // looking at the face
+    EXPECT_NEAR(path.poses[i].linear().col(2).z(), 1.0, 1e-9);           // upright on a vertical face
     EXPECT_NEAR(path.poses[i].linear().determinant(), 1.0, 1e-9);
-    const Eigen::Vector3d q = e.rotation.transpose() * p;                      // on the periphery rectangle
+    const Eigen::Vector3d q = e.rotation.transpose() * p;  // on the periphery rectangle
     EXPECT_NEAR(std::max(std::abs(q.y()) / 0.3, std::abs(q.z()) / 1.0), 1.0, 1e-9);
     if (i > 0)
     {
@@ -343,9 +345,9 @@ TEST(OccupancyMap, InsertsACloudWithFreeSpaceAndRange)
     EXPECT_GT(s.endpoints, 100);
     EXPECT_LT(s.endpoints, w * h / 4);  // merged per voxel
   }
-  EXPECT_GT(map.occupancy(Eigen::Vector3d(0.01, 0.01, 2.0)), 0.5);   // the wall
-  EXPECT_LT(map.occupancy(Eigen::Vector3d(0.01, 0.01, 1.0)), 0.5);   // free in front of it
-  EXPECT_LT(map.occupancy(Eigen::Vector3d(0.01, 0.01, 2.5)), 0.0);   // unknown behind it
+  EXPECT_GT(map.occupancy(Eigen::Vector3d(0.01, 0.01, 2.0)), 0.5);  // the wall
+  EXPECT_LT(map.occupancy(Eigen::Vector3d(0.01, 0.01, 1.0)), 0.5);  // free in front of it
+  EXPECT_LT(map.occupancy(Eigen::Vector3d(0.01, 0.01, 2.5)), 0.0);  // unknown behind it
   // Beyond max_range: free up to the range, no endpoint.
   sp::OccupancyMap far_map(config);
   const std::vector<float> far = wallCloud(w, h, 4.0f);
@@ -492,7 +494,8 @@ TEST_F(MapStoreTest, CorruptFilesOrOtherResolutionLeaveTheCurrentMapUntouched)
   sp::EnclosureRegistry current_reg;
   current_reg.observe(obs(Eigen::Vector3d(9, 9, 1)));
   const std::size_t voxels = current.occupiedVoxels().size();
-  const auto expectUntouched = [&](const std::string& what) {
+  const auto expectUntouched = [&](const std::string& what)
+  {
     try
     {
       sp::loadMap(dir_, "bay", &current, &current_reg);

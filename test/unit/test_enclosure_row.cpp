@@ -23,8 +23,8 @@ double rotationErrorDeg(const Eigen::Matrix3d& estimate, const Eigen::Matrix3d& 
 {
   double best = 180.0;
   for (const Eigen::Matrix3d& s : sp::boxSymmetries(dims, 1e-9))
-    best = std::min(best, std::abs(Eigen::AngleAxisd(Eigen::Matrix3d(truth.transpose() * estimate * s)).angle()) *
-                              180.0 / M_PI);
+    best = std::min(
+        best, std::abs(Eigen::AngleAxisd(Eigen::Matrix3d(truth.transpose() * estimate * s)).angle()) * 180.0 / M_PI);
   return best;
 }
 
@@ -114,7 +114,8 @@ TEST(EnclosureRow, EveryCabinetOnceWithinThreeCentimetresAndTwoDegrees)
   for (const sp::Enclosure& e : registry.enclosures())
   {
     double best = 1e9;
-    for (const sp::SceneObject* g : scene.enclosures()) best = std::min(best, (e.position - g->T_map_object.translation()).norm());
+    for (const sp::SceneObject* g : scene.enclosures())
+      best = std::min(best, (e.position - g->T_map_object.translation()).norm());
     std::printf("  entry %u seen %d confirmed %d nearest gt %.3f m\n", e.id, e.times_seen, e.confirmed, best);
   }
 

@@ -22,8 +22,8 @@ TEST(Conversions, GroundTruthPoseRoundTripsThroughTheCuboidMessage)
     box.dimensions = Eigen::Vector3d(0.8, 0.6, 2.0);
     box.T_cam_box = Eigen::Translation3d(u(rng), u(rng), 3.0 + u(rng)) *
                     Eigen::Quaterniond(u(rng), u(rng), u(rng), u(rng)).normalized();
-    box.T_map_box = Eigen::Translation3d(5 * u(rng), 5 * u(rng), 1.0) *
-                    Eigen::AngleAxisd(3 * u(rng), Eigen::Vector3d::UnitZ());
+    box.T_map_box =
+        Eigen::Translation3d(5 * u(rng), 5 * u(rng), 1.0) * Eigen::AngleAxisd(3 * u(rng), Eigen::Vector3d::UnitZ());
     for (bool camera : {true, false})
     {
       const sp::Cuboid msg = sp::toCuboidMsg(box, camera);

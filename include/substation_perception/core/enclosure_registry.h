@@ -20,8 +20,8 @@ namespace core
 /// \brief Parameters of the registry (nodelet: ~confirm_sightings, ~association/*, ~tentative_timeout).
 struct EnclosureRegistryConfig
 {
-  int confirm_sightings = 5;            ///< sightings before an enclosure is confirmed (kept for good)
-  double tentative_timeout_s = 3.0;     ///< a tentative enclosure not seen for this long is dropped
+  int confirm_sightings = 5;         ///< sightings before an enclosure is confirmed (kept for good)
+  double tentative_timeout_s = 3.0;  ///< a tentative enclosure not seen for this long is dropped
   /// Association gates. Adjacent cabinets a few cm apart have centres one box width apart and overlap
   /// nothing, so a gate on the centre distance relative to the smallest box side and on the volume
   /// overlap keeps them apart while the jitter of one box (mm-cm) passes easily.
@@ -94,8 +94,8 @@ int faceIndex(const std::string& face);
 struct ObserveResult
 {
   bool accepted = false;
-  std::string problem;       ///< why it was rejected (NaN pose, bad dimensions...)
-  std::uint32_t id = 0;      ///< the enclosure it updated or created
+  std::string problem;   ///< why it was rejected (NaN pose, bad dimensions...)
+  std::uint32_t id = 0;  ///< the enclosure it updated or created
   bool created = false;
   bool newly_confirmed = false;
   bool conflicting = false;  ///< overlapped a confirmed enclosure without passing its gates: dropped

@@ -20,11 +20,11 @@ namespace core
 struct OccupancyMapConfig
 {
   double resolution = 0.05;  ///< voxel size (m)
-  double max_range = 5.0;    ///< sensor_model/max_range: farther points clear free space up to here only; <= 0: no limit
-  double hit = 0.7;          ///< sensor_model/hit probability
-  double miss = 0.4;         ///< sensor_model/miss
-  double min = 0.12;         ///< sensor_model/min clamping
-  double max = 0.97;         ///< sensor_model/max clamping
+  double max_range = 5.0;  ///< sensor_model/max_range: farther points clear free space up to here only; <= 0: no limit
+  double hit = 0.7;        ///< sensor_model/hit probability
+  double miss = 0.4;       ///< sensor_model/miss
+  double min = 0.12;       ///< sensor_model/min clamping
+  double max = 0.97;       ///< sensor_model/max clamping
   /// Read every n-th pixel in u and v (1 = all). The endpoints are then merged per voxel, so a frame costs one
   /// ray per occupied voxel rather than one per pixel: that, not the decimation, makes 30 Hz possible.
   int cloud_decimation = 2;
@@ -44,8 +44,8 @@ struct OccupiedVoxel
 /// \brief Statistics of one insertCloud call.
 struct InsertStats
 {
-  int valid_points = 0;      ///< finite points read (after decimation)
-  int endpoints = 0;         ///< distinct endpoint voxels ray-cast
+  int valid_points = 0;  ///< finite points read (after decimation)
+  int endpoints = 0;     ///< distinct endpoint voxels ray-cast
   double milliseconds = 0.0;
 };
 

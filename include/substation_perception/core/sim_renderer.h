@@ -23,14 +23,14 @@ namespace core
 struct DepthNoiseModel
 {
   bool enabled = true;
-  double baseline_m = 0.050;          ///< D435i stereo baseline
-  double disparity_sigma_px = 0.08;   ///< subpixel disparity noise (RMS)
-  double min_range_m = 0.2;           ///< closer hits are invalid (NaN)
-  double max_range_m = 6.0;           ///< farther hits are invalid (NaN)
-  double max_incidence_deg = 80.0;    ///< hits at a more grazing angle are invalid
-  double dropout_probability = 0.005; ///< random invalid pixels
+  double baseline_m = 0.050;              ///< D435i stereo baseline
+  double disparity_sigma_px = 0.08;       ///< subpixel disparity noise (RMS)
+  double min_range_m = 0.2;               ///< closer hits are invalid (NaN)
+  double max_range_m = 6.0;               ///< farther hits are invalid (NaN)
+  double max_incidence_deg = 80.0;        ///< hits at a more grazing angle are invalid
+  double dropout_probability = 0.005;     ///< random invalid pixels
   double flying_pixel_probability = 0.5;  ///< chance a pixel on a depth edge gets a blended depth
-  double edge_jump_m = 0.05;          ///< depth step to a 4-neighbour on another surface that makes an edge
+  double edge_jump_m = 0.05;              ///< depth step to a 4-neighbour on another surface that makes an edge
 
   std::string validate() const;
   /// \brief Standard deviation of the depth at range z (metres) for focal length fx (pixels).
@@ -41,20 +41,20 @@ struct DepthNoiseModel
 struct RayHit
 {
   bool hit = false;
-  double range = 0.0;        ///< distance along the (unit) ray
-  Eigen::Vector3d point;     ///< hit point in the ray's frame
-  Eigen::Vector3d normal;    ///< unit surface normal (facing the ray origin)
-  int object_index = -1;     ///< index into Scene::objects, -1 = floor
-  std::uint16_t label = 0;   ///< instance id of the hit object (0 = background)
+  double range = 0.0;       ///< distance along the (unit) ray
+  Eigen::Vector3d point;    ///< hit point in the ray's frame
+  Eigen::Vector3d normal;   ///< unit surface normal (facing the ray origin)
+  int object_index = -1;    ///< index into Scene::objects, -1 = floor
+  std::uint16_t label = 0;  ///< instance id of the hit object (0 = background)
 };
 
 /// \brief Caller-owned output buffers of one frame (width * height pixels each, row-major).
 /// The nodelet points them straight into the message buffers it publishes, so there is no copy.
 struct FrameBuffers
 {
-  float* points = nullptr;         ///< 4 floats per pixel: x, y, z (camera optical frame, NaN invalid), rgb packed as PCL does
-  std::uint8_t* rgb = nullptr;     ///< 3 bytes per pixel (rgb8); may be null
-  std::uint16_t* labels = nullptr; ///< instance ids (0 = background), noise-free; may be null
+  float* points = nullptr;  ///< 4 floats per pixel: x, y, z (camera optical frame, NaN invalid), rgb packed as PCL does
+  std::uint8_t* rgb = nullptr;      ///< 3 bytes per pixel (rgb8); may be null
+  std::uint16_t* labels = nullptr;  ///< instance ids (0 = background), noise-free; may be null
 };
 
 /// \brief Ground truth of one catalog enclosure in a frame.
@@ -66,9 +66,9 @@ struct GroundTruthBox
   Eigen::Vector3d dimensions;
   Eigen::Isometry3d T_map_box;
   Eigen::Isometry3d T_cam_box;
-  int visible_pixels = 0;  ///< label pixels of this instance in the frame
+  int visible_pixels = 0;                                   ///< label pixels of this instance in the frame
   int roi_x = 0, roi_y = 0, roi_width = 0, roi_height = 0;  ///< bounding box of those pixels
-  bool cut_by_border = false;  ///< some of its projection falls outside the image
+  bool cut_by_border = false;                               ///< some of its projection falls outside the image
 };
 
 /// \brief Casts one ray per pixel into a Scene and applies the DepthNoiseModel.
@@ -90,7 +90,7 @@ public:
 
   /// \brief Ground truth of the catalog enclosures, with visibility taken from a rendered label image.
   std::vector<GroundTruthBox, Eigen::aligned_allocator<GroundTruthBox>> groundTruth(const Eigen::Isometry3d& T_map_cam,
-                                                                                     const std::uint16_t* labels) const;
+                                                                                    const std::uint16_t* labels) const;
 
   const Scene& scene() const { return scene_; }
   const CameraIntrinsics& intrinsics() const { return intrinsics_; }
@@ -125,22 +125,22 @@ struct Detection2D
 /// \brief Degradations applied to the perfect label image, to test robustness.
 struct SegmentationDegradation
 {
-  int erode_px = 0;                 ///< shrink every mask by this many pixels
-  int dilate_px = 0;                ///< grow every mask (after erosion)
-  int shift_u_px = 0;               ///< shift every mask right
-  int shift_v_px = 0;               ///< shift every mask down
-  double drop_probability = 0.0;    ///< chance each detection is dropped in a frame
-  int false_positives = 0;          ///< random blobs of a catalog class added per frame
+  int erode_px = 0;               ///< shrink every mask by this many pixels
+  int dilate_px = 0;              ///< grow every mask (after erosion)
+  int shift_u_px = 0;             ///< shift every mask right
+  int shift_v_px = 0;             ///< shift every mask down
+  double drop_probability = 0.0;  ///< chance each detection is dropped in a frame
+  int false_positives = 0;        ///< random blobs of a catalog class added per frame
   std::string validate() const;
 };
 
 /// \brief Turns a perfect label image into a (degraded) segmentation: rewrites labels in place
 /// and returns the detections (one per id left in the image), with their ROIs and class names.
 /// False positives get ids above every true id and a class drawn from the catalog.
-std::vector<Detection2D> makeSegmentation(std::uint16_t* labels, int width, int height,
-                                          const std::vector<GroundTruthBox, Eigen::aligned_allocator<GroundTruthBox>>& truth,
-                                          const SegmentationDegradation& degradation, const Catalog& catalog,
-                                          std::uint64_t seed, std::uint64_t frame_index);
+std::vector<Detection2D> makeSegmentation(
+    std::uint16_t* labels, int width, int height,
+    const std::vector<GroundTruthBox, Eigen::aligned_allocator<GroundTruthBox>>& truth,
+    const SegmentationDegradation& degradation, const Catalog& catalog, std::uint64_t seed, std::uint64_t frame_index);
 
 }  // namespace core
 }  // namespace substation_perception

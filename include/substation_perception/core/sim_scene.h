@@ -30,7 +30,7 @@ struct SceneObject
   std::string name;        ///< unique, e.g. "cabinet_3" (auto-generated when not given)
   std::string class_name;  ///< catalog class for enclosures; "clutter" / "wall" otherwise
   ShapeType shape = ShapeType::kBox;
-  Eigen::Vector3d dimensions = Eigen::Vector3d::Ones();  ///< box: [x, y, z]; cylinder: [2r, 2r, height]
+  Eigen::Vector3d dimensions = Eigen::Vector3d::Ones();            ///< box: [x, y, z]; cylinder: [2r, 2r, height]
   Eigen::Isometry3d T_map_object = Eigen::Isometry3d::Identity();  ///< pose of the centre; cylinder axis = local z
   Eigen::Vector3f color = Eigen::Vector3f(0.7f, 0.7f, 0.7f);       ///< linear RGB in [0, 1]
   std::uint16_t instance_id = 0;                                   ///< label value; 0 = not segmented
@@ -70,7 +70,7 @@ struct Scene
   bool has_floor = true;
   double floor_height = 0.0;
   Eigen::Vector3f floor_color = Eigen::Vector3f(0.45f, 0.45f, 0.42f);
-  Catalog catalog;                  ///< classes the enclosures use (inline or from catalog_file)
+  Catalog catalog;  ///< classes the enclosures use (inline or from catalog_file)
   std::vector<SceneObject, Eigen::aligned_allocator<SceneObject>> objects;  ///< walls, enclosures, clutter
   CameraPath camera_path;
 

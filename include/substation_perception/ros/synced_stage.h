@@ -53,12 +53,14 @@ protected:
     if (approximate_sync_)
     {
       approx_.reset(new ApproxSync(ApproxPolicy(queue_size_), cloud_sub_, upstream_sub_));
-      approx_->registerCallback(boost::bind(&SyncedCloudStage::onPair, this, boost::placeholders::_1, boost::placeholders::_2));
+      approx_->registerCallback(
+          boost::bind(&SyncedCloudStage::onPair, this, boost::placeholders::_1, boost::placeholders::_2));
     }
     else
     {
       exact_.reset(new ExactSync(ExactPolicy(queue_size_), cloud_sub_, upstream_sub_));
-      exact_->registerCallback(boost::bind(&SyncedCloudStage::onPair, this, boost::placeholders::_1, boost::placeholders::_2));
+      exact_->registerCallback(
+          boost::bind(&SyncedCloudStage::onPair, this, boost::placeholders::_1, boost::placeholders::_2));
     }
   }
 
