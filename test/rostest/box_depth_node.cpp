@@ -7,6 +7,8 @@
 #include <substation_perception/ObjectDistanceArray.h>
 #include <substation_perception/ProximityAlert.h>
 
+#include "recorder.h"
+
 #include <gtest/gtest.h>
 #include <nodelet/loader.h>
 #include <ros/ros.h>
@@ -26,28 +28,6 @@ namespace sp = substation_perception;
 
 namespace
 {
-template <class M>
-struct Recorder
-{
-  std::mutex mutex;
-  std::vector<boost::shared_ptr<const M>> messages;
-  ros::Subscriber sub;
-  void subscribe(ros::NodeHandle& nh, const std::string& topic)
-  {
-    const boost::function<void(const boost::shared_ptr<const M>&)> cb = [this](const boost::shared_ptr<const M>& m)
-    {
-      std::lock_guard<std::mutex> lock(mutex);
-      messages.push_back(m);
-    };
-    sub = nh.subscribe<M>(topic, 200, cb);
-  }
-  std::vector<boost::shared_ptr<const M>> snapshot()
-  {
-    std::lock_guard<std::mutex> lock(mutex);
-    return messages;
-  }
-};
-
 /// /rosout lines of this process.
 struct LogCatcher
 {

@@ -9,6 +9,8 @@
 #include <substation_perception/RectangleArray.h>
 #include <substation_perception/SegmentArray.h>
 
+#include "recorder.h"
+
 #include <gtest/gtest.h>
 #include <nodelet/loader.h>
 #include <ros/ros.h>
@@ -29,39 +31,6 @@ namespace sp = substation_perception;
 
 namespace
 {
-template <class M>
-struct Recorder
-{
-  std::mutex mutex;
-  std::vector<boost::shared_ptr<const M>> messages;
-  ros::Subscriber sub;
-  void subscribe(ros::NodeHandle& nh, const std::string& topic)
-  {
-    const boost::function<void(const boost::shared_ptr<const M>&)> cb = [this](const boost::shared_ptr<const M>& m)
-    {
-      std::lock_guard<std::mutex> lock(mutex);
-      messages.push_back(m);
-    };
-    sub = nh.subscribe<M>(topic, 100, cb);
-  }
-  std::vector<boost::shared_ptr<const M>> snapshot()
-  {
-    std::lock_guard<std::mutex> lock(mutex);
-    return messages;
-  }
-  std::map<double, boost::shared_ptr<const M>> byStamp()
-  {
-    std::map<double, boost::shared_ptr<const M>> out;
-    for (const auto& m : snapshot()) out[m->header.stamp.toSec()] = m;
-    return out;
-  }
-  void clear()
-  {
-    std::lock_guard<std::mutex> lock(mutex);
-    messages.clear();
-  }
-};
-
 /// Collects /rosout lines (DEBUG and up) of this process.
 struct LogCatcher
 {

@@ -4,6 +4,8 @@
 #include <substation_perception/CuboidArray.h>
 #include <substation_perception/InstanceSegmentation.h>
 
+#include "recorder.h"
+
 #include <gtest/gtest.h>
 #include <nodelet/loader.h>
 #include <ros/ros.h>
@@ -33,28 +35,6 @@ namespace
 {
 const char* kCamera = "/camera/simulated_camera";  // private namespace of the .test params
 const char* kCameraNs = "/camera";                 // its topics live in the parent namespace
-
-template <class M>
-struct Recorder
-{
-  std::mutex mutex;
-  std::vector<boost::shared_ptr<const M>> messages;
-  ros::Subscriber sub;
-  void subscribe(ros::NodeHandle& nh, const std::string& topic)
-  {
-    const boost::function<void(const boost::shared_ptr<const M>&)> cb = [this](const boost::shared_ptr<const M>& m)
-    {
-      std::lock_guard<std::mutex> lock(mutex);
-      messages.push_back(m);
-    };
-    sub = nh.subscribe<M>(topic, 50, cb);
-  }
-  std::vector<boost::shared_ptr<const M>> snapshot()
-  {
-    std::lock_guard<std::mutex> lock(mutex);
-    return messages;
-  }
-};
 
 template <class M>
 std::set<double> stamps(const std::vector<boost::shared_ptr<const M>>& messages)
