@@ -156,6 +156,13 @@ target_compile_options(demo_monitor PRIVATE ${SP_WARNINGS})
 target_link_libraries(demo_monitor ${PROJECT_NAME}_nodelets ${catkin_LIBRARIES})
 add_dependencies(demo_monitor ${PROJECT_NAME}_generate_messages_cpp)
 
+# screenshot_colours: counts the map's and the enclosures' colours in an rviz screenshot (the rviz check of
+# test/rviz; users can run it on their own screenshots too).
+add_executable(screenshot_colours test/rviz/screenshot_colours.cpp)
+target_compile_options(screenshot_colours PRIVATE ${SP_WARNINGS})
+target_link_libraries(screenshot_colours ${PROJECT_NAME}_nodelets ${catkin_LIBRARIES} ${OpenCV_LIBS})
+add_dependencies(screenshot_colours ${PROJECT_NAME}_generate_messages_cpp)
+
 # ---------------------------------------------------------------- install
 install(TARGETS ${PROJECT_NAME}_core ${PROJECT_NAME}_nodelets
   ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
@@ -164,7 +171,7 @@ install(TARGETS ${PROJECT_NAME}_core ${PROJECT_NAME}_nodelets
 install(DIRECTORY include/${PROJECT_NAME}/ DESTINATION ${CATKIN_PACKAGE_INCLUDE_DESTINATION})
 install(DIRECTORY config launch rviz DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
 install(FILES nodelet_plugins.xml DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
-install(TARGETS demo_monitor RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
+install(TARGETS demo_monitor screenshot_colours RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 install(PROGRAMS scripts/rviz_screenshot DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 
 # ---------------------------------------------------------------- tests
@@ -204,4 +211,10 @@ if(CATKIN_ENABLE_TESTING)
   endforeach()
 
   roslaunch_add_file_check(launch USE_TEST_DEPENDENCIES)
+
+  # The rviz check of the map view (issue: map and enclosure markers visible in a screenshot under Xvfb).
+  add_test(NAME rviz_map_screenshot
+    COMMAND ${CATKIN_DEVEL_PREFIX}/env.sh ${PROJECT_SOURCE_DIR}/test/rviz/check_map_screenshot.sh
+            $<TARGET_FILE:screenshot_colours>
+            ${CATKIN_TEST_RESULTS_DIR}/${PROJECT_NAME}/substation_map.png)
 endif()

@@ -1,5 +1,6 @@
 // BoxDepth timing: one frame of 6 detections of the equipment yard (640x480), both methods, ds = 1 and 8,
-// one core; median and p90 over repeated frames, and the ratio to the paper's 0.921 s per frame at ds = 8.
+// one core; median and p90 over repeated frames, the median per box pixel, and the ratio to the paper's
+// 0.921 s per frame at ds = 8.
 // Usage: bench_box_depth [repetitions]
 #include "../test/unit/box_depth_frame.h"
 
@@ -25,7 +26,7 @@ int main(int argc, char** argv)
   for (const auto& d : detections) box_pixels += static_cast<long>(d.roi_width) * d.roi_height;
   std::printf("bench_box_depth: 640x480 frame, 6 detections, %ld box pixels in all, %d repetitions, one thread\n",
               box_pixels, reps);
-  std::printf("%-22s %4s %12s %12s %14s\n", "method", "ds", "median ms", "p90 ms", "paper/median");
+  std::printf("%-22s %4s %12s %12s %12s %14s\n", "method", "ds", "median ms", "p90 ms", "ns/box px", "paper/median");
   const core::LabelView mask = f.mask();
   struct Case
   {
@@ -58,8 +59,8 @@ int main(int argc, char** argv)
       std::sort(ms.begin(), ms.end());
       const double median = ms[ms.size() / 2];
       const double p90 = ms[ms.size() * 9 / 10];
-      std::printf("%-22s %4d %12.4f %12.4f %13.0fx%s\n", c.name, ds, median, p90, 921.0 / median,
-                  sink > 0.0 ? "" : " ?");
+      std::printf("%-22s %4d %12.4f %12.4f %12.2f %13.0fx%s\n", c.name, ds, median, p90, 1e6 * median / box_pixels,
+                  921.0 / median, sink > 0.0 ? "" : " ?");
     }
   std::printf(
       "(paper: 0.921 s mean per frame at ds = 8, 3.139 s at ds = 1, YOLOv7 included; its depth step alone\n"

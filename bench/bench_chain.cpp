@@ -25,6 +25,8 @@
 #include <string>
 #include <vector>
 
+#include <time.h>
+
 #ifndef SP_SOURCE_DIR
 #define SP_SOURCE_DIR "."
 #endif
@@ -36,6 +38,15 @@ namespace sp = substation_perception::core;
 
 namespace
 {
+/// CPU time of this thread (ms): what one core spent, without the time other processes on a loaded machine
+/// took from it. Wall time is printed too; both are medians.
+double threadCpuMs()
+{
+  timespec ts;
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return 1e3 * static_cast<double>(ts.tv_sec) + 1e-6 * static_cast<double>(ts.tv_nsec);
+}
+
 double pct(std::vector<double> v, double q)
 {
   if (v.empty()) return 0.0;
@@ -130,10 +141,12 @@ int main(int argc, char** argv)
   std::printf("%s, t = %.2f s: %zu detections (%d enclosures with >= 2000 px), %d fitted, %d segment points\n",
               scene_file.c_str(), frame.t, frame.detections.size(), frame.enclosures, fitted, points);
 
-  std::vector<double> crop, plane, axis, pose, total;
+  std::vector<double> crop, plane, axis, pose, total, cpu;
   for (int r = 0; r < reps; ++r)
   {
+    const double c0 = threadCpuMs();
     const sp::FrameFit f = sp::fitCuboids(frame.cloud, frame.label_view, frame.detections, scene.catalog, config);
+    cpu.push_back(threadCpuMs() - c0);
     crop.push_back(f.times.mask_crop_ms);
     plane.push_back(f.times.plane_segmentation_ms);
     axis.push_back(f.times.axis_search_ms);
@@ -148,6 +161,7 @@ int main(int argc, char** argv)
   std::printf("  CuboidPose                       %8.3f %8.3f\n", pct(pose, 0.5), pct(pose, 0.9));
   std::printf("  whole chain (fitCuboids)         %8.3f %8.3f   target <= 2 ms median\n", pct(total, 0.5),
               pct(total, 0.9));
+  std::printf("  whole chain, thread CPU time     %8.3f %8.3f\n", pct(cpu, 0.5), pct(cpu, 0.9));
   std::printf("  per segment point                %8.1f ns\n", 1e6 * pct(total, 0.5) / std::max(1, points));
 
   if (!with_pcl) return 0;

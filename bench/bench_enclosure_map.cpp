@@ -1,5 +1,6 @@
-// Map update time per 640x480 frame at 5 cm and map memory after a full pass of the bay scene, OccupancyMap
-// (endpoints merged per voxel, decimation 1 and 2) against octomap's plain insertPointCloud of the full frame.
+// Map update time per 640x480 frame at 5 cm and map memory / leaves after a full pass of the bay scene, OccupancyMap
+// (endpoints merged per voxel, stamp grid, batched pruning descent; decimation 1 and 2) against octomap's plain
+// insertPointCloud of the full frame. Usage: bench_enclosure_map [frames (60)] [--no-plain (OccupancyMap only)]
 #include "substation_perception/core/occupancy_map.h"
 #include "substation_perception/core/sim_renderer.h"
 #include "substation_perception/core/sim_scene.h"
@@ -10,6 +11,8 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
+#include <string>
 #include <vector>
 
 namespace sp = substation_perception::core;
@@ -26,6 +29,7 @@ double median(std::vector<double> v)
 int main(int argc, char** argv)
 {
   const int frames = argc > 1 ? std::atoi(argv[1]) : 60;
+  const bool plain_too = !(argc > 2 && std::string(argv[2]) == "--no-plain");  // (profiling OccupancyMap alone)
   const sp::Scene scene = sp::loadScene(std::string(SP_SOURCE_DIR) + "/config/scenes/substation_bay.yaml");
   const sp::CameraIntrinsics camera;
   const sp::SceneRenderer renderer(scene, camera, sp::DepthNoiseModel(), 1);
@@ -53,6 +57,7 @@ int main(int argc, char** argv)
     renderer.render(T, static_cast<std::uint64_t>(f), buffers);
     t1.push_back(m1.insertCloud(cloud, T).milliseconds);
     t2.push_back(m2.insertCloud(cloud, T).milliseconds);
+    if (!plain_too) continue;
     const auto s = std::chrono::steady_clock::now();
     octomap::Pointcloud pc;
     pc.reserve(n);
@@ -70,11 +75,12 @@ int main(int argc, char** argv)
   std::printf("bay scene, %d frames 640x480 over one pass, resolution 0.05 m, max_range %.1f m (one core)\n", frames,
               c1.max_range);
   std::printf("  %-44s %9s %9s %11s %9s\n", "method", "median_ms", "max_ms", "memory_KiB", "leaves");
-  std::printf("  %-44s %9.1f %9.1f %11.0f %9zu\n", "OccupancyMap, endpoints merged, decimation 1", median(t1),
+  std::printf("  %-44s %9.1f %9.1f %11.0f %9zu\n", "OccupancyMap insertCloud, decimation 1", median(t1),
               *std::max_element(t1.begin(), t1.end()), m1.memoryBytes() / 1024.0, m1.leafCount());
-  std::printf("  %-44s %9.1f %9.1f %11.0f %9zu\n", "OccupancyMap, endpoints merged, decimation 2 (default)", median(t2),
+  std::printf("  %-44s %9.1f %9.1f %11.0f %9zu\n", "OccupancyMap insertCloud, decimation 2 (default)", median(t2),
               *std::max_element(t2.begin(), t2.end()), m2.memoryBytes() / 1024.0, m2.leafCount());
-  std::printf("  %-44s %9.1f %9.1f %11.0f %9zu\n", "octomap insertPointCloud, full frame", median(tp),
-              *std::max_element(tp.begin(), tp.end()), plain.memoryUsage() / 1024.0, plain.getNumLeafNodes());
+  if (plain_too)
+    std::printf("  %-44s %9.1f %9.1f %11.0f %9zu\n", "octomap insertPointCloud, full frame", median(tp),
+                *std::max_element(tp.begin(), tp.end()), plain.memoryUsage() / 1024.0, plain.getNumLeafNodes());
   return 0;
 }

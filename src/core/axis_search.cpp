@@ -268,29 +268,35 @@ FaceRectangle searchAxes(const CloudView& cloud, const PlaneFace& face, const Ax
   const std::vector<int>& ordered = sorted ? inl : sorted_copy;
   int row_v = -1, row_start = 0, row_end = 0;   // current row and its index range [row_start, row_end)
   int offsets = 0, u_first = -1, v_first = -1;  // OR of the pixel offsets from the first inlier: the stride
+  int row_last = -1;                            // last u of the current row (kept in a register, not in rows)
+  int* lo = col_lo.data();
+  int* hi = col_hi.data();
   for (const int index : ordered)
   {
     if (index < 0 || index >= n_cloud) continue;
     if (index >= row_end)
     {
+      if (row_last >= 0) rows.back() = row_last;
+      row_v = pixel.row(index);
       if (v_first < 0)
       {
-        v_first = pixel.row(index);
+        v_first = row_v;
         u_first = index - v_first * w;
       }
-      row_v = pixel.row(index);
       row_start = row_v * w;
       row_end = row_start + w;
+      offsets |= row_v - v_first;
       rows.push_back(row_v);
       rows.push_back(index - row_start);
       rows.push_back(index - row_start);
     }
     const int u = index - row_start;
-    offsets |= (u - u_first) | (row_v - v_first);
-    rows.back() = u;
-    if (col_lo[u] < 0) col_lo[u] = row_v;
-    col_hi[u] = row_v;
+    offsets |= u - u_first;
+    row_last = u;
+    lo[u] = lo[u] < 0 ? row_v : lo[u];
+    hi[u] = row_v;
   }
+  if (row_last >= 0) rows.back() = row_last;
   std::vector<BoundaryPoint> boundary;
   boundary.reserve(rows.size() / 3 * 2 + 2 * static_cast<std::size_t>(w));
   const auto add = [&](int u, int v)
@@ -303,6 +309,9 @@ FaceRectangle searchAxes(const CloudView& cloud, const PlaneFace& face, const Ax
     add(rows[r + 1], rows[r]);
     if (rows[r + 2] != rows[r + 1]) add(rows[r + 2], rows[r]);
   }
+  // The row extremes alone span the hull of the inlier pixels (every pixel lies between its row's
+  // extremes): the convex hull below needs only them, half the boundary.
+  const std::size_t n_row_extremes = boundary.size();
   for (int u = 0; u < w; ++u)
   {
     if (col_hi[u] < 0) continue;
@@ -365,13 +374,13 @@ FaceRectangle searchAxes(const CloudView& cloud, const PlaneFace& face, const Ax
   const Eigen::Vector3d e2 = n.cross(e1);
   const Eigen::Vector3d c0 = face.centroid;
   const double f_mean = 0.5 * (fx + fy);
-  std::vector<cv::Point2f> projected(boundary.size());
+  std::vector<cv::Point2f> projected(n_row_extremes);  // the hull's input
   for (std::size_t i = 0; i < boundary.size(); ++i)
   {
     BoundaryPoint& b = boundary[i];
     const Eigen::Vector3d d = b.p.cast<double>() - c0;
     b.q = Eigen::Vector2d(d.dot(e1), d.dot(e2));
-    projected[i] = cv::Point2f(static_cast<float>(b.q.x()), static_cast<float>(b.q.y()));
+    if (i < n_row_extremes) projected[i] = cv::Point2f(static_cast<float>(b.q.x()), static_cast<float>(b.q.y()));
     // Footprint of a pixel on the plane, stretched by the slant (clamped at 70 deg).
     const double cos_incidence = std::max(0.35, std::abs(n.dot(b.p.cast<double>().normalized())));
     b.band = config.edge_band_px * stride * b.p.z() / f_mean / cos_incidence;
@@ -435,7 +444,8 @@ FaceRectangle searchAxes(const CloudView& cloud, const PlaneFace& face, const Ax
   int n_support = 0;
   const int probe = config.mask_erode_px + config.occlusion_probe_px;
   const int fold_probe = config.mask_erode_px + 3 * config.occlusion_probe_px;
-  const int margin = config.border_margin_px;
+  // The outermost kept pixel of a strided segment can lie stride - 1 pixels short of the border.
+  const int margin = config.border_margin_px + stride - 1;
   const Eigen::Vector3f nf = n.cast<float>();
   const float offset = static_cast<float>(face.offset);
   const auto inImage = [&](int u, int v) { return u >= 0 && v >= 0 && u < w && v < h; };

@@ -10,6 +10,10 @@
 #include <cstring>
 #include <limits>
 
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
+
 namespace substation_perception
 {
 namespace core
@@ -39,62 +43,279 @@ Rect central(const Rect& r, double rate)
   return c;
 }
 
-inline void readPoint(const CloudView& cloud, const std::uint8_t* row, int u, float* x, float* y, float* z)
+constexpr int kFine = 1024;    ///< robust: bins of the histogram of the layer that gives the median
+constexpr int kSelect = 4096;  ///< paper: bins of the histogram that finds the k-th nearest range
+
+/// x, y, z are float32 at offsets 0, 4, 8 of a 16-byte point (PointCloud2 of the RealSense driver, the
+/// simulated camera): read with fixed offsets, which the compiler vectorises.
+bool packedXyz16(const CloudView& c)
 {
-  const std::uint8_t* p = row + static_cast<std::size_t>(u) * cloud.point_step;
-  std::memcpy(x, p + cloud.x_offset, sizeof(float));
-  std::memcpy(y, p + cloud.y_offset, sizeof(float));
-  std::memcpy(z, p + cloud.z_offset, sizeof(float));
+  return c.point_step == 16 && c.x_offset == 0 && c.y_offset == 4 && c.z_offset == 8;
 }
 
-inline bool finite3(float x, float y, float z)
+inline float loadFloat(const std::uint8_t* p)
 {
-  // One test for NaN and +-Inf of all three: x - x is NaN for both.
-  return (x - x) == 0.0f && (y - y) == 0.0f && (z - z) == 0.0f;
+  float f;
+  std::memcpy(&f, p, sizeof(float));
+  return f;
 }
 
-/// Mean range, centroid and range standard deviation of the samples with lo <= r <= hi.
-/// Mean range (or, with median, the median range from a fine histogram: no sort), centroid and range
-/// standard deviation of the samples with lo <= r <= hi.
-template <typename Sample>
-void accumulate(const Sample* s, int n, float lo, float hi, int max_count, DepthResult* out, bool median = false)
+inline std::uint16_t labelAt(const std::uint8_t* row, int bytes_per_pixel, int u)
 {
-  constexpr int kFine = 1024;
-  std::uint32_t fine[kFine];
-  if (median) std::fill(fine, fine + kFine, 0u);
-  const float fine_scale = hi > lo ? kFine / (hi - lo) : 0.0f;
+  if (bytes_per_pixel == 1) return row[u];
+  std::uint16_t l;
+  std::memcpy(&l, row + 2 * u, 2);
+  return l;
+}
+
+#if defined(__SSE2__)
+/// Bits set in a 4-bit movemask.
+inline int bitCount4(int m)
+{
+  static const std::uint8_t kCount[16] = {0, 1, 1, 2, 1, 2, 2, 3, 1, 2, 2, 3, 2, 3, 3, 4};
+  return kCount[m & 15];
+}
+
+/// x, y, z of four consecutive packed 16-byte points.
+inline void load4(const std::uint8_t* q, __m128* x, __m128* y, __m128* z)
+{
+  __m128 p0 = _mm_loadu_ps(reinterpret_cast<const float*>(q));
+  __m128 p1 = _mm_loadu_ps(reinterpret_cast<const float*>(q + 16));
+  __m128 p2 = _mm_loadu_ps(reinterpret_cast<const float*>(q + 32));
+  __m128 p3 = _mm_loadu_ps(reinterpret_cast<const float*>(q + 48));
+  _MM_TRANSPOSE4_PS(p0, p1, p2, p3);
+  *x = p0;
+  *y = p1;
+  *z = p2;
+}
+
+/// All ones in the 32-bit lanes whose label (4 of them at u) is id.
+template <int kLabelBytes>
+inline __m128 labelMask4(const std::uint8_t* label_row, int u, std::uint16_t id)
+{
+  if (kLabelBytes == 1)
+  {
+    std::int32_t four;
+    std::memcpy(&four, label_row + u, 4);
+    const __m128i eq = _mm_cmpeq_epi8(_mm_cvtsi32_si128(four), _mm_set1_epi8(static_cast<char>(id)));
+    const __m128i wide = _mm_unpacklo_epi8(eq, eq);
+    return _mm_castsi128_ps(_mm_unpacklo_epi16(wide, wide));
+  }
+  const __m128i eq = _mm_cmpeq_epi16(_mm_loadl_epi64(reinterpret_cast<const __m128i*>(label_row + 2 * u)),
+                                     _mm_set1_epi16(static_cast<short>(id)));
+  return _mm_castsi128_ps(_mm_unpacklo_epi16(eq, eq));
+}
+#endif
+
+/// One row of samples: r[j] = the range of the point at pixel u0 + j * ds of the row, NaN where a coordinate
+/// is not finite or (kLabelBytes 1 or 2) the label is not id. Returns how many are valid.
+template <bool kPacked, int kLabelBytes>
+int rangesRow(const CloudView& c, const std::uint8_t* row, const std::uint8_t* label_row, std::uint16_t id, int u0,
+              int nu, int ds, float* r)
+{
+  const std::size_t step = kPacked ? 16u : static_cast<std::size_t>(c.point_step) * ds;
+  const std::uint8_t* p = row + static_cast<std::size_t>(u0) * (kPacked ? 16u : c.point_step);
+  const int xo = kPacked ? 0 : c.x_offset, yo = kPacked ? 4 : c.y_offset, zo = kPacked ? 8 : c.z_offset;
+  const float nan = std::numeric_limits<float>::quiet_NaN();
+  int n = 0;
+  int j = 0;
+#if defined(__SSE2__)
+  if (kPacked && (kLabelBytes != 1 || id < 256))  // an 8-bit label never equals an id above 255
+  {
+    const __m128 nan4 = _mm_set1_ps(nan), zero = _mm_setzero_ps();
+    for (; j + 4 <= nu; j += 4)
+    {
+      __m128 x, y, z;
+      load4(p + 16 * j, &x, &y, &z);
+      // x - x is NaN for NaN and +-Inf: the sum is 0 only when all three are finite.
+      const __m128 t = _mm_add_ps(_mm_add_ps(_mm_sub_ps(x, x), _mm_sub_ps(y, y)), _mm_sub_ps(z, z));
+      __m128 ok = _mm_cmpeq_ps(t, zero);
+      if (kLabelBytes != 0) ok = _mm_and_ps(ok, labelMask4<kLabelBytes>(label_row, u0 + j, id));
+      const __m128 rr = _mm_add_ps(_mm_add_ps(_mm_mul_ps(x, x), _mm_mul_ps(y, y)), _mm_mul_ps(z, z));
+      const __m128 range = _mm_sqrt_ps(rr);
+      _mm_storeu_ps(r + j, _mm_or_ps(_mm_and_ps(ok, range), _mm_andnot_ps(ok, nan4)));
+      n += bitCount4(_mm_movemask_ps(ok));
+    }
+  }
+#endif
+  for (; j < nu; ++j)
+  {
+    const std::uint8_t* q = p + j * step;
+    const float x = loadFloat(q + xo), y = loadFloat(q + yo), z = loadFloat(q + zo);
+    bool ok = ((x - x) + (y - y) + (z - z)) == 0.0f;
+    if (kLabelBytes != 0) ok = ok && labelAt(label_row, kLabelBytes, u0 + j * ds) == id;
+    r[j] = ok ? std::sqrt(x * x + y * y + z * z) : nan;
+    n += ok;
+  }
+  return n;
+}
+
+/// Smallest and largest of the non-NaN values of r[0, n) into lo, hi.
+inline void minMax(const float* r, int n, float* lo, float* hi)
+{
+  float a = *lo, b = *hi;
+  int j = 0;
+#if defined(__SSE2__)
+  if (n >= 8)
+  {
+    __m128 a4 = _mm_set1_ps(a), b4 = _mm_set1_ps(b);
+    for (; j + 4 <= n; j += 4)
+    {
+      const __m128 v = _mm_loadu_ps(r + j);
+      a4 = _mm_min_ps(v, a4);  // v < a4 ? v : a4: a NaN v is skipped
+      b4 = _mm_max_ps(v, b4);
+    }
+    float av[4], bv[4];
+    _mm_storeu_ps(av, a4);
+    _mm_storeu_ps(bv, b4);
+    for (int k = 0; k < 4; ++k)
+    {
+      a = av[k] < a ? av[k] : a;
+      b = bv[k] > b ? bv[k] : b;
+    }
+  }
+#endif
+  for (; j < n; ++j)
+  {
+    a = r[j] < a ? r[j] : a;  // NaN compares false: skipped
+    b = r[j] > b ? r[j] : b;
+  }
+  *lo = a;
+  *hi = b;
+}
+
+/// For r[j] in [a, b] (NaN never is): counts[min(max_bin, (r[j] - a) * scale)] += weight, else
+/// counts[dump] += weight. Four interleaved copies of the histogram (counts[c * stride + bin]) so that
+/// neighbours in the same bin do not wait on each other.
+inline void binRow(const float* r, int n, float a, float b, float scale, int max_bin, int dump, std::uint32_t weight,
+                   std::uint32_t* counts, std::size_t stride)
+{
+  int j = 0;
+#if defined(__SSE2__)
+  const __m128 a4 = _mm_set1_ps(a), b4 = _mm_set1_ps(b), s4 = _mm_set1_ps(scale);
+  const __m128 max4 = _mm_set1_ps(static_cast<float>(max_bin)), dump4 = _mm_set1_ps(static_cast<float>(dump));
+  alignas(16) std::int32_t idx[4];
+  for (; j + 4 <= n; j += 4)
+  {
+    const __m128 v = _mm_loadu_ps(r + j);
+    const __m128 in = _mm_and_ps(_mm_cmpge_ps(v, a4), _mm_cmple_ps(v, b4));
+    // (v - a) * scale >= 0 inside: the truncation of min(t, max_bin) is min(max_bin, truncation of t).
+    const __m128 t = _mm_min_ps(_mm_mul_ps(_mm_sub_ps(v, a4), s4), max4);
+    _mm_store_si128(reinterpret_cast<__m128i*>(idx),
+                    _mm_cvttps_epi32(_mm_or_ps(_mm_and_ps(in, t), _mm_andnot_ps(in, dump4))));
+    counts[idx[0]] += weight;
+    counts[stride + idx[1]] += weight;
+    counts[2 * stride + idx[2]] += weight;
+    counts[3 * stride + idx[3]] += weight;
+  }
+#endif
+  for (; j < n; ++j)
+  {
+    const float x = r[j];
+    counts[x >= a && x <= b ? std::min(max_bin, static_cast<int>((x - a) * scale)) : dump] += weight;
+  }
+}
+
+/// Sums over the points whose range lies in [lo, hi] (NaN never does).
+struct Sums
+{
+  double x = 0.0, y = 0.0, z = 0.0, r = 0.0, rr = 0.0;
+  int count = 0;
+};
+
+/// Adds the points of one row of samples with lo <= r[j] <= hi to s, reading x, y, z from the cloud again.
+/// With fine (4 copies of kFine + 1 bins): also ++fine[min(kFine - 1, (r - lo) * fine_scale)] for them
+/// (binRow's bins), in the same pass.
+template <bool kPacked>
+void sumRow(const CloudView& c, const std::uint8_t* row, int u0, int nu, int ds, const float* r, float lo, float hi,
+            Sums* s, std::uint32_t* fine = nullptr, float fine_scale = 0.0f)
+{
+  const std::size_t step = kPacked ? 16u : static_cast<std::size_t>(c.point_step) * ds;
+  const std::uint8_t* p = row + static_cast<std::size_t>(u0) * (kPacked ? 16u : c.point_step);
+  const int xo = kPacked ? 0 : c.x_offset, yo = kPacked ? 4 : c.y_offset, zo = kPacked ? 8 : c.z_offset;
   double sx = 0.0, sy = 0.0, sz = 0.0, sr = 0.0, srr = 0.0;
   int count = 0;
-  for (int i = 0; i < n && count < max_count; ++i)
+  int j = 0;
+#if defined(__SSE2__)
+  if (kPacked && nu >= 8)
   {
-    const float r = s[i].r;
-    if (r < lo || r > hi) continue;
-    sx += s[i].x;
-    sy += s[i].y;
-    sz += s[i].z;
-    sr += r;
-    srr += static_cast<double>(r) * r;
-    if (median) ++fine[std::min(kFine - 1, static_cast<int>((r - lo) * fine_scale))];
+    const __m128 lo4 = _mm_set1_ps(lo), hi4 = _mm_set1_ps(hi), fs4 = _mm_set1_ps(fine_scale);
+    const __m128 fmax4 = _mm_set1_ps(static_cast<float>(kFine - 1)), fdump4 = _mm_set1_ps(static_cast<float>(kFine));
+    alignas(16) std::int32_t idx[4];
+    __m128d ax = _mm_setzero_pd(), ay = ax, az = ax, ar = ax, arr = ax;
+    auto add = [](__m128d* acc, __m128 v)
+    { *acc = _mm_add_pd(_mm_add_pd(*acc, _mm_cvtps_pd(v)), _mm_cvtps_pd(_mm_movehl_ps(v, v))); };
+    for (; j + 4 <= nu; j += 4)
+    {
+      const __m128 rv = _mm_loadu_ps(r + j);
+      const __m128 in = _mm_and_ps(_mm_cmpge_ps(rv, lo4), _mm_cmple_ps(rv, hi4));
+      const int m = _mm_movemask_ps(in);
+      if (m == 0) continue;
+      if (fine != nullptr)
+      {
+        const __m128 t = _mm_min_ps(_mm_mul_ps(_mm_sub_ps(rv, lo4), fs4), fmax4);
+        _mm_store_si128(reinterpret_cast<__m128i*>(idx),
+                        _mm_cvttps_epi32(_mm_or_ps(_mm_and_ps(in, t), _mm_andnot_ps(in, fdump4))));
+        ++fine[idx[0]];
+        ++fine[kFine + 1 + idx[1]];
+        ++fine[2 * (kFine + 1) + idx[2]];
+        ++fine[3 * (kFine + 1) + idx[3]];
+      }
+      __m128 x, y, z;
+      load4(p + 16 * j, &x, &y, &z);
+      add(&ax, _mm_and_ps(in, x));
+      add(&ay, _mm_and_ps(in, y));
+      add(&az, _mm_and_ps(in, z));
+      const __m128 rin = _mm_and_ps(in, rv);
+      const __m128d r01 = _mm_cvtps_pd(rin), r23 = _mm_cvtps_pd(_mm_movehl_ps(rin, rin));
+      ar = _mm_add_pd(_mm_add_pd(ar, r01), r23);
+      arr = _mm_add_pd(_mm_add_pd(arr, _mm_mul_pd(r01, r01)), _mm_mul_pd(r23, r23));
+      count += bitCount4(m);
+    }
+    double t[2];
+    _mm_storeu_pd(t, ax);
+    sx = t[0] + t[1];
+    _mm_storeu_pd(t, ay);
+    sy = t[0] + t[1];
+    _mm_storeu_pd(t, az);
+    sz = t[0] + t[1];
+    _mm_storeu_pd(t, ar);
+    sr = t[0] + t[1];
+    _mm_storeu_pd(t, arr);
+    srr = t[0] + t[1];
+  }
+#endif
+  for (; j < nu; ++j)
+  {
+    if (!(r[j] >= lo && r[j] <= hi)) continue;
+    if (fine != nullptr) ++fine[std::min(kFine - 1, static_cast<int>((r[j] - lo) * fine_scale))];
+    const std::uint8_t* q = p + j * step;
+    sx += loadFloat(q + xo);
+    sy += loadFloat(q + yo);
+    sz += loadFloat(q + zo);
+    sr += r[j];
+    srr += static_cast<double>(r[j]) * r[j];
     ++count;
   }
-  out->n_points = count;
-  if (count == 0) return;
-  const double inv = 1.0 / count;
+  s->x += sx;
+  s->y += sy;
+  s->z += sz;
+  s->r += sr;
+  s->rr += srr;
+  s->count += count;
+}
+
+/// Mean range, centroid and range standard deviation from the sums.
+void finish(const Sums& s, DepthResult* out)
+{
+  out->n_points = s.count;
+  if (s.count == 0) return;
+  const double inv = 1.0 / s.count;
   out->position =
-      Eigen::Vector3f(static_cast<float>(sx * inv), static_cast<float>(sy * inv), static_cast<float>(sz * inv));
-  const double mean = sr * inv;
+      Eigen::Vector3f(static_cast<float>(s.x * inv), static_cast<float>(s.y * inv), static_cast<float>(s.z * inv));
+  const double mean = s.r * inv;
   out->distance = static_cast<float>(mean);
-  out->spread = static_cast<float>(std::sqrt(std::max(0.0, srr * inv - mean * mean)));
-  if (median && fine_scale > 0.0f)
-  {
-    // The bin holding the middle point, interpolated inside it.
-    const double half = 0.5 * count;
-    double below = 0.0;
-    int b = 0;
-    while (b + 1 < kFine && below + fine[b] < half) below += fine[b++];
-    const double within = fine[b] > 0 ? (half - below) / fine[b] : 0.5;
-    out->distance = static_cast<float>(lo + (b + within) / fine_scale);
-  }
+  out->spread = static_cast<float>(std::sqrt(std::max(0.0, s.rr * inv - mean * mean)));
 }
 }  // namespace
 
@@ -197,44 +418,54 @@ DepthResult BoxDepthEstimator::estimateOne(const CloudView& cloud, const LabelVi
     }
   }
 
-  // Gather the finite points of the box into the scratch buffers (grown, never shrunk). The paper's method
-  // samples its central region only; the robust one samples the whole box but builds its histogram from the
-  // central region, the inner half counting more (the object fills it; occluders and floor less so).
+  // One pass over the box reads the cloud in place into the range of every sample (NaN: not finite, or not
+  // the detection's mask pixel). The paper's method samples the central region only; the robust one samples
+  // the whole box but builds its histogram from the central region, the inner half counting more (the object
+  // fills it; occluders and floor less so). With a mask every mask pixel of the box counts once.
   const Rect center = central(box, config_.center_rate);
   const Rect region = (mask || robust) ? box : center;
   const Rect inner = central(center, 0.5);
-  const int ds = config_.downsample;
-  const std::size_t capacity = static_cast<std::size_t>((region.width() + ds - 1) / ds) *
-                               static_cast<std::size_t>((region.height() + ds - 1) / ds);
-  if (samples_.size() < capacity)
-  {
-    samples_.resize(capacity);
-    weights_.resize(capacity);
-  }
+  Grid g;
+  g.ds = config_.downsample;
+  g.u0 = region.u0;
+  g.v0 = region.v0;
+  g.nu = (region.width() + g.ds - 1) / g.ds;
+  g.nv = (region.height() + g.ds - 1) / g.ds;
+  // Sample columns and rows [first, last) of the central region and its inner half (robust, box only).
+  auto firstSample = [&](int pixel, int origin) { return (std::max(0, pixel - origin) + g.ds - 1) / g.ds; };
+  const int center_idx[4] = {firstSample(center.u0, g.u0), firstSample(center.u1, g.u0), firstSample(center.v0, g.v0),
+                             firstSample(center.v1, g.v0)};
+  const int inner_idx[4] = {firstSample(inner.u0, g.u0), firstSample(inner.u1, g.u0), firstSample(inner.v0, g.v0),
+                            firstSample(inner.v1, g.v0)};
+  const std::size_t capacity = static_cast<std::size_t>(g.nu) * static_cast<std::size_t>(g.nv);
+  if (ranges_.size() < capacity) ranges_.resize(capacity);  // grown, never shrunk
+  const bool packed = packedXyz16(cloud) && g.ds == 1;
+  const int label_bytes = mask ? labels->bytes_per_pixel : 0;
+  // lo, hi: range limits of the samples the robust histogram counts (all of them for the paper's method).
+  float lo = std::numeric_limits<float>::max(), hi = 0.0f;
   int n = 0;
-  for (int v = region.v0; v < region.v1; v += ds)
+  for (int i = 0; i < g.nv; ++i)
   {
+    const int v = g.v0 + i * g.ds;
     const std::uint8_t* row = cloud.data + static_cast<std::size_t>(v) * cloud.row_step;
-    const bool center_row = v >= center.v0 && v < center.v1;
-    const bool inner_row = v >= inner.v0 && v < inner.v1;
-    for (int u = region.u0; u < region.u1; u += ds)
-    {
-      if (mask && labels->at(u, v) != d.id) continue;
-      float x, y, z;
-      readPoint(cloud, row, u, &x, &y, &z);
-      if (!finite3(x, y, z)) continue;
-      Sample& s = samples_[n];
-      s.x = x;
-      s.y = y;
-      s.z = z;
-      s.r = std::sqrt(x * x + y * y + z * z);
-      if (mask)
-        weights_[n] = 1;
-      else
-        weights_[n] =
-            (inner_row && u >= inner.u0 && u < inner.u1) ? 3 : (center_row && u >= center.u0 && u < center.u1);
-      ++n;
-    }
+    const std::uint8_t* label_row = mask ? labels->data + static_cast<std::size_t>(v) * labels->step : nullptr;
+    float* r = ranges_.data() + static_cast<std::size_t>(i) * g.nu;
+    if (packed && label_bytes == 0)
+      n += rangesRow<true, 0>(cloud, row, label_row, d.id, g.u0, g.nu, g.ds, r);
+    else if (packed && label_bytes == 1)
+      n += rangesRow<true, 1>(cloud, row, label_row, d.id, g.u0, g.nu, g.ds, r);
+    else if (packed)
+      n += rangesRow<true, 2>(cloud, row, label_row, d.id, g.u0, g.nu, g.ds, r);
+    else if (label_bytes == 0)
+      n += rangesRow<false, 0>(cloud, row, label_row, d.id, g.u0, g.nu, g.ds, r);
+    else if (label_bytes == 1)
+      n += rangesRow<false, 1>(cloud, row, label_row, d.id, g.u0, g.nu, g.ds, r);
+    else
+      n += rangesRow<false, 2>(cloud, row, label_row, d.id, g.u0, g.nu, g.ds, r);
+    if (!robust || mask)
+      minMax(r, g.nu, &lo, &hi);
+    else if (i >= center_idx[2] && i < center_idx[3])
+      minMax(r + center_idx[0], center_idx[1] - center_idx[0], &lo, &hi);
   }
   out.used_mask = mask;
   if (n < config_.min_points)
@@ -245,43 +476,113 @@ DepthResult BoxDepthEstimator::estimateOne(const CloudView& cloud, const LabelVi
   }
   mask_layer_ = mask;
   if (robust)
-    this->robust(samples_.data(), weights_.data(), n, &out);
+    this->robust(cloud, g, center_idx, inner_idx, lo, hi, &out);
   else
-    paper(samples_.data(), n, &out);
+    paper(cloud, g, n, lo, hi, &out);
   out.status = out.n_points > 0 ? flag : DepthStatus::kNoValidPoints;
   out.valid = out.status != DepthStatus::kNoValidPoints;
   return out;
 }
 
-void BoxDepthEstimator::paper(const Sample* s, int n, DepthResult* out)
+void BoxDepthEstimator::paper(const CloudView& cloud, const Grid& g, int n, float lo, float hi, DepthResult* out)
 {
-  if (ranges_.size() < static_cast<std::size_t>(n)) ranges_.resize(n);
-  for (int i = 0; i < n; ++i) ranges_[i] = s[i].r;
   const int k = std::max(1, std::min(n, static_cast<int>(std::ceil(config_.nearest_fraction * n))));
-  std::nth_element(ranges_.begin(), ranges_.begin() + (k - 1), ranges_.begin() + n);
-  const float threshold = ranges_[k - 1];
-  // Points below the k-th range are all in; ties at it fill up to k.
-  accumulate(s, n, 0.0f, threshold, k, out);
+  const float* ranges = ranges_.data();
+  const std::size_t total = static_cast<std::size_t>(g.nu) * g.nv;
+  // The k-th nearest range: a histogram of kSelect bins over [lo, hi] finds the bin that holds it, then
+  // nth_element over that bin's ranges only (the same value nth_element over all of them gives).
+  float threshold = lo;
+  if (hi > lo && n <= 2 * kSelect)
+  {
+    // Few samples (large ds, small boxes): nth_element over a compact copy is cheaper than the histogram.
+    if (selected_.size() < static_cast<std::size_t>(n)) selected_.resize(n);
+    std::size_t m = 0;
+    for (std::size_t i = 0; i < total; ++i)
+      if (ranges[i] == ranges[i]) selected_[m++] = ranges[i];
+    std::nth_element(selected_.begin(), selected_.begin() + (k - 1), selected_.begin() + m);
+    threshold = selected_[k - 1];
+  }
+  else if (hi > lo)
+  {
+    const float scale = (kSelect - 1) / (hi - lo);
+    auto bin = [&](float r) -> int  // binRow's bin
+    { return r >= lo ? std::min(kSelect - 1, static_cast<int>((r - lo) * scale)) : kSelect; };
+    std::uint32_t counts[4][kSelect + 1];
+    std::fill(&counts[0][0], &counts[0][0] + 4 * (kSelect + 1), 0u);
+    const float inf = std::numeric_limits<float>::infinity();
+    for (int i = 0; i < g.nv; ++i)
+      binRow(ranges + static_cast<std::size_t>(i) * g.nu, g.nu, lo, inf, scale, kSelect - 1, kSelect, 1, &counts[0][0],
+             kSelect + 1);
+    int b = 0;
+    std::uint32_t below = 0;
+    for (int c = 0; c <= kSelect; ++c) counts[0][c] += counts[1][c] + counts[2][c] + counts[3][c];
+    for (; below + counts[0][b] < static_cast<std::uint32_t>(k); ++b) below += counts[0][b];
+    const std::uint32_t in_bin = counts[0][b];
+    if (selected_.size() < in_bin) selected_.resize(in_bin);
+    std::size_t m = 0;
+    for (std::size_t i = 0; i < total; ++i)
+      if (bin(ranges[i]) == b) selected_[m++] = ranges[i];
+    const std::size_t kth = static_cast<std::size_t>(k) - 1 - below;
+    std::nth_element(selected_.begin(), selected_.begin() + kth, selected_.begin() + m);
+    threshold = selected_[kth];
+  }
+  // Points below the k-th range are all in; ties at it fill up to k, in row order.
+  Sums s;
+  const bool packed = packedXyz16(cloud) && g.ds == 1;
+  for (int i = 0; i < g.nv; ++i)
+  {
+    const std::uint8_t* row = cloud.data + static_cast<std::size_t>(g.v0 + i * g.ds) * cloud.row_step;
+    const float* r = ranges + static_cast<std::size_t>(i) * g.nu;
+    if (packed)
+      sumRow<true>(cloud, row, g.u0, g.nu, g.ds, r, 0.0f, threshold, &s);
+    else
+      sumRow<false>(cloud, row, g.u0, g.nu, g.ds, r, 0.0f, threshold, &s);
+  }
+  if (s.count > k)
+  {
+    // More ties than places (rare: equal float ranges): the first of them in row order, one by one.
+    s = Sums();
+    for (int i = 0; i < g.nv && s.count < k; ++i)
+    {
+      const std::uint8_t* row = cloud.data + static_cast<std::size_t>(g.v0 + i * g.ds) * cloud.row_step;
+      const float* r = ranges + static_cast<std::size_t>(i) * g.nu;
+      for (int j = 0; j < g.nu && s.count < k; ++j)
+        sumRow<false>(cloud, row, g.u0 + j * g.ds, 1, g.ds, r + j, 0.0f, threshold, &s);
+    }
+  }
+  finish(s, out);
 }
 
-void BoxDepthEstimator::robust(const Sample* s, const std::uint8_t* weight, int n, DepthResult* out)
+void BoxDepthEstimator::robust(const CloudView& cloud, const Grid& g, const int* center, const int* inner, float lo,
+                               float hi, DepthResult* out)
 {
-  float lo = std::numeric_limits<float>::max(), hi = 0.0f;
-  for (int i = 0; i < n; ++i)
-  {
-    if (weight[i] == 0) continue;
-    lo = std::min(lo, s[i].r);
-    hi = std::max(hi, s[i].r);
-  }
   if (hi < lo) return;  // nothing in the central region: no estimate
   const float width = std::max(static_cast<float>(config_.bin_width), (hi - lo) / (kBins - 1) * 1.0001f);
   const float inv_width = 1.0f / width;
   const int bins = std::min(kBins, static_cast<int>((hi - lo) * inv_width) + 1);
+  const float* ranges = ranges_.data();
+  const float inf = std::numeric_limits<float>::infinity();
+  // Weighted range histogram (integer weights: the sums are exact in any order); the last bin takes the NaNs.
+  std::uint32_t counts[4][kBins + 1];
+  std::fill(&counts[0][0], &counts[0][0] + 4 * (kBins + 1), 0u);
+  for (int i = 0; i < g.nv; ++i)
+  {
+    const float* r = ranges + static_cast<std::size_t>(i) * g.nu;
+    if (mask_layer_)
+    {
+      binRow(r, g.nu, lo, inf, inv_width, bins - 1, kBins, 1, &counts[0][0], kBins + 1);
+      continue;
+    }
+    if (i < center[2] || i >= center[3]) continue;
+    const bool inner_row = i >= inner[2] && i < inner[3];
+    binRow(r + center[0], inner[0] - center[0], lo, inf, inv_width, bins - 1, kBins, 1, &counts[0][0], kBins + 1);
+    binRow(r + inner[0], inner[1] - inner[0], lo, inf, inv_width, bins - 1, kBins, inner_row ? 3 : 1, &counts[0][0],
+           kBins + 1);
+    binRow(r + inner[1], center[1] - inner[1], lo, inf, inv_width, bins - 1, kBins, 1, &counts[0][0], kBins + 1);
+  }
   float hist[kBins + 4] = {0.0f};
   float* h = hist + 2;  // two empty bins either side for the smoothing kernel
-  for (int i = 0; i < n; ++i)
-    if (weight[i] != 0)
-      h[std::min(bins - 1, static_cast<int>((s[i].r - lo) * inv_width))] += static_cast<float>(weight[i]);
+  for (int b = 0; b < bins; ++b) h[b] = static_cast<float>(counts[0][b] + counts[1][b] + counts[2][b] + counts[3][b]);
   float smooth[kBins] = {0.0f};
   int peak = 0;
   for (int b = 0; b < bins; ++b)
@@ -296,7 +597,35 @@ void BoxDepthEstimator::robust(const Sample* s, const std::uint8_t* weight, int 
   int b0 = peak, b1 = peak;
   while (b0 > 0 && smooth[b0 - 1] >= floor_value) --b0;
   while (b1 + 1 < bins && smooth[b1 + 1] >= floor_value) ++b1;
-  accumulate(s, n, lo + b0 * width, lo + (b1 + 1) * width, n, out, true);
+  const float layer_lo = lo + b0 * width, layer_hi = lo + (b1 + 1) * width;
+
+  // Every sample of the box in the layer: centroid, mean and spread of the range (x, y, z read again from
+  // the cloud), and the median range from a fine histogram of the layer (no sort).
+  Sums s;
+  std::uint32_t fine[4][kFine + 1];
+  std::fill(&fine[0][0], &fine[0][0] + 4 * (kFine + 1), 0u);
+  const float fine_scale = layer_hi > layer_lo ? kFine / (layer_hi - layer_lo) : 0.0f;
+  const bool packed = packedXyz16(cloud) && g.ds == 1;
+  for (int i = 0; i < g.nv; ++i)
+  {
+    const std::uint8_t* row = cloud.data + static_cast<std::size_t>(g.v0 + i * g.ds) * cloud.row_step;
+    const float* r = ranges + static_cast<std::size_t>(i) * g.nu;
+    if (packed)
+      sumRow<true>(cloud, row, g.u0, g.nu, g.ds, r, layer_lo, layer_hi, &s, &fine[0][0], fine_scale);
+    else
+      sumRow<false>(cloud, row, g.u0, g.nu, g.ds, r, layer_lo, layer_hi, &s, &fine[0][0], fine_scale);
+  }
+  finish(s, out);
+  if (s.count == 0 || fine_scale <= 0.0f) return;
+  // The bin holding the middle point, interpolated inside it.
+  std::uint32_t f[kFine];
+  for (int b = 0; b < kFine; ++b) f[b] = fine[0][b] + fine[1][b] + fine[2][b] + fine[3][b];
+  const double half = 0.5 * s.count;
+  double below = 0.0;
+  int b = 0;
+  while (b + 1 < kFine && below + f[b] < half) below += f[b++];
+  const double within = f[b] > 0 ? (half - below) / f[b] : 0.5;
+  out->distance = static_cast<float>(layer_lo + (b + within) / fine_scale);
 }
 
 // ---------------------------------------------------------------- proximity alerts

@@ -2,8 +2,7 @@
 
 #include "cloud_access.h"
 #include "substation_perception/core/config_error.h"
-
-#include <opencv2/imgproc.hpp>
+#include "thread_scratch.h"
 
 #include <algorithm>
 #include <cmath>
@@ -101,14 +100,135 @@ MaskCropResult failure(MaskCropResult result, FitStatus status, const std::strin
   return result;
 }
 
-LabelRegion scanRegion(const LabelView& labels, std::uint16_t id, const LabelRegion* hint)
+/// A run of mask pixels [a, b] (inclusive) in one row.
+struct Run
 {
-  const int x0 = hint ? std::max(0, hint->x0) : 0, y0 = hint ? std::max(0, hint->y0) : 0;
-  const int x1 = hint ? std::min(labels.width - 1, hint->x1) : labels.width - 1;
-  const int y1 = hint ? std::min(labels.height - 1, hint->y1) : labels.height - 1;
+  int a, b;
+};
+
+/// The runs of one id in rows y0..y1 of a window: runs of row y0 + k are runs[offset[k]] .. runs[offset[k + 1]).
+struct RowRuns
+{
+  int y0 = 0, y1 = -1;
+  std::vector<Run> runs;
+  std::vector<int> offset;
+};
+
+/// Runs of `id` in the window (one pass over its label pixels, 4 or 8 labels per 64-bit compare where the
+/// row is all id or has none of it) and the id's region in it. This replaces a cv::compare, countNonZero,
+/// boundingRect and cv::erode of the window (72 us of a cabinet's 117 us crop, measured; this: ~15 us).
+template <typename T>
+LabelRegion runsOfT(const LabelView& labels, std::uint16_t id, int x0, int y0, int x1, int y1, RowRuns& out)
+{
+  constexpr int kLanes = 8 / sizeof(T);
+  std::uint64_t ones = 0;  // 1 in every lane
+  for (int l = 0; l < kLanes; ++l) ones = (ones << (8 * sizeof(T))) | 1u;
+  const std::uint64_t pattern = ones * static_cast<T>(id), highs = ones << (8 * sizeof(T) - 1);
   LabelRegion r;
-  scan(labels, x0, y0, x1, y1, id, id, &r);
+  out.y0 = y0;
+  out.y1 = y1;
+  out.runs.clear();
+  out.offset.assign(1, 0);
+  for (int v = y0; v <= y1; ++v)
+  {
+    const std::uint8_t* row = labels.data + static_cast<std::size_t>(v) * labels.step;
+    int u = x0;
+    while (u <= x1)
+    {
+      // Skip labels that are not the id, a 64-bit word at a time while no lane matches.
+      while (u + kLanes - 1 <= x1)
+      {
+        std::uint64_t word;
+        std::memcpy(&word, row + sizeof(T) * u, 8);
+        const std::uint64_t x = word ^ pattern;     // a lane is 0 where the label is the id
+        if (((x - ones) & ~x & highs) != 0) break;  // some lane is zero
+        u += kLanes;
+      }
+      while (u <= x1 && labelAt<T>(row, u) != id) ++u;
+      if (u > x1) break;
+      const int a = u;
+      while (u + kLanes - 1 <= x1)
+      {
+        std::uint64_t word;
+        std::memcpy(&word, row + sizeof(T) * u, 8);
+        if (word != pattern) break;
+        u += kLanes;
+      }
+      while (u <= x1 && labelAt<T>(row, u) == id) ++u;
+      out.runs.push_back(Run{a, u - 1});
+      if (r.pixels == 0)
+      {
+        r.x0 = a;
+        r.x1 = u - 1;
+        r.y0 = v;
+      }
+      r.pixels += u - a;
+      r.x0 = std::min(r.x0, a);
+      r.x1 = std::max(r.x1, u - 1);
+      r.y1 = v;
+    }
+    out.offset.push_back(static_cast<int>(out.runs.size()));
+  }
   return r;
+}
+
+LabelRegion runsOf(const LabelView& labels, std::uint16_t id, int x0, int y0, int x1, int y1, RowRuns& out)
+{
+  if (x1 < x0 || y1 < y0)
+  {
+    out.y0 = 0;
+    out.y1 = -1;
+    out.runs.clear();
+    out.offset.assign(1, 0);
+    return LabelRegion();
+  }
+  return labels.bytes_per_pixel == 1 ? runsOfT<std::uint8_t>(labels, id, x0, y0, x1, y1, out)
+                                     : runsOfT<std::uint16_t>(labels, id, x0, y0, x1, y1, out);
+}
+
+/// Row v of the mask eroded by a (2e + 1)^2 square: the intersection over rows v - e .. v + e of their runs,
+/// each shrunk by e at both ends. Rows outside the image, and run ends at the image border, count as mask
+/// (as cv::erode's default border does); rows outside the window as background.
+void erodedRow(const RowRuns& runs, int v, int e, int width, int height, std::vector<Run>& out,
+               std::vector<Run>& row_runs, std::vector<Run>& both)
+{
+  out.clear();
+  bool first = true;
+  for (int row = std::max(0, v - e); row <= std::min(height - 1, v + e); ++row)
+  {
+    if (row < runs.y0 || row > runs.y1)
+    {
+      out.clear();
+      return;
+    }
+    row_runs.clear();
+    const Run* begin = runs.runs.data() + runs.offset[row - runs.y0];
+    const Run* end = runs.runs.data() + runs.offset[row - runs.y0 + 1];
+    for (const Run* r = begin; r != end; ++r)
+    {
+      const Run s{r->a == 0 ? 0 : r->a + e, r->b == width - 1 ? width - 1 : r->b - e};
+      if (s.a <= s.b) row_runs.push_back(s);
+    }
+    if (first)
+    {
+      out.swap(row_runs);
+      first = false;
+    }
+    else
+    {
+      // Intersection of two sorted lists of disjoint runs (all three buffers keep their capacity).
+      both.clear();
+      std::size_t i = 0, j = 0;
+      while (i < out.size() && j < row_runs.size())
+      {
+        const int a = std::max(out[i].a, row_runs[j].a), b = std::min(out[i].b, row_runs[j].b);
+        if (a <= b) both.push_back(Run{a, b});
+        (out[i].b < row_runs[j].b ? i : j) += 1;
+      }
+      out.swap(both);
+    }
+    if (out.empty()) return;
+  }
 }
 
 /// Depth window [lo, hi] of the cluster around the histogram mode (see MaskCropConfig).
@@ -210,53 +330,20 @@ MaskCropResult cropMask(const CloudView& cloud, const LabelView& labels, std::ui
   }
   if (id == 0) return failure(result, FitStatus::kInvalidInput, "id 0 is the background label");
 
-  // The window to search: the region hint, or the whole image. cv::compare / countNonZero /
-  // boundingRect run SIMD over the label pixels in place (the Mat is a header on the label buffer).
+  // The window to search: the region hint, or the whole image. Pixels of the id outside it are ignored.
+  const int w = labels.width, h = labels.height;
   const int wx0 = region ? std::max(0, region->x0) : 0, wy0 = region ? std::max(0, region->y0) : 0;
-  const int wx1 = region ? std::min(labels.width - 1, region->x1) : labels.width - 1;
-  const int wy1 = region ? std::min(labels.height - 1, region->y1) : labels.height - 1;
-  const int type = labels.bytes_per_pixel == 1 ? CV_8UC1 : CV_16UC1;
-  LabelRegion r;
-  cv::Mat window_mask;
-  if (wx1 >= wx0 && wy1 >= wy0)
-  {
-    if (labels.step % labels.bytes_per_pixel == 0)
-    {
-      const cv::Mat all(labels.height, labels.width, type, const_cast<std::uint8_t*>(labels.data),
-                        static_cast<std::size_t>(labels.step));
-      cv::compare(all(cv::Rect(wx0, wy0, wx1 - wx0 + 1, wy1 - wy0 + 1)), cv::Scalar(id), window_mask, cv::CMP_EQ);
-      r.pixels = cv::countNonZero(window_mask);
-      if (r.pixels > 0)
-      {
-        const cv::Rect box = cv::boundingRect(window_mask);
-        r.x0 = wx0 + box.x;
-        r.y0 = wy0 + box.y;
-        r.x1 = r.x0 + box.width - 1;
-        r.y1 = r.y0 + box.height - 1;
-      }
-    }
-    else
-    {
-      // A row step that is no multiple of the pixel size (never from ROS): scan pixel by pixel.
-      LabelRegion hint;
-      hint.x0 = wx0;
-      hint.y0 = wy0;
-      hint.x1 = wx1;
-      hint.y1 = wy1;
-      r = scanRegion(labels, id, &hint);
-      window_mask = cv::Mat(wy1 - wy0 + 1, wx1 - wx0 + 1, CV_8UC1, cv::Scalar(0));
-      for (int v = r.y0; r.pixels > 0 && v <= r.y1; ++v)
-        for (int u = r.x0; u <= r.x1; ++u)
-          window_mask.at<std::uint8_t>(v - wy0, u - wx0) = labels.at(u, v) == id ? 255 : 0;
-    }
-  }
+  const int wx1 = region ? std::min(w - 1, region->x1) : w - 1;
+  const int wy1 = region ? std::min(h - 1, region->y1) : h - 1;
+  RowRuns& runs = detail::threadScratch<RowRuns>();
+  const LabelRegion r = runsOf(labels, id, wx0, wy0, wx1, wy1, runs);
   result.mask_pixels = r.pixels;
   if (r.pixels == 0)
   {
     msg << "id " << id << " is not in the label image";
     return failure(result, FitStatus::kIdMissing, msg.str());
   }
-  if (r.pixels == labels.width * labels.height)
+  if (r.pixels == w * h)
   {
     msg << "mask of id " << id << " covers the whole image (" << r.pixels << " pixels)";
     return failure(result, FitStatus::kFullMask, msg.str());
@@ -267,28 +354,24 @@ MaskCropResult cropMask(const CloudView& cloud, const LabelView& labels, std::ui
   result.roi_height = r.y1 - r.y0 + 1;
   result.touches_left = r.x0 == 0;
   result.touches_top = r.y0 == 0;
-  result.touches_right = r.x1 == labels.width - 1;
-  result.touches_bottom = r.y1 == labels.height - 1;
-
-  // Mask of the ROI plus a margin of background (erosion only on the ROI, never on the full frame).
-  const int pad = config.erode_px;
-  const int mx0 = std::max(0, r.x0 - pad), my0 = std::max(0, r.y0 - pad);
-  const int mx1 = std::min(labels.width - 1, r.x1 + pad), my1 = std::min(labels.height - 1, r.y1 + pad);
-  cv::Mat mask(my1 - my0 + 1, mx1 - mx0 + 1, CV_8UC1, cv::Scalar(0));
-  window_mask(cv::Rect(r.x0 - wx0, r.y0 - wy0, result.roi_width, result.roi_height))
-      .copyTo(mask(cv::Rect(r.x0 - mx0, r.y0 - my0, result.roi_width, result.roi_height)));
-  if (config.erode_px > 0)
-  {
-    // Outside the image counts as mask (OpenCV's default border for erode), so the image border does
-    // not erode; the background margin inside the image does.
-    const cv::Mat kernel = cv::getStructuringElement(cv::MORPH_RECT, cv::Size(2 * pad + 1, 2 * pad + 1));
-    cv::erode(mask, mask, kernel);
-  }
+  result.touches_right = r.x1 == w - 1;
+  result.touches_bottom = r.y1 == h - 1;
 
   const detail::PointReader reader(cloud);
   // Depths of the kept points: per-thread scratch, so a frame's crops allocate nothing but their results.
-  thread_local std::vector<float> zs;
-  const int stride = r.pixels >= config.stride_min_pixels ? config.stride : 1;
+  struct Depths  // its own type: threadScratch keeps one instance per type
+  {
+    std::vector<float> z;
+    std::vector<Run> eroded, row_runs, both;
+  };
+  Depths& depths = detail::threadScratch<Depths>();
+  std::vector<float>& zs = depths.z;
+  // The stride doubles while the mask would still give stride_min_pixels points or more (up to
+  // config.stride): every segment keeps between ~stride_min_pixels / 4 and stride_min_pixels points.
+  int stride = 1;
+  while (2 * stride <= config.stride &&
+         static_cast<double>(r.pixels) / (static_cast<double>(stride) * stride) >= config.stride_min_pixels)
+    stride *= 2;
   result.stride = stride;
   // At most the mask pixels on the kept grid.
   const std::size_t grid = static_cast<std::size_t>((result.roi_width + stride - 1) / stride + 1) *
@@ -298,21 +381,27 @@ MaskCropResult cropMask(const CloudView& cloud, const LabelView& labels, std::ui
   result.indices.resize(capacity);
   int kept = 0;
   float zmin = std::numeric_limits<float>::infinity(), zmax = -zmin;
-  const int first_v = (r.y0 + stride - 1) / stride * stride, first_u = (r.x0 + stride - 1) / stride * stride;
+  const int e = config.erode_px;
+  const int first_v = (r.y0 + stride - 1) / stride * stride;
   for (int v = first_v; v <= r.y1; v += stride)
   {
-    const std::uint8_t* row = mask.ptr<std::uint8_t>(v - my0) - mx0;
+    // The eroded row: the runs of rows v - e .. v + e, each shrunk by e at both ends, intersected.
+    // Outside the image counts as mask (the image border erodes nothing); outside the window as background.
+    erodedRow(runs, v, e, w, h, depths.eroded, depths.row_runs, depths.both);
     const std::uint8_t* points = reader.pixelBytes(0, v);
-    for (int u = first_u; u <= r.x1; u += stride)
+    for (const Run& run : depths.eroded)
     {
-      if (row[u] == 0) continue;
-      ++result.eroded_pixels;
-      const Eigen::Vector3f p = reader.fromBytes(points + static_cast<std::size_t>(u) * cloud.point_step);
-      if (!detail::usable(p)) continue;
-      result.indices[kept] = v * cloud.width + u;
-      zs[kept++] = p.z();
-      zmin = std::min(zmin, p.z());
-      zmax = std::max(zmax, p.z());
+      const int u0 = (run.a + stride - 1) / stride * stride;
+      for (int u = u0; u <= run.b; u += stride)
+      {
+        ++result.eroded_pixels;
+        const Eigen::Vector3f p = reader.fromBytes(points + static_cast<std::size_t>(u) * cloud.point_step);
+        if (!detail::usable(p)) continue;
+        result.indices[kept] = v * cloud.width + u;
+        zs[kept++] = p.z();
+        zmin = std::min(zmin, p.z());
+        zmax = std::max(zmax, p.z());
+      }
     }
   }
   result.indices.resize(static_cast<std::size_t>(kept));

@@ -1,5 +1,5 @@
-// The OctoMap wrapper. A frame's endpoints are merged per voxel before ray casting (one ray per occupied voxel,
-// not per pixel); free and occupied keys are then collected as octomap's computeUpdate does and applied once.
+// The OctoMap wrapper. A frame: endpoints merged per voxel, one ray each, cells deduplicated in a dense stamp grid
+// around the camera, all keys sorted in tree order and applied in one pruning descent (as updateNode would).
 #include "substation_perception/core/occupancy_map.h"
 
 #include "substation_perception/core/config_error.h"
@@ -9,9 +9,10 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdint>
 #include <cstring>
+#include <limits>
 #include <sstream>
-#include <unordered_set>
 
 namespace substation_perception
 {
@@ -30,12 +31,147 @@ std::string OccupancyMapConfig::validate() const
   return std::string();
 }
 
+namespace
+{
+/// The 16 bits of each key interleaved, x lowest: bits 3l..3l+2 are the child index at tree level l (as
+/// octomap's computeChildIdx), so ascending codes list the leaves in the tree's depth-first order.
+inline std::uint64_t spreadBits(std::uint64_t v)
+{
+  v &= 0xffff;
+  v = (v | (v << 16)) & 0x0000ff0000ffULL;
+  v = (v | (v << 8)) & 0x00f00f00f00fULL;
+  v = (v | (v << 4)) & 0x0c30c30c30c3ULL;
+  v = (v | (v << 2)) & 0x249249249249ULL;
+  return v;
+}
+inline std::uint64_t morton(const octomap::OcTreeKey& k)
+{
+  return spreadBits(k[0]) | (spreadBits(k[1]) << 1) | (spreadBits(k[2]) << 2);
+}
+
+/// LSD radix sort of v on the bits below its common prefix (a frame spans ~200 voxels a side: ~3 passes),
+/// several times faster here than std::sort. tmp is scratch.
+void radixSort(std::vector<std::uint64_t>& v, std::vector<std::uint64_t>& tmp)
+{
+  if (v.size() < 2) return;
+  std::uint64_t diff = 0;
+  for (const std::uint64_t x : v) diff |= x ^ v[0];
+  int bits = 0;
+  while (bits < 64 && (diff >> bits) != 0) ++bits;
+  tmp.resize(v.size());
+  constexpr int kRadix = 11;
+  std::vector<std::size_t> count(std::size_t(1) << kRadix);
+  for (int shift = 0; shift < bits; shift += kRadix)
+  {
+    std::fill(count.begin(), count.end(), 0);
+    for (const std::uint64_t x : v) ++count[(x >> shift) & ((1u << kRadix) - 1)];
+    std::size_t sum = 0;
+    for (std::size_t& c : count)
+    {
+      const std::size_t n = c;
+      c = sum;
+      sum += n;
+    }
+    for (const std::uint64_t x : v) tmp[count[(x >> shift) & ((1u << kRadix) - 1)]++] = x;
+    v.swap(tmp);
+  }
+}
+
+/// octomap's OcTree with a batched update: the frame's distinct keys, sorted by morton code, applied in one
+/// depth-first descent that shares the common paths, instead of one root-to-leaf updateNode per key. Per key it does
+/// what updateNode(key, occupied, lazy_eval = false) does (OccupancyOcTreeBase::updateNode / updateNodeRecurs in
+/// 1.9): a pruned leaf already clamped in the update's direction is left alone, otherwise expanded; missing
+/// children are created; the leaf's log-odds are updated and clamped; on the way up each touched inner node is
+/// pruned when its children are equal leaves, else set to its children's maximum. tree_size / size_changed are
+/// kept by createNodeChild / expandNode / pruneNode. Change detection (off here) is not supported.
+class Tree : public octomap::OcTree
+{
+public:
+  explicit Tree(double resolution) : octomap::OcTree(resolution) {}
+
+  /// entries: (morton << 1) | occupied, sorted, each key once.
+  void applySorted(const std::vector<std::uint64_t>& entries)
+  {
+    if (entries.empty()) return;
+    hit_ = prob_hit_log;
+    miss_ = prob_miss_log;
+    bool created = false;
+    if (root == nullptr)
+    {
+      root = new octomap::OcTreeNode();
+      ++tree_size;
+      created = true;
+    }
+    apply(root, created, 0, entries.data(), entries.data() + entries.size());
+  }
+
+private:
+  void apply(octomap::OcTreeNode* node, bool just_created, unsigned depth, const std::uint64_t* b,
+             const std::uint64_t* e)
+  {
+    if (depth == tree_depth)  // a leaf: exactly one entry (the keys are distinct)
+    {
+      float v = node->getLogOdds() + ((*b & 1) ? hit_ : miss_);
+      if (v < clamping_thres_min)
+        v = clamping_thres_min;
+      else if (v > clamping_thres_max)
+        v = clamping_thres_max;
+      node->setLogOdds(v);
+      return;
+    }
+    if (!just_created && !nodeHasChildren(node))
+    {
+      // A pruned leaf: updateNode's early abort leaves it when every update is in its clamped direction.
+      const float lo = node->getLogOdds();
+      const bool at_max = lo >= clamping_thres_max, at_min = lo <= clamping_thres_min;
+      if (at_max || at_min)
+      {
+        const std::uint64_t* p = b;
+        while (p < e && ((*p & 1) != 0) == at_max) ++p;
+        if (p == e) return;
+      }
+      expandNode(node);
+    }
+    const unsigned shift = 3 * (tree_depth - 1 - depth) + 1;
+    for (const std::uint64_t* p = b; p < e;)
+    {
+      const unsigned c = static_cast<unsigned>(*p >> shift) & 7u;
+      const std::uint64_t* q = p + 1;
+      if (e - p > 16)  // the run of child c: binary search in long ranges
+        q = std::partition_point(q, e, [&](std::uint64_t x) { return (static_cast<unsigned>(x >> shift) & 7u) == c; });
+      else
+        while (q < e && (static_cast<unsigned>(*q >> shift) & 7u) == c) ++q;
+      bool created = false;
+      if (!nodeChildExists(node, c))
+      {
+        createNodeChild(node, c);
+        created = true;
+      }
+      apply(getNodeChild(node, c), created, depth + 1, p, q);
+      p = q;
+    }
+    if (!pruneNode(node)) node->updateOccupancyChildren();
+  }
+
+  float hit_ = 0.0f, miss_ = 0.0f;
+};
+}  // namespace
+
 struct OccupancyMap::Impl
 {
   explicit Impl(double resolution) : tree(resolution) {}
-  octomap::OcTree tree;
+  Tree tree;
   // Scratch reused from frame to frame (no allocation per point once warm).
-  octomap::KeySet endpoints, free_cells;
+  // Dense stamp grid, a cube of +-half voxels around the camera's voxel: grid[i] == 2 * stamp marks a free cell of
+  // this frame, 2 * stamp + 1 an endpoint; older values are stale. uint8 stamps (1..127) keep it at ~9 MB at
+  // 5 cm / 5 m; it is zeroed when the stamp wraps.
+  std::vector<std::uint8_t> grid;
+  int half = 0, side = 0;
+  unsigned stamp = 0;
+  std::vector<octomap::OcTreeKey> endpoints, clipped, ray_ends;
+  std::vector<std::uint64_t> entries, sort_tmp;
+  // Fallback without max_range (unbounded rays): hash sets as octomap's computeUpdate.
+  octomap::KeySet endpoint_set, free_set;
   octomap::KeyRay ray;
 };
 
@@ -47,6 +183,64 @@ void applySensorModel(octomap::OcTree& tree, const OccupancyMapConfig& c)
   tree.setProbMiss(c.miss);
   tree.setClampingThresMin(c.min);
   tree.setClampingThresMax(c.max);
+}
+
+/// computeRayKeys (octomap 1.9, Amanatides & Woo) with the same arithmetic, so the same cells, but each cell is
+/// handed to visit(key, grid index) instead of a KeyRay: origin's cell included, end's cell excluded. The step is
+/// branch-free with the state in registers (measured ~5 % faster than the same loop with computeRayKeys' arrays).
+template <class Visit>
+void castRay(const octomap::OcTree& tree, const octomap::point3d& origin, const octomap::OcTreeKey& key_origin,
+             const octomap::point3d& end, const octomap::OcTreeKey& key_end, long index_origin, long index_end,
+             const long stride[3], Visit&& visit)
+{
+  if (key_origin == key_end) return;
+  visit(key_origin, index_origin);
+  octomap::point3d direction = end - origin;
+  const float length = static_cast<float>(direction.norm());
+  direction /= length;
+  int step[3];
+  double t_max[3], t_delta[3];
+  const double resolution = tree.getResolution();
+  for (unsigned i = 0; i < 3; ++i)
+  {
+    step[i] = direction(i) > 0.0f ? 1 : (direction(i) < 0.0f ? -1 : 0);
+    if (step[i] != 0)
+    {
+      double border = tree.keyToCoord(key_origin[i]);
+      border += static_cast<float>(step[i] * resolution * 0.5);
+      t_max[i] = (border - origin(i)) / direction(i);
+      t_delta[i] = resolution / std::fabs(direction(i));
+    }
+    else
+    {
+      t_max[i] = std::numeric_limits<double>::max();
+      t_delta[i] = std::numeric_limits<double>::max();
+    }
+  }
+  double tx = t_max[0], ty = t_max[1], tz = t_max[2];
+  const double dx = t_delta[0], dy = t_delta[1], dz = t_delta[2];
+  const long ix = step[0] * stride[0], iy = step[1] * stride[1], iz = step[2] * stride[2];
+  int kx = key_origin[0], ky = key_origin[1], kz = key_origin[2];
+  long index = index_origin;
+  const double len = length;
+  for (;;)
+  {
+    // as computeRayKeys: x if tx < ty and tx < tz, else y if ty < tz, else z
+    const bool lxy = tx < ty, lxz = tx < tz, lyz = ty < tz;
+    const bool bx = lxy && lxz, by = !lxy && lyz, bz = !bx && !by;
+    tx += bx ? dx : 0.0;
+    ty += by ? dy : 0.0;
+    tz += bz ? dz : 0.0;
+    kx += bx ? step[0] : 0;
+    ky += by ? step[1] : 0;
+    kz += bz ? step[2] : 0;
+    index += bx ? ix : (by ? iy : iz);
+    if (index == index_end) return;                    // the end's cell (the grid index is unique)
+    if (std::min(std::min(tx, ty), tz) > len) return;  // discretisation error: end cell missed
+    octomap::OcTreeKey k(static_cast<octomap::key_type>(kx), static_cast<octomap::key_type>(ky),
+                         static_cast<octomap::key_type>(kz));
+    visit(k, index);
+  }
 }
 }  // namespace
 
@@ -66,7 +260,8 @@ InsertStats OccupancyMap::insertCloud(const CloudView& cloud, const Eigen::Isome
 {
   const auto t0 = std::chrono::steady_clock::now();
   InsertStats stats;
-  octomap::OcTree& tree = impl_->tree;
+  Impl& im = *impl_;
+  Tree& tree = im.tree;
   if (!cloud.validate().empty() || !T_map_cam.matrix().allFinite()) return stats;
   const Eigen::Matrix3f r = T_map_cam.linear().cast<float>();
   const Eigen::Vector3f t = T_map_cam.translation().cast<float>();
@@ -75,11 +270,10 @@ InsertStats OccupancyMap::insertCloud(const CloudView& cloud, const Eigen::Isome
   if (!tree.coordToKeyChecked(origin, origin_key)) return stats;
   const float max_range = config_.max_range > 0.0 ? static_cast<float>(config_.max_range) : 0.0f;
 
-  // 1. Endpoints, merged per voxel. A point beyond max_range is clipped to it: its ray clears free space but
-  //    marks no endpoint (as octomap's insertPointCloud does); clipped ends are kept as a separate set.
-  octomap::KeySet& endpoints = impl_->endpoints;
-  octomap::KeySet clipped;
-  endpoints.clear();
+  // 1. Endpoint keys. A point beyond max_range is clipped to it: its ray clears free space, its clipped end voxel
+  //    included, but marks no endpoint (as octomap's insertPointCloud does).
+  im.endpoints.clear();
+  im.clipped.clear();
   const int step = config_.cloud_decimation;
   for (int v = 0; v < cloud.height; v += step)
   {
@@ -106,28 +300,94 @@ InsertStats OccupancyMap::insertCloud(const CloudView& cloud, const Eigen::Isome
         m = r * cam + t;
       octomap::OcTreeKey key;
       if (!tree.coordToKeyChecked(octomap::point3d(m.x(), m.y(), m.z()), key)) continue;
-      (clip ? clipped : endpoints).insert(key);
+      (clip ? im.clipped : im.endpoints).push_back(key);
     }
   }
-  stats.endpoints = static_cast<int>(endpoints.size() + clipped.size());
 
-  // 2. Free cells along the rays from the camera to each endpoint voxel centre (the endpoint voxel excluded).
-  octomap::KeySet& free_cells = impl_->free_cells;
-  free_cells.clear();
-  const auto cast = [&](const octomap::OcTreeKey& k, bool include_end)
+  // 2. Distinct endpoint voxels (occupied), distinct clipped ends and the cells of the rays to them (free, unless
+  //    an endpoint: a voxel that is some ray's endpoint stays occupied when another ray passes through it). One
+  //    ray per distinct voxel, to the voxel's centre.
+  std::vector<std::uint64_t>& entries = im.entries;
+  entries.clear();
+  im.ray_ends.clear();
+  if (max_range > 0.0f)
   {
-    const octomap::point3d end = tree.keyToCoord(k);
-    if (tree.computeRayKeys(origin, end, impl_->ray)) free_cells.insert(impl_->ray.begin(), impl_->ray.end());
-    if (include_end) free_cells.insert(k);
-  };
-  for (const octomap::OcTreeKey& k : endpoints) cast(k, false);
-  for (const octomap::OcTreeKey& k : clipped) cast(k, true);
+    const int half = static_cast<int>(std::ceil(max_range / tree.getResolution())) + 4;
+    if (half != im.half)
+    {
+      im.half = half;
+      im.side = 2 * half + 1;
+      im.grid.assign(static_cast<std::size_t>(im.side) * im.side * im.side, 0);
+      im.stamp = 0;
+    }
+    if (++im.stamp > 127)
+    {
+      std::fill(im.grid.begin(), im.grid.end(), 0);
+      im.stamp = 1;
+    }
+    const std::uint8_t free_mark = static_cast<std::uint8_t>(2 * im.stamp), end_mark = free_mark + 1;
+    std::uint8_t* grid = im.grid.data();
+    const long stride[3] = {static_cast<long>(im.side) * im.side, im.side, 1};
+    const auto index = [&](const octomap::OcTreeKey& k, long& i)
+    {
+      long d[3];
+      for (int a = 0; a < 3; ++a)
+      {
+        d[a] = static_cast<long>(k[a]) - origin_key[a];
+        if (d[a] < -(half - 3) || d[a] > half - 3) return false;  // cannot happen within max_range
+      }
+      i = (d[0] + half) * stride[0] + (d[1] + half) * stride[1] + (d[2] + half);
+      return true;
+    };
+    long i = 0;
+    for (const octomap::OcTreeKey& k : im.endpoints)
+      if (index(k, i) && grid[i] != end_mark)
+      {
+        grid[i] = end_mark;
+        im.ray_ends.push_back(k);
+        entries.push_back((morton(k) << 1) | 1u);
+      }
+    for (const octomap::OcTreeKey& k : im.clipped)
+      if (index(k, i) && grid[i] != end_mark && grid[i] != free_mark)
+      {
+        grid[i] = free_mark;
+        im.ray_ends.push_back(k);
+        entries.push_back(morton(k) << 1);
+      }
+    stats.endpoints = static_cast<int>(im.ray_ends.size());
+    long origin_index = 0;
+    index(origin_key, origin_index);
+    const auto visit = [&](const octomap::OcTreeKey& k, long j)
+    {
+      if (grid[j] == free_mark || grid[j] == end_mark) return;
+      grid[j] = free_mark;
+      entries.push_back(morton(k) << 1);
+    };
+    for (const octomap::OcTreeKey& k : im.ray_ends)
+    {
+      const octomap::point3d end = tree.keyToCoord(k);
+      octomap::OcTreeKey key_end;
+      long end_index = 0;
+      if (!tree.coordToKeyChecked(end, key_end) || !index(key_end, end_index)) continue;
+      castRay(tree, origin, origin_key, end, key_end, origin_index, end_index, stride, visit);
+    }
+  }
+  else  // no range limit: unbounded rays, hash sets
+  {
+    im.endpoint_set.clear();
+    im.free_set.clear();
+    im.endpoint_set.insert(im.endpoints.begin(), im.endpoints.end());
+    stats.endpoints = static_cast<int>(im.endpoint_set.size());
+    for (const octomap::OcTreeKey& k : im.endpoint_set)
+      if (tree.computeRayKeys(origin, tree.keyToCoord(k), im.ray)) im.free_set.insert(im.ray.begin(), im.ray.end());
+    for (const octomap::OcTreeKey& k : im.free_set)
+      if (im.endpoint_set.find(k) == im.endpoint_set.end()) entries.push_back(morton(k) << 1);
+    for (const octomap::OcTreeKey& k : im.endpoint_set) entries.push_back((morton(k) << 1) | 1u);
+  }
 
-  // 3. Apply: a voxel that is some ray's endpoint is occupied even when another ray passes through it.
-  for (const octomap::OcTreeKey& k : free_cells)
-    if (endpoints.find(k) == endpoints.end()) tree.updateNode(k, false, true);
-  for (const octomap::OcTreeKey& k : endpoints) tree.updateNode(k, true, true);
-  tree.updateInnerOccupancy();  // lazy updates above: inner nodes once per frame
+  // 3. Apply: all keys sorted in tree order, one shared descent (see Tree).
+  radixSort(entries, im.sort_tmp);
+  tree.applySorted(entries);
   stats.milliseconds = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
   return stats;
 }

@@ -10,6 +10,7 @@
 #include "fast_random.h"
 #include "simd4.h"
 #include "substation_perception/core/config_error.h"
+#include "thread_scratch.h"
 
 #include <Eigen/Eigenvalues>
 
@@ -95,14 +96,38 @@ struct Plane
 struct Workspace
 {
   Eigen::Vector3d origin = Eigen::Vector3d::Zero();
-  std::vector<float> x, y, z;
-  std::vector<float> t;  // inlier band at the point's depth
-  std::vector<float> owner;
-  std::vector<int> organized;  // organized index of each gathered point
-  int n = 0;                   // real points
-  int padded = 0;              // n rounded up to 4
+  float *x = nullptr, *y = nullptr, *z = nullptr;
+  float* t = nullptr;  // inlier band at the point's depth
+  float* owner = nullptr;
+  int* organized = nullptr;  // organized index of each gathered point
+  int n = 0;                 // real points
+  int padded = 0;            // n rounded up to 4
   float t0 = 0.005f;
 
+  /// Room for `capacity` points in each array. The six arrays share one buffer, staggered so that no two
+  /// start at the same offset modulo 4 KiB: as separate page-aligned vectors, the gather's stores to
+  /// x[i], y[i], z[i] aliased each other and the cloud's loads in the store buffer (4K aliasing), and the
+  /// gather took 12 ns per point instead of ~3.
+  void reserve(std::size_t capacity)
+  {
+    // Whole 4 KiB pages per array plus 1088 bytes: the arrays start 0, 1088, 2176, 3264, 256 and (organized,
+    // in its own buffer with the same page alignment) 1344 bytes into a page.
+    const std::size_t stride = (capacity + 1023) / 1024 * 1024 + 272;
+    if (floats.size() < 5 * stride) floats.resize(5 * stride);
+    if (ints.size() < capacity + 336) ints.resize(capacity + 336);
+    x = floats.data();
+    y = x + stride;
+    z = y + stride;
+    t = z + stride;
+    owner = t + stride;
+    organized = ints.data() + 336;
+  }
+
+private:
+  std::vector<float> floats;
+  std::vector<int> ints;
+
+public:
   Eigen::Vector3f point(int i) const { return Eigen::Vector3f(x[i], y[i], z[i]); }
   float residual(const Eigen::Vector3f& nf, float d, int i) const
   {
@@ -141,16 +166,63 @@ void orientTowardsCamera(Plane& plane, const Eigen::Vector3d& origin)
   }
 }
 
-/// About min(count, available) random points owned by `owner` (count 0: all): stratified sampling (one random point in
-/// each of ~count * n / available equal strata of the gathered order) with a branch-free owner filter.
-/// Nearly sequential memory access, no aliasing with the image rows, and bounded by one pass.
+/// The points owned by `owner`, in gathered order, 4 lanes at a time and branch-free (every lane is stored,
+/// the count advances only for owned points). `out` must hold ws.padded entries; returns the count.
+int ownedPoints(const Workspace& ws, float owner, int* out)
+{
+  using namespace detail;
+  const F4 lo = splat4(owner - 0.5f), hi = splat4(owner + 0.5f);
+  int c = 0;
+  for (int i = 0; i < ws.padded; i += 4)
+  {
+    const F4 o = load4(&ws.owner[i]);
+    const int bits = bits4(and4(less4(lo, o), less4(o, hi)));
+    out[c] = i;
+    c += bits & 1;
+    out[c] = i + 1;
+    c += (bits >> 1) & 1;
+    out[c] = i + 2;
+    c += (bits >> 2) & 1;
+    out[c] = i + 3;
+    c += (bits >> 3) & 1;
+  }
+  // Padding lanes (band 0) are never claimed, so they belong to -1; they are the last entries.
+  return owner < 0.0f ? c - (ws.padded - ws.n) : c;
+}
+
+/// About min(count, available) random points owned by `owner` (count 0: all), in gathered order: stratified
+/// sampling (one random point in each of count equal strata). When the owned points are a small part of the
+/// segment, they are first listed in one branch-free pass (a compare per point) and the strata are drawn
+/// from that list; otherwise the strata run over the whole segment and points of other owners are skipped,
+/// which touches only ~count * n / available points. Measured: the first path replaced a random draw per
+/// point and took the chain's sampling from ~30 % to a few % of PlaneSegmentation on small segments.
 void subsample(const Workspace& ws, float owner, int available, int count, detail::FastRandom& rng,
                std::vector<int>& out)
 {
   out.clear();
   if (available <= 0 || ws.n <= 0) return;
-  if (count <= 0) count = available;  // 0: all of them
-  const double visits = std::min<double>(ws.n, static_cast<double>(count) * ws.n / available);
+  if (count <= 0 || count > available) count = available;  // 0: all of them
+  const double visits = static_cast<double>(count) * ws.n / available;
+  if (count == available || 2.0 * visits >= ws.n)
+  {
+    out.resize(static_cast<std::size_t>(ws.padded) + 4);
+    const int m = ownedPoints(ws, owner, out.data());
+    if (count >= m)
+    {
+      out.resize(static_cast<std::size_t>(m));
+      return;
+    }
+    // count of m, one per stratum, in place (positions only grow, so out[k] reads a not yet written entry).
+    const std::uint64_t step = static_cast<std::uint64_t>(static_cast<double>(m) / count * 4294967296.0);
+    std::uint64_t pos = 0;
+    for (int k = 0; k < count; ++k, pos += step)
+    {
+      const std::uint64_t jitter = ((rng.next() >> 32) * step) >> 32;  // uniform in [0, step)
+      out[k] = out[std::min<std::uint64_t>(m - 1, (pos + jitter) >> 32)];
+    }
+    out.resize(static_cast<std::size_t>(count));
+    return;
+  }
   // Strata of equal width in 32.32 fixed point; a random offset inside each (integer arithmetic only).
   const std::uint64_t step = static_cast<std::uint64_t>(ws.n / std::max(1.0, visits) * 4294967296.0);
   const std::uint64_t end = static_cast<std::uint64_t>(ws.n) << 32;
@@ -158,7 +230,7 @@ void subsample(const Workspace& ws, float owner, int available, int count, detai
   int c = 0;
   for (std::uint64_t pos = 0; pos < end && c + 1 < static_cast<int>(out.size()); pos += step)
   {
-    const std::uint64_t jitter = ((rng.next() >> 32) * step) >> 32;  // uniform in [0, step)
+    const std::uint64_t jitter = ((rng.next() >> 32) * step) >> 32;
     const int i = std::min(ws.n - 1, static_cast<int>((pos + jitter) >> 32));
     out[c] = i;
     c += ws.owner[i] == owner ? 1 : 0;
@@ -293,12 +365,19 @@ double ransac(const Workspace& ws, int n_free, double min_fraction, const std::v
               const PlaneSegmentationConfig& config, detail::FastRandom& rng, Plane& best, int& iterations)
 {
   using namespace detail;
-  std::vector<int> sample;
+  struct Buffers
+  {
+    std::vector<int> sample;
+    std::vector<float> sx, sy, sz, st2;
+  };
+  Buffers& buffers = detail::threadScratch<Buffers>();
+  std::vector<int>& sample = buffers.sample;
   subsample(ws, -1.0f, n_free, config.sample_size, rng, sample);
   const int s = static_cast<int>(sample.size());
   if (s < 3) return 0.0;
   const int padded = (s + 3) / 4 * 4;
-  std::vector<float> sx(padded, 0.0f), sy(padded, 0.0f), sz(padded, 0.0f), st2(padded, 0.0f);
+  std::vector<float>&sx = buffers.sx, &sy = buffers.sy, &sz = buffers.sz, &st2 = buffers.st2;
+  for (std::vector<float>* v : {&sx, &sy, &sz, &st2}) v->assign(static_cast<std::size_t>(padded), 0.0f);
   for (int k = 0; k < s; ++k)
   {
     const int i = sample[k];
@@ -389,15 +468,11 @@ PlaneSegmentationResult segmentPlanes(const CloudView& cloud, const std::vector<
 
   // Gather the valid points once; every later pass reads this compact buffer. Per-thread scratch: a
   // frame's segments reuse it instead of allocating (and page-faulting) megabytes each.
-  thread_local Workspace ws;
+  Workspace& ws = detail::threadScratch<Workspace>();
   const detail::PointReader reader(cloud);
   const int n_cloud = cloud.size();
   const std::size_t capacity = indices.size() + 4;
-  ws.x.resize(capacity);
-  ws.y.resize(capacity);
-  ws.z.resize(capacity);
-  ws.t.resize(capacity);
-  ws.organized.resize(capacity, 0);
+  ws.reserve(capacity);
   Eigen::Vector3f origin = Eigen::Vector3f::Zero();
   ws.t0 = static_cast<float>(config.distance_threshold);
   // Room for the 4-lane passes to read (and ignore) up to 3 points past the end.
@@ -407,18 +482,37 @@ PlaneSegmentationResult segmentPlanes(const CloudView& cloud, const std::vector<
   int n = 0;
   bool ascending = true;
   int previous = -1;
+  // Locals for everything the loop touches: the int store to organized[] may alias the CloudView's int
+  // fields and the workspace's members, which would otherwise be reloaded for every point. Invalid points are
+  // written and not counted (branch-free).
+  float *const xs = ws.x, *const ys = ws.y, *const zs = ws.z;
+  int* const organized = ws.organized;
+  const bool dense = cloud.row_step == cloud.width * cloud.point_step;
+  const std::uint8_t* const data = cloud.data;
+  const std::size_t step = cloud.point_step;
+  const int xo = cloud.x_offset, yo = cloud.y_offset, zo = cloud.z_offset;
   for (const int index : indices)
   {
     if (index < 0 || index >= n_cloud) continue;
-    const Eigen::Vector3f q = reader.point(index);
-    if (!detail::usable(q)) continue;
-    ws.x[n] = q.x();
-    ws.y[n] = q.y();
-    ws.z[n] = q.z();
-    ws.organized[n] = index;
-    ascending = ascending && index > previous;
-    previous = index;
-    ++n;
+    Eigen::Vector3f q;
+    if (dense)
+    {
+      const std::uint8_t* p = data + static_cast<std::size_t>(index) * step;
+      q = Eigen::Vector3f(detail::PointReader::readFloat(p + xo), detail::PointReader::readFloat(p + yo),
+                          detail::PointReader::readFloat(p + zo));
+    }
+    else
+    {
+      q = reader.point(index);
+    }
+    xs[n] = q.x();
+    ys[n] = q.y();
+    zs[n] = q.z();
+    organized[n] = index;
+    const bool ok = detail::usable(q);
+    ascending = ascending && (!ok || index > previous);
+    previous = ok ? index : previous;
+    n += ok ? 1 : 0;
   }
   if (n > 0) origin = Eigen::Vector3f(ws.x[0], ws.y[0], ws.z[0]);
   {
@@ -440,19 +534,25 @@ PlaneSegmentationResult segmentPlanes(const CloudView& cloud, const std::vector<
   ws.n = n;
   ws.padded = (n + 3) / 4 * 4;
   result.n_points = n;
-  std::ostringstream msg;
   if (n < config.min_inliers)
   {
+    std::ostringstream msg;  // only on failure: a stream costs a locale lookup
     msg << "segment has " << n << " valid points, fewer than min_inliers " << config.min_inliers;
     return failure(result, n == 0 && !indices.empty() ? FitStatus::kAllInvalid : FitStatus::kTooFewPoints, msg.str());
   }
   for (int i = n; i < ws.padded; ++i) ws.x[i] = ws.y[i] = ws.z[i] = ws.t[i] = 0.0f;  // band 0: never an inlier
-  ws.owner.assign(static_cast<std::size_t>(ws.padded), -1.0f);
+  std::fill(ws.owner, ws.owner + ws.padded, -1.0f);
 
   detail::FastRandom rng(config.seed);
   std::vector<Plane> planes;
-  thread_local std::vector<int> refit_points;
-  thread_local Sample sample;
+  struct RefitBuffers
+  {
+    std::vector<int> points;
+    Sample sample;
+  };
+  RefitBuffers& refit_buffers = detail::threadScratch<RefitBuffers>();
+  std::vector<int>& refit_points = refit_buffers.points;
+  Sample& sample = refit_buffers.sample;
   const double max_dot = std::sin(config.orthogonality_tolerance_deg * M_PI / 180.0);
   int n_free = n;
   for (int k = 0; k < config.max_planes; ++k)
@@ -491,6 +591,7 @@ PlaneSegmentationResult segmentPlanes(const CloudView& cloud, const std::vector<
   }
   if (planes.empty())
   {
+    std::ostringstream msg;
     msg << "no plane with at least " << config.min_inliers << " inliers among " << n << " points";
     return failure(result, FitStatus::kNoPlane, msg.str());
   }
@@ -581,6 +682,7 @@ PlaneSegmentationResult segmentPlanes(const CloudView& cloud, const std::vector<
     if (face.inliers.size() < static_cast<std::size_t>(config.min_inliers))
     {
       if (j > 0) continue;
+      std::ostringstream msg;
       msg << "the dominant plane kept only " << face.inliers.size() << " inliers after the refit";
       return failure(result, FitStatus::kNoPlane, msg.str());
     }

@@ -138,6 +138,7 @@ private:
     pnh.param("autosave_period", autosave_period_, 30.0);
     pnh.param("autosave_on_shutdown", autosave_on_shutdown_, true);
     pnh.param("publish_period", publish_period_, 1.0);
+    pnh.param("hide_enclosure_voxels", hide_enclosure_voxels_, true);
     pnh.param("publish_tf", publish_tf_, true);
     pnh.param<std::string>("tf_prefix", tf_prefix_, "enclosure_");
     pnh.param("queue_size", queue_size_, 10);
@@ -382,10 +383,28 @@ private:
     if (enclosure_marker_pub_.getNumSubscribers() > 0)
     {
       visualization_msgs::MarkerArrayPtr markers = makeCuboidMarkers(*out, nullptr, "enclosure");
-      for (visualization_msgs::Marker& m : markers->markers)  // labels with the registry's sightings
-        if (m.type == visualization_msgs::Marker::TEXT_VIEW_FACING)
+      const double res = map_->resolution();
+      for (visualization_msgs::Marker& m : markers->markers)
+      {
+        if (m.type == visualization_msgs::Marker::CUBE)
+        {
+          // Opaque and one voxel larger: the enclosure's own occupied voxels (centres inside the box, so up
+          // to half a voxel outside it) would otherwise hide it in the voxel map.
+          m.scale.x += res;
+          m.scale.y += res;
+          m.scale.z += res;
+          m.color.a = 1.0f;
+        }
+        else if (m.type == visualization_msgs::Marker::TEXT_VIEW_FACING)
+        {
+          // Labels with the registry's sightings, above the box (map z is up) instead of inside it.
           if (const core::Enclosure* e = registry_->find(static_cast<std::uint32_t>(m.id)))
+          {
             m.text = e->class_name + " #" + std::to_string(e->id) + " (" + std::to_string(e->times_seen) + "x)";
+            m.pose.position.z += 0.5 * e->dimensions.z() + 0.12;
+          }
+        }
+      }
       enclosure_marker_pub_.publish(markers);
     }
     enclosure_pub_.publish(out);
@@ -435,8 +454,24 @@ private:
         m.pose.orientation.w = 1.0;
         m.color.a = 1.0;
       }
+      // The confirmed enclosures are drawn as boxes (enclosure_markers): their voxels, and the surface voxels
+      // within one voxel of them, would hide those boxes, so the marker view leaves them out.
+      struct Hidden
+      {
+        Eigen::Isometry3d box_from_map;
+        Eigen::Vector3d half;
+      };
+      std::vector<Hidden> hidden;
+      if (hide_enclosure_voxels_)
+        for (const core::Enclosure& e : registry_->enclosures())
+          if (e.confirmed && e.dimensions.allFinite())
+            hidden.push_back(Hidden{e.pose().inverse(), 0.5 * e.dimensions.array() + map_->resolution()});
       for (const core::OccupiedVoxel& v : voxels)
       {
+        bool inside = false;
+        for (const Hidden& h : hidden)
+          inside = inside || ((h.box_from_map * v.centre.cast<double>()).cwiseAbs().array() <= h.half.array()).all();
+        if (inside) continue;
         visualization_msgs::Marker& m = out->markers[std::min(std::max(v.depth, 0), depth)];
         geometry_msgs::Point p;
         p.x = v.centre.x();
@@ -681,6 +716,7 @@ private:
   bool insert_cloud_ = true, insert_enclosures_ = true, load_on_start_ = true, autosave_on_shutdown_ = true;
   bool publish_tf_ = true, use_partial_ = false;
   double autosave_period_ = 30.0, publish_period_ = 1.0;
+  bool hide_enclosure_voxels_ = true;  ///< occupied_cells_vis_array leaves out what the enclosure boxes show
   int queue_size_ = 10, inspection_id_ = 0;
   core::InspectionPathRequest inspection_;
 

@@ -67,7 +67,7 @@ TEST(MaskCrop, StrideKeepsEveryOtherRowAndColumn)
   }
   EXPECT_NEAR(static_cast<double>(half.indices.size()) / all.indices.size(), 0.25, 0.01);
   EXPECT_EQ(half.mask_pixels, all.mask_pixels);  // the mask itself is counted in full
-  EXPECT_EQ(sp::MaskCropConfig().stride, 2);     // the chain's default
+  EXPECT_EQ(sp::MaskCropConfig().stride, 4);     // the chain's default: up to 4
 }
 
 TEST(MaskCrop, RegionHintGivesTheSameResultAsAFullScan)

@@ -86,18 +86,19 @@ public:
   DepthResult estimateOne(const CloudView& cloud, const LabelView* labels, const Detection2D& detection);
 
 private:
-  struct Sample
+  /// Where the samples of the current box lie: sample (j, i) is pixel (u0 + j * ds, v0 + i * ds).
+  struct Grid
   {
-    float x, y, z, r;
+    int u0 = 0, v0 = 0, ds = 1, nu = 0, nv = 0;
   };
-  void paper(const Sample* s, int n, DepthResult* out);
-  void robust(const Sample* s, const std::uint8_t* weight, int n, DepthResult* out);
+  void paper(const CloudView& cloud, const Grid& g, int n, float lo, float hi, DepthResult* out);
+  void robust(const CloudView& cloud, const Grid& g, const int* center, const int* inner, float lo, float hi,
+              DepthResult* out);
 
   BoxDepthConfig config_;
-  bool mask_layer_ = false;  ///< the samples are mask pixels (robust() keeps the whole connected layer)
-  std::vector<Sample> samples_;
-  std::vector<std::uint8_t> weights_;
-  std::vector<float> ranges_;
+  bool mask_layer_ = false;      ///< the samples are mask pixels (robust() keeps the whole connected layer)
+  std::vector<float> ranges_;    ///< range of every sample of the box, row by row; NaN: invalid or not in the mask
+  std::vector<float> selected_;  ///< paper: the ranges of the histogram bin that holds the k-th nearest
 };
 
 /// \brief Per-class clearance table and hysteresis of the proximity alerts.

@@ -22,13 +22,15 @@ struct MaskCropConfig
   int erode_px = 2;
   /// Fewer valid points than this after gating -> kTooFewPoints.
   int min_points = 50;
-  /// Keep the pixels of every stride-th row and column only (1: all), for masks of at least
-  /// stride_min_pixels pixels. Big segments dominate the chain's time and lose nothing at stride 2 (their
-  /// faces have thousands of points and hundreds of edge pixels: bench/eval_accuracy --stride 1 vs 2);
-  /// small ones cost little and need every point (a 0.3 m box at 3-4 m). AxisSearch reads the stride
-  /// off the indices.
-  int stride = 2;
-  int stride_min_pixels = 10000;
+  /// Keep the pixels of every s-th row and column only, s a power of two up to `stride`: s doubles while
+  /// the mask would still give stride_min_pixels points or more (a 7k-28k pixel mask: s = 2, 28k-112k:
+  /// s = 4), so a segment keeps at most ~stride_min_pixels points. Big segments dominate the chain's time
+  /// and lose little: their faces still have thousands of points and ~70 edge pixels per side (the
+  /// figures of bench/eval_accuracy at stride 1, 2 and 4 are in doc/cuboid_fitting.md); small ones cost
+  /// little and need every point (a 0.3 m box at 3-4 m). 1: always every pixel. AxisSearch reads the
+  /// stride off the indices.
+  int stride = 4;
+  int stride_min_pixels = 7000;
   /// Depth gating: keep the depth cluster around the dominant depth (the mode of a z histogram) and
   /// drop what is separated from it by an empty depth gap (background seen through the mask, a
   /// neighbour box behind or in front). The gap that separates grows with z because depth noise does.
@@ -68,7 +70,7 @@ struct MaskCropResult
   float depth_min = 0.0f;       ///< z range kept by the gate (m)
   float depth_max = 0.0f;
   int roi_x = 0, roi_y = 0, roi_width = 0, roi_height = 0;  ///< bounding box of the mask (before erosion)
-  int stride = 1;  ///< every stride-th row and column of the mask was kept (MaskCropConfig::stride)
+  int stride = 1;  ///< every stride-th row and column of the mask was kept (see MaskCropConfig::stride)
   /// The mask reaches the image border on that side: the object may be cut there (a hint for CuboidPose).
   bool touches_left = false, touches_top = false, touches_right = false, touches_bottom = false;
 

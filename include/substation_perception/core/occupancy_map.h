@@ -26,7 +26,7 @@ struct OccupancyMapConfig
   double min = 0.12;       ///< sensor_model/min clamping
   double max = 0.97;       ///< sensor_model/max clamping
   /// Read every n-th pixel in u and v (1 = all). The endpoints are then merged per voxel, so a frame costs one
-  /// ray per occupied voxel rather than one per pixel: that, not the decimation, makes 30 Hz possible.
+  /// ray per occupied voxel rather than one per pixel; 1 costs ~1.4x the time of 2 (doc/enclosure_map.md).
   int cloud_decimation = 2;
 
   /// \brief Empty when valid, else "field: problem".
