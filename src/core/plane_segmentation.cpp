@@ -330,7 +330,11 @@ Plane refit(const Sample& sample, Plane plane, int iterations)
       next.n = -next.n;
       next.d = -next.d;
     }
+    // Converged: the normal moved less than 1e-6 rad and the plane less than a micrometre (the weights,
+    // and so the next step, would not change).
+    const bool converged = (next.n - plane.n).norm() < 1e-6 && std::abs(next.d - plane.d) < 1e-6;
     plane = next;
+    if (converged) break;
   }
   // Back to workspace coordinates.
   plane.d -= plane.n.dot(sample.centre);
