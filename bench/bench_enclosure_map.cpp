@@ -28,8 +28,21 @@ double median(std::vector<double> v)
 
 int main(int argc, char** argv)
 {
-  const int frames = argc > 1 ? std::atoi(argv[1]) : 60;
-  const bool plain_too = !(argc > 2 && std::string(argv[2]) == "--no-plain");  // (profiling OccupancyMap alone)
+  int frames = 60;
+  bool plain_too = true;  // --no-plain: OccupancyMap alone (profiling)
+  for (int i = 1; i < argc; ++i)
+  {
+    const std::string a = argv[i];
+    if (a == "--no-plain")
+      plain_too = false;
+    else if (std::atoi(argv[i]) > 0)
+      frames = std::atoi(argv[i]);
+    else
+    {
+      std::fprintf(stderr, "usage: %s [FRAMES (default 60)] [--no-plain]\n", argv[0]);
+      return 2;
+    }
+  }
   const sp::Scene scene = sp::loadScene(std::string(SP_SOURCE_DIR) + "/config/scenes/substation_bay.yaml");
   const sp::CameraIntrinsics camera;
   const sp::SceneRenderer renderer(scene, camera, sp::DepthNoiseModel(), 1);
