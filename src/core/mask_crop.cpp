@@ -116,7 +116,8 @@ struct RowRuns
 
 /// Runs of `id` in the window (one pass over its label pixels, 4 or 8 labels per 64-bit compare where the
 /// row is all id or has none of it) and the id's region in it. This replaces a cv::compare, countNonZero,
-/// boundingRect and cv::erode of the window (72 us of a cabinet's 117 us crop, measured; this: ~15 us).
+/// boundingRect and cv::erode of the window, which took 72 us of a cabinet's 117 us crop (measured); MaskCrop of
+/// the bay frame went from 1.09 to 0.61-0.66 ms with it, in the same machine state.
 template <typename T>
 LabelRegion runsOfT(const LabelView& labels, std::uint16_t id, int x0, int y0, int x1, int y1, RowRuns& out)
 {

@@ -105,9 +105,10 @@ struct Workspace
   float t0 = 0.005f;
 
   /// Room for `capacity` points in each array. The six arrays share one buffer, staggered so that no two
-  /// start at the same offset modulo 4 KiB: as separate page-aligned vectors, the gather's stores to
-  /// x[i], y[i], z[i] aliased each other and the cloud's loads in the store buffer (4K aliasing), and the
-  /// gather took 12 ns per point instead of ~3.
+  /// start at the same offset modulo 4 KiB: as separate large vectors they were all page-aligned, and the
+  /// gather's stores to x[i], y[i], z[i] then alias each other in the store buffer (4K aliasing). Measured:
+  /// the gather of a 17.8k-point segment 10 % faster (219 -> 196 us); most of what is left is the cloud's
+  /// memory (~5 ns per point on this machine even for an isolated copy loop).
   void reserve(std::size_t capacity)
   {
     // Whole 4 KiB pages per array plus 1088 bytes: the arrays start 0, 1088, 2176, 3264, 256 and (organized,
@@ -195,7 +196,8 @@ int ownedPoints(const Workspace& ws, float owner, int* out)
 /// segment, they are first listed in one branch-free pass (a compare per point) and the strata are drawn
 /// from that list; otherwise the strata run over the whole segment and points of other owners are skipped,
 /// which touches only ~count * n / available points. Measured: the first path replaced a random draw per
-/// point and took the chain's sampling from ~30 % to a few % of PlaneSegmentation on small segments.
+/// point, and sampling went from 28 % to 14 % of PlaneSegmentation's time on a 1.3k-point segment (which
+/// took 155 us before, 79 us after this and the per-thread scratch changes).
 void subsample(const Workspace& ws, float owner, int available, int count, detail::FastRandom& rng,
                std::vector<int>& out)
 {
