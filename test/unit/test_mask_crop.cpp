@@ -4,6 +4,7 @@
 #include "synthetic_frame.h"
 
 #include <gtest/gtest.h>
+#include <opencv2/imgproc.hpp>
 
 #include <algorithm>
 
@@ -280,4 +281,92 @@ TEST(MaskCrop, InvalidConfigThrowsConfigError)
   config.stride = 0;
   EXPECT_FALSE(config.validate().empty());
   EXPECT_TRUE(sp::MaskCropConfig().validate().empty());
+}
+
+// The run-based erosion of cropMask against cv::erode (the implementation it replaced) on random label images:
+// blobs, holes, noise, masks touching the image border, 8- and 16-bit labels, erode_px 0-3, whole image or an
+// ROI window that cuts the mask. Every eroded pixel (all points valid, no depth gate, stride 1) must match.
+TEST(MaskCrop, RunErosionMatchesOpenCvErode)
+{
+  const int w = 96, h = 72;
+  std::vector<float> points(4 * w * h, 0.0f);
+  for (int i = 0; i < w * h; ++i)
+  {
+    points[4 * i + 0] = 0.001f * (i % w);
+    points[4 * i + 1] = 0.001f * (i / w);
+    points[4 * i + 2] = 1.0f;
+  }
+  sp::CloudView cloud;
+  cloud.data = reinterpret_cast<const std::uint8_t*>(points.data());
+  cloud.width = w;
+  cloud.height = h;
+  cloud.point_step = 16;
+  cloud.row_step = 16 * w;
+  std::uint64_t state = 12345;
+  const auto next = [&state](int n)
+  {
+    state = state * 6364136223846793005ull + 1442695040888963407ull;
+    return static_cast<int>((state >> 33) % static_cast<std::uint64_t>(n));
+  };
+  int checked = 0;
+  for (int trial = 0; trial < 60; ++trial)
+  {
+    cv::Mat ids(h, w, CV_16UC1, cv::Scalar(0));
+    for (int b = 0; b < 6; ++b)  // overlapping rectangles of ids 1-3, some reaching the border
+    {
+      const int x0 = next(w) - 10, y0 = next(h) - 10;
+      cv::rectangle(ids, cv::Rect(x0, y0, 8 + next(50), 8 + next(40)), cv::Scalar(1 + next(3)), cv::FILLED);
+    }
+    for (int k = 0; k < 200; ++k) ids.at<std::uint16_t>(next(h), next(w)) = static_cast<std::uint16_t>(next(4));
+    const bool eight_bit = trial % 2 == 1;
+    cv::Mat ids8;
+    ids.convertTo(ids8, CV_8UC1);
+    sp::LabelView labels;
+    labels.data = eight_bit ? ids8.data : ids.data;
+    labels.width = w;
+    labels.height = h;
+    labels.step = static_cast<int>(eight_bit ? ids8.step : ids.step);
+    labels.bytes_per_pixel = eight_bit ? 1 : 2;
+    sp::LabelRegion window;
+    const bool use_window = trial % 3 == 2;
+    window.pixels = 1;
+    window.x0 = next(w / 2);
+    window.y0 = next(h / 2);
+    window.x1 = window.x0 + 20 + next(w / 2);
+    window.y1 = window.y0 + 15 + next(h / 2);
+    for (std::uint16_t id = 1; id <= 3; ++id)
+    {
+      sp::MaskCropConfig config;
+      config.stride = 1;
+      config.depth_gating = false;
+      config.min_points = 3;
+      config.erode_px = trial % 4;
+      cv::Mat mask = ids == id;  // 255 where the id is
+      if (use_window)
+      {
+        cv::Mat inside(h, w, CV_8UC1, cv::Scalar(0));
+        const cv::Rect roi(window.x0, window.y0, std::min(w - 1, window.x1) - window.x0 + 1,
+                           std::min(h - 1, window.y1) - window.y0 + 1);
+        mask(roi).copyTo(inside(roi));
+        mask = inside;
+      }
+      if (cv::countNonZero(mask) == 0) continue;
+      cv::Mat eroded;
+      const int e = config.erode_px;
+      cv::erode(mask, eroded, cv::getStructuringElement(cv::MORPH_RECT, cv::Size(2 * e + 1, 2 * e + 1)));
+      std::vector<int> expected;
+      for (int v = 0; v < h; ++v)
+        for (int u = 0; u < w; ++u)
+          if (eroded.at<std::uint8_t>(v, u)) expected.push_back(v * w + u);
+      const sp::MaskCropResult r = sp::cropMask(cloud, labels, id, config, use_window ? &window : nullptr);
+      ASSERT_EQ(r.mask_pixels, cv::countNonZero(mask)) << "trial " << trial << " id " << id;
+      EXPECT_EQ(r.eroded_pixels, static_cast<int>(expected.size())) << "trial " << trial << " id " << id;
+      if (expected.size() >= 3)
+      {
+        EXPECT_EQ(r.indices, expected) << "trial " << trial << " id " << id;
+      }
+      ++checked;
+    }
+  }
+  EXPECT_GT(checked, 150);
 }
