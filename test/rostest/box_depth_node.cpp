@@ -20,7 +20,6 @@
 #include <cstring>
 #include <limits>
 #include <map>
-#include <mutex>
 #include <string>
 #include <vector>
 
@@ -28,45 +27,6 @@ namespace sp = substation_perception;
 
 namespace
 {
-/// /rosout lines of this process.
-struct LogCatcher
-{
-  std::mutex mutex;
-  std::vector<rosgraph_msgs::LogConstPtr> lines;
-  ros::Subscriber sub;
-  void start()
-  {
-    ros::NodeHandle nh;
-    const boost::function<void(const rosgraph_msgs::LogConstPtr&)> cb = [this](const rosgraph_msgs::LogConstPtr& m)
-    {
-      std::lock_guard<std::mutex> lock(mutex);
-      lines.push_back(m);
-    };
-    sub = nh.subscribe<rosgraph_msgs::Log>("/rosout", 10000, cb);
-  }
-  /// Waits up to 4 s for a line of at least min_level holding a and b.
-  bool saw(std::uint8_t min_level, const std::string& a, const std::string& b = "")
-  {
-    for (int i = 0; i < 40; ++i)
-    {
-      {
-        std::lock_guard<std::mutex> lock(mutex);
-        for (const auto& l : lines)
-          if (l->level >= min_level && l->msg.find(a) != std::string::npos && l->msg.find(b) != std::string::npos)
-            return true;
-      }
-      ros::WallDuration(0.1).sleep();
-    }
-    return false;
-  }
-  int count(const std::string& a)
-  {
-    std::lock_guard<std::mutex> lock(mutex);
-    int n = 0;
-    for (const auto& l : lines) n += l->msg.find(a) != std::string::npos ? 1 : 0;
-    return n;
-  }
-};
 
 LogCatcher g_log;
 

@@ -23,7 +23,6 @@
 #include <cstring>
 #include <limits>
 #include <map>
-#include <mutex>
 #include <string>
 #include <vector>
 
@@ -31,40 +30,6 @@ namespace sp = substation_perception;
 
 namespace
 {
-/// Collects /rosout lines (DEBUG and up) of this process.
-struct LogCatcher
-{
-  std::mutex mutex;
-  std::vector<rosgraph_msgs::LogConstPtr> lines;
-  ros::Subscriber sub;
-  void start()
-  {
-    ros::NodeHandle nh;
-    const boost::function<void(const rosgraph_msgs::LogConstPtr&)> cb = [this](const rosgraph_msgs::LogConstPtr& m)
-    {
-      std::lock_guard<std::mutex> lock(mutex);
-      lines.push_back(m);
-    };
-    sub = nh.subscribe<rosgraph_msgs::Log>("/rosout", 10000, cb);
-  }
-  std::vector<rosgraph_msgs::LogConstPtr> snapshot()
-  {
-    std::lock_guard<std::mutex> lock(mutex);
-    return lines;
-  }
-  bool saw(std::uint8_t min_level, const std::string& a, const std::string& b = "")
-  {
-    for (int i = 0; i < 40; ++i)
-    {
-      for (const auto& l : snapshot())
-        if (l->level >= min_level && l->msg.find(a) != std::string::npos && l->msg.find(b) != std::string::npos)
-          return true;
-      ros::WallDuration(0.05).sleep();
-    }
-    return false;
-  }
-};
-
 nodelet::Loader* g_loader = nullptr;
 LogCatcher g_log;
 Recorder<sensor_msgs::PointCloud2> g_cloud;

@@ -14,6 +14,8 @@
 
 #include <gtest/gtest.h>
 #include <nodelet/loader.h>
+#include "recorder.h"
+
 #include <ros/ros.h>
 #include <rosgraph_msgs/Log.h>
 #include <std_srvs/Empty.h>
@@ -23,7 +25,6 @@
 #include <cmath>
 #include <cstdlib>
 #include <fstream>
-#include <mutex>
 #include <string>
 #include <vector>
 
@@ -35,35 +36,6 @@ namespace sp = substation_perception;
 
 namespace
 {
-struct LogCatcher
-{
-  std::mutex mutex;
-  std::vector<rosgraph_msgs::LogConstPtr> lines;
-  ros::Subscriber sub;
-  void start()
-  {
-    const boost::function<void(const rosgraph_msgs::LogConstPtr&)> cb = [this](const rosgraph_msgs::LogConstPtr& m)
-    {
-      std::lock_guard<std::mutex> lock(mutex);
-      lines.push_back(m);
-    };
-    sub = ros::NodeHandle().subscribe<rosgraph_msgs::Log>("/rosout", 10000, cb);
-  }
-  bool saw(std::uint8_t min_level, const std::string& a, const std::string& b = "")
-  {
-    for (int i = 0; i < 60; ++i)
-    {
-      {
-        std::lock_guard<std::mutex> lock(mutex);
-        for (const auto& l : lines)
-          if (l->level >= min_level && l->msg.find(a) != std::string::npos && l->msg.find(b) != std::string::npos)
-            return true;
-      }
-      ros::WallDuration(0.05).sleep();
-    }
-    return false;
-  }
-};
 
 LogCatcher g_log;
 nodelet::Loader* g_loader = nullptr;

@@ -1,11 +1,14 @@
-// Shared by the rostest nodes: records every message of a topic (thread-safe) for later assertions.
+// Shared by the rostest nodes: records every message of a topic (thread-safe) for later assertions, and the
+// /rosout lines of the process (LogCatcher).
 #pragma once
 
 #include <ros/ros.h>
+#include <rosgraph_msgs/Log.h>
 
 #include <boost/function.hpp>
 #include <boost/shared_ptr.hpp>
 
+#include <cstdint>
 #include <map>
 #include <mutex>
 #include <string>
@@ -18,7 +21,7 @@ struct Recorder
   std::vector<boost::shared_ptr<const M>> messages;
   ros::Subscriber sub;
 
-  void subscribe(ros::NodeHandle& nh, const std::string& topic)
+  void subscribe(ros::NodeHandle& nh, const std::string& topic, std::uint32_t queue_size = 200)
   {
     // An explicit boost::function: a lambda alone makes NodeHandle::subscribe ambiguous.
     const boost::function<void(const boost::shared_ptr<const M>&)> cb = [this](const boost::shared_ptr<const M>& m)
@@ -26,7 +29,7 @@ struct Recorder
       std::lock_guard<std::mutex> lock(mutex);
       messages.push_back(m);
     };
-    sub = nh.subscribe<M>(topic, 200, cb);
+    sub = nh.subscribe<M>(topic, queue_size, cb);
   }
   std::vector<boost::shared_ptr<const M>> snapshot()
   {
@@ -39,5 +42,34 @@ struct Recorder
     std::map<double, boost::shared_ptr<const M>> out;
     for (const auto& m : snapshot()) out[m->header.stamp.toSec()] = m;
     return out;
+  }
+};
+
+/// /rosout lines of this process.
+struct LogCatcher : Recorder<rosgraph_msgs::Log>
+{
+  void start()
+  {
+    ros::NodeHandle nh;
+    subscribe(nh, "/rosout", 10000);  // bad-input tests log bursts
+  }
+  /// Waits up to 4 s for a line of at least min_level holding a and b.
+  bool saw(std::uint8_t min_level, const std::string& a, const std::string& b = "")
+  {
+    for (int i = 0; i < 80; ++i)
+    {
+      for (const auto& l : snapshot())
+        if (l->level >= min_level && l->msg.find(a) != std::string::npos && l->msg.find(b) != std::string::npos)
+          return true;
+      ros::WallDuration(0.05).sleep();
+    }
+    return false;
+  }
+  /// Lines holding a so far.
+  int count(const std::string& a)
+  {
+    int n = 0;
+    for (const auto& l : snapshot()) n += l->msg.find(a) != std::string::npos ? 1 : 0;
+    return n;
   }
 };

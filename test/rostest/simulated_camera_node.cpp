@@ -22,7 +22,6 @@
 #include <cstring>
 #include <fstream>
 #include <map>
-#include <mutex>
 #include <set>
 #include <string>
 #include <vector>
@@ -233,37 +232,6 @@ std::string writeTemp(const std::string& name, const std::string& text)
   return path;
 }
 
-struct LogCatcher
-{
-  std::mutex mutex;
-  std::vector<std::string> errors;
-  ros::Subscriber sub;
-  LogCatcher()
-  {
-    ros::NodeHandle nh;
-    const boost::function<void(const rosgraph_msgs::LogConstPtr&)> cb = [this](const rosgraph_msgs::LogConstPtr& m)
-    {
-      if (m->level < rosgraph_msgs::Log::ERROR) return;
-      std::lock_guard<std::mutex> lock(mutex);
-      errors.push_back(m->msg);
-    };
-    sub = nh.subscribe<rosgraph_msgs::Log>("/rosout", 100, cb);
-  }
-  bool sawError(const std::string& needle)
-  {
-    for (int i = 0; i < 50; ++i)
-    {
-      {
-        std::lock_guard<std::mutex> lock(mutex);
-        for (const auto& e : errors)
-          if (e.find(needle) != std::string::npos) return true;
-      }
-      ros::WallDuration(0.05).sleep();
-    }
-    return false;
-  }
-};
-
 void expectRefusal(const std::string& name, const std::string& scene_file, const std::string& expected_text,
                    double fx = 615.0)
 {
@@ -271,12 +239,14 @@ void expectRefusal(const std::string& name, const std::string& scene_file, const
   pnh.setParam("scene_file", scene_file);
   pnh.setParam("fx", fx);
   LogCatcher log;
+  log.start();
   ros::WallDuration(0.3).sleep();  // let the /rosout subscription connect
   nodelet::Loader loader(false);
   EXPECT_FALSE(loader.load("/" + name, "substation_perception/SimulatedCamera", ros::M_string(), {}))
       << name << ": the nodelet started on bad input";
   EXPECT_TRUE(loader.listLoadedNodelets().empty());
-  EXPECT_TRUE(log.sawError(expected_text)) << name << ": no error naming '" << expected_text << "'";
+  EXPECT_TRUE(log.saw(rosgraph_msgs::Log::ERROR, expected_text))
+      << name << ": no error naming '" << expected_text << "'";
   EXPECT_TRUE(ros::ok());  // the manager (this process) is still alive
 }
 
