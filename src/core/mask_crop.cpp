@@ -318,13 +318,13 @@ MaskCropResult cropMask(const CloudView& cloud, const LabelView& labels, std::ui
   if (!config_problem.empty()) throw ConfigError("mask_crop", config_problem);
 
   MaskCropResult result;
-  std::ostringstream msg;
   const std::string cloud_problem = cloud.validate();
   if (!cloud_problem.empty()) return failure(result, FitStatus::kInvalidInput, "cloud: " + cloud_problem);
   const std::string label_problem = labels.validate();
   if (!label_problem.empty()) return failure(result, FitStatus::kInvalidInput, "label image: " + label_problem);
   if (labels.width != cloud.width || labels.height != cloud.height)
   {
+    std::ostringstream msg;  // only on failure: a stream costs a locale lookup
     msg << "label image is " << labels.width << "x" << labels.height << " but the cloud is " << cloud.width << "x"
         << cloud.height;
     return failure(result, FitStatus::kSizeMismatch, msg.str());
@@ -341,11 +341,13 @@ MaskCropResult cropMask(const CloudView& cloud, const LabelView& labels, std::ui
   result.mask_pixels = r.pixels;
   if (r.pixels == 0)
   {
+    std::ostringstream msg;
     msg << "id " << id << " is not in the label image";
     return failure(result, FitStatus::kIdMissing, msg.str());
   }
   if (r.pixels == w * h)
   {
+    std::ostringstream msg;
     msg << "mask of id " << id << " covers the whole image (" << r.pixels << " pixels)";
     return failure(result, FitStatus::kFullMask, msg.str());
   }
@@ -410,11 +412,13 @@ MaskCropResult cropMask(const CloudView& cloud, const LabelView& labels, std::ui
   result.valid_points = static_cast<int>(result.indices.size());
   if (result.eroded_pixels == 0)
   {
+    std::ostringstream msg;
     msg << "all " << r.pixels << " mask pixels of id " << id << " eroded away (erode_px " << config.erode_px << ")";
     return failure(result, FitStatus::kEmptyMask, msg.str());
   }
   if (result.valid_points == 0)
   {
+    std::ostringstream msg;
     msg << "all-invalid segment: " << result.eroded_pixels << " mask pixels of id " << id
         << ", none with a finite point";
     return failure(result, FitStatus::kAllInvalid, msg.str());
@@ -452,6 +456,7 @@ MaskCropResult cropMask(const CloudView& cloud, const LabelView& labels, std::ui
   result.gated_points = result.valid_points - static_cast<int>(result.indices.size());
   if (static_cast<int>(result.indices.size()) < config.min_points)
   {
+    std::ostringstream msg;
     msg << "only " << result.indices.size() << " valid points for id " << id << " after depth gating (min_points "
         << config.min_points << ")";
     return failure(result, FitStatus::kTooFewPoints, msg.str());
