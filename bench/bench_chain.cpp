@@ -82,11 +82,7 @@ void render(const sp::SceneRenderer& renderer, const sp::Scene& scene, double t,
   f.enclosures = 0;
   for (const sp::GroundTruthBox& g : truth) f.enclosures += g.visible_pixels >= 2000 ? 1 : 0;
   f.t = t;
-  f.cloud.data = reinterpret_cast<const std::uint8_t*>(f.points.data());
-  f.cloud.width = cam.width;
-  f.cloud.height = cam.height;
-  f.cloud.point_step = 16;
-  f.cloud.row_step = 16 * cam.width;
+  f.cloud = sp::CloudView::packedXyz(f.points.data(), cam.width, cam.height);
   f.label_view.data = reinterpret_cast<const std::uint8_t*>(f.labels.data());
   f.label_view.width = cam.width;
   f.label_view.height = cam.height;

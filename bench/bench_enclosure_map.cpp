@@ -50,12 +50,7 @@ int main(int argc, char** argv)
   std::vector<float> points(4 * static_cast<std::size_t>(n));
   sp::FrameBuffers buffers;
   buffers.points = points.data();
-  sp::CloudView cloud;
-  cloud.data = reinterpret_cast<const std::uint8_t*>(points.data());
-  cloud.width = camera.width;
-  cloud.height = camera.height;
-  cloud.point_step = 16;
-  cloud.row_step = 16 * camera.width;
+  sp::CloudView cloud = sp::CloudView::packedXyz(points.data(), camera.width, camera.height);
 
   sp::OccupancyMapConfig c1, c2;
   c1.cloud_decimation = 1;

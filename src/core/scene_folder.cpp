@@ -24,16 +24,7 @@ namespace core
 {
 CloudView SceneFolder::cloud() const
 {
-  CloudView v;
-  v.data = reinterpret_cast<const std::uint8_t*>(points.data());
-  v.width = width;
-  v.height = height;
-  v.point_step = 16;
-  v.row_step = 16 * width;
-  v.x_offset = 0;
-  v.y_offset = 4;
-  v.z_offset = 8;
-  return v;
+  return CloudView::packedXyz(points.data(), width, height);
 }
 
 LabelView SceneFolder::labelView() const

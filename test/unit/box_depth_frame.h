@@ -26,12 +26,7 @@ struct Frame
 
   core::CloudView cloud() const
   {
-    core::CloudView v;
-    v.data = reinterpret_cast<const std::uint8_t*>(points.data());
-    v.width = intrinsics.width;
-    v.height = intrinsics.height;
-    v.point_step = 16;
-    v.row_step = 16 * intrinsics.width;
+    core::CloudView v = core::CloudView::packedXyz(points.data(), intrinsics.width, intrinsics.height);
     return v;
   }
   core::LabelView mask() const

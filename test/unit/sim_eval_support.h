@@ -170,12 +170,7 @@ inline std::vector<ViewResult> scoreFrame(const SceneRenderer& renderer, const E
   const auto truth = renderer.groundTruth(T_map_cam, labels.data());
   const std::vector<Detection2D> detections =
       makeSegmentation(labels.data(), camera.width, camera.height, truth, degradation, catalog, frame, frame);
-  CloudView cloud;
-  cloud.data = reinterpret_cast<const std::uint8_t*>(points.data());
-  cloud.width = camera.width;
-  cloud.height = camera.height;
-  cloud.point_step = 16;
-  cloud.row_step = 16 * camera.width;
+  CloudView cloud = CloudView::packedXyz(points.data(), camera.width, camera.height);
   LabelView label_view;
   label_view.data = reinterpret_cast<const std::uint8_t*>(labels.data());
   label_view.width = camera.width;

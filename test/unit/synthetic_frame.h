@@ -47,12 +47,7 @@ struct SynthFrame
 
   CloudView cloud() const
   {
-    CloudView v;
-    v.data = reinterpret_cast<const std::uint8_t*>(points.data());
-    v.width = camera.width;
-    v.height = camera.height;
-    v.point_step = 16;
-    v.row_step = 16 * camera.width;
+    CloudView v = CloudView::packedXyz(points.data(), camera.width, camera.height);
     return v;
   }
   LabelView labelView() const

@@ -86,12 +86,7 @@ std::vector<float> wallCloud(int w, int h, float depth)
 
 sp::CloudView view(const std::vector<float>& pts, int w, int h)
 {
-  sp::CloudView c;
-  c.data = reinterpret_cast<const std::uint8_t*>(pts.data());
-  c.width = w;
-  c.height = h;
-  c.point_step = 16;
-  c.row_step = 16 * w;
+  sp::CloudView c = sp::CloudView::packedXyz(pts.data(), w, h);
   return c;
 }
 }  // namespace

@@ -63,12 +63,7 @@ TEST(EnclosureRow, EveryCabinetOnceWithinThreeCentimetresAndTwoDegrees)
   sp::FrameBuffers buffers;
   buffers.points = points.data();
   buffers.labels = labels.data();
-  sp::CloudView cloud;
-  cloud.data = reinterpret_cast<const std::uint8_t*>(points.data());
-  cloud.width = camera.width;
-  cloud.height = camera.height;
-  cloud.point_step = 16;
-  cloud.row_step = 16 * camera.width;
+  sp::CloudView cloud = sp::CloudView::packedXyz(points.data(), camera.width, camera.height);
   sp::LabelView label_view;
   label_view.data = reinterpret_cast<const std::uint8_t*>(labels.data());
   label_view.width = camera.width;

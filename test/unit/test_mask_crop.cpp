@@ -296,12 +296,7 @@ TEST(MaskCrop, RunErosionMatchesOpenCvErode)
     points[4 * i + 1] = 0.001f * (i / w);
     points[4 * i + 2] = 1.0f;
   }
-  sp::CloudView cloud;
-  cloud.data = reinterpret_cast<const std::uint8_t*>(points.data());
-  cloud.width = w;
-  cloud.height = h;
-  cloud.point_step = 16;
-  cloud.row_step = 16 * w;
+  sp::CloudView cloud = sp::CloudView::packedXyz(points.data(), w, h);
   std::uint64_t state = 12345;
   const auto next = [&state](int n)
   {

@@ -19,12 +19,7 @@ const int kW = 48, kH = 36;
 
 sp::CloudView view(const std::vector<float>& xyzw)
 {
-  sp::CloudView c;
-  c.data = reinterpret_cast<const std::uint8_t*>(xyzw.data());
-  c.width = kW;
-  c.height = kH;
-  c.point_step = 16;
-  c.row_step = 16 * kW;
+  sp::CloudView c = sp::CloudView::packedXyz(xyzw.data(), kW, kH);
   return c;
 }
 

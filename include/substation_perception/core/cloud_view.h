@@ -31,6 +31,19 @@ struct CloudView
 
   int size() const { return width * height; }
 
+  /// \brief A view of width x height points stored as 4 floats each (x, y, z, padding), row after row: the
+  /// layout of the simulated camera's and of most drivers' PointCloud2 (point_step 16).
+  static CloudView packedXyz(const float* points, int width, int height)
+  {
+    CloudView v;
+    v.data = reinterpret_cast<const std::uint8_t*>(points);
+    v.width = width;
+    v.height = height;
+    v.point_step = 16;
+    v.row_step = 16 * width;
+    return v;
+  }
+
   /// \brief Empty string when the view can be read, else what is wrong with it.
   std::string validate() const
   {
