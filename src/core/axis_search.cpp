@@ -99,27 +99,29 @@ struct Sides
     b = Eigen::Vector2d(-a.y(), a.x());
   }
   double coord(int side, const Eigen::Vector2d& q) const { return side < 2 ? q.dot(a) : q.dot(b); }
-  /// Nearest side within its band, -1 when none or when the point sits in a corner (two sides near).
-  int assign(const BoundaryPoint& p, double& distance) const
+  /// Nearest side within its band, -1 when none or when the point sits in a corner (two sides near);
+  /// x, y: the point's coordinates along a and b. Branch-free (the nearest and second-nearest of the two
+  /// pairs of sides by selects): the comparisons are unpredictable, and the loop with branches was 16 ns per
+  /// point, mostly mispredictions (perf).
+  int assign(const BoundaryPoint& p, double& distance, double& x, double& y) const
   {
-    double best = std::numeric_limits<double>::infinity(), second = best;
-    int side = -1;
-    for (int k = 0; k < 4; ++k)
-    {
-      const double d = std::abs(coord(k, p.q) - s[k]);
-      if (d < best)
-      {
-        second = best;
-        best = d;
-        side = k;
-      }
-      else if (d < second)
-      {
-        second = d;
-      }
-    }
+    x = p.q.dot(a);
+    y = p.q.dot(b);
+    const double d0 = std::abs(x - s[0]), d1 = std::abs(x - s[1]), d2 = std::abs(y - s[2]), d3 = std::abs(y - s[3]);
+    // Ties go to the lower side, as a first-wins scan over k = 0..3 would.
+    const bool k01 = d1 < d0, k23 = d3 < d2;
+    const double m01 = k01 ? d1 : d0, x01 = k01 ? d0 : d1, m23 = k23 ? d3 : d2, x23 = k23 ? d2 : d3;
+    const bool first = m01 <= m23;
+    const double best = first ? m01 : m23;
+    const double second = std::min(first ? m23 : m01, first ? x01 : x23);
+    const int side = first ? static_cast<int>(k01) : 2 + static_cast<int>(k23);
     distance = best;
     return best <= p.band && second > p.band ? side : -1;
+  }
+  int assign(const BoundaryPoint& p, double& distance) const
+  {
+    double x, y;
+    return assign(p, distance, x, y);
   }
 };
 
@@ -141,14 +143,14 @@ void refineSides(const std::vector<BoundaryPoint>& boundary, Sides& sides, std::
   // Each row has two non-zeros (delta and its side's offset), so the 5x5 system is accumulated directly.
   double a00 = 0.0, b0 = 0.0, a0k[4] = {0, 0, 0, 0}, akk[4] = {0, 0, 0, 0}, bk[4] = {0, 0, 0, 0};
   side.resize(boundary.size());
+  const double ca = c.dot(sides.a), cb = c.dot(sides.b);
   for (std::size_t i = 0; i < boundary.size(); ++i)
   {
-    double dist;
-    const int k = sides.assign(boundary[i], dist);
+    double dist, qa, qb;
+    const int k = sides.assign(boundary[i], dist, qa, qb);
     side[i] = static_cast<signed char>(k);
     if (k < 0) continue;
-    const Eigen::Vector2d r = boundary[i].q - c;
-    const double x = r.dot(sides.a), y = r.dot(sides.b);
+    const double x = qa - ca, y = qb - cb;  // relative to c
     const double g = k < 2 ? y : -x;     // coefficient of delta
     const double rhs = k < 2 ? -x : -y;  // row: g * delta - o_k = rhs
     a00 += g * g;
@@ -258,7 +260,7 @@ FaceRectangle searchAxes(const CloudView& cloud, const PlaneFace& face, const Ax
   const detail::PixelOf& pixel = reader.pixelOf();
   // Inliers are ascending (PlaneSegmentation sorts them), so each row's inliers are contiguous: the first
   // and last of a run are the row extremes; a column's first and last visit are its extremes.
-  std::vector<int> col_lo(static_cast<std::size_t>(w), -1), col_hi(static_cast<std::size_t>(w), -1);
+  std::vector<int> col_lo(static_cast<std::size_t>(w), INT_MAX), col_hi(static_cast<std::size_t>(w), -1);
   std::vector<int> rows;  // per visited row: v, u_first, u_last
   rows.reserve(3 * static_cast<std::size_t>(h));
   const std::vector<int>& inl = face.inliers;
@@ -266,37 +268,33 @@ FaceRectangle searchAxes(const CloudView& cloud, const PlaneFace& face, const Ax
   std::vector<int> sorted_copy;
   if (!sorted) sorted_copy.assign(inl.begin(), inl.end()), std::sort(sorted_copy.begin(), sorted_copy.end());
   const std::vector<int>& ordered = sorted ? inl : sorted_copy;
-  int row_v = -1, row_start = 0, row_end = 0;   // current row and its index range [row_start, row_end)
-  int offsets = 0, u_first = -1, v_first = -1;  // OR of the pixel offsets from the first inlier: the stride
-  int row_last = -1;                            // last u of the current row (kept in a register, not in rows)
-  int* lo = col_lo.data();
-  int* hi = col_hi.data();
-  for (const int index : ordered)
+  // Sorted: invalid indices (< 0 or past the cloud) sit at either end.
+  const int* idx = ordered.data();
+  std::size_t i = 0, end = ordered.size();
+  while (i < end && idx[i] < 0) ++i;
+  while (end > i && idx[end - 1] >= n_cloud) --end;
+  int offsets = 0;  // OR of the pixel offsets from the first inlier: the stride
+  const int v_first = i < end ? pixel.row(idx[i]) : 0, u_first = i < end ? idx[i] - v_first * w : 0;
+  int* const lo = col_lo.data();
+  int* const hi = col_hi.data();
+  while (i < end)
   {
-    if (index < 0 || index >= n_cloud) continue;
-    if (index >= row_end)
+    // One row's inliers: lo = min(lo, v) keeps a column's first visit (rows ascend), hi its last.
+    const int v = pixel.row(idx[i]);
+    const int row_start = v * w, row_end = row_start + w;
+    const int u0 = idx[i] - row_start;
+    offsets |= v - v_first;
+    for (; i < end && idx[i] < row_end; ++i)
     {
-      if (row_last >= 0) rows.back() = row_last;
-      row_v = pixel.row(index);
-      if (v_first < 0)
-      {
-        v_first = row_v;
-        u_first = index - v_first * w;
-      }
-      row_start = row_v * w;
-      row_end = row_start + w;
-      offsets |= row_v - v_first;
-      rows.push_back(row_v);
-      rows.push_back(index - row_start);
-      rows.push_back(index - row_start);
+      const int u = idx[i] - row_start;
+      offsets |= u - u_first;
+      lo[u] = std::min(lo[u], v);
+      hi[u] = v;
     }
-    const int u = index - row_start;
-    offsets |= u - u_first;
-    row_last = u;
-    lo[u] = lo[u] < 0 ? row_v : lo[u];
-    hi[u] = row_v;
+    rows.push_back(v);
+    rows.push_back(u0);
+    rows.push_back(idx[i - 1] - row_start);
   }
-  if (row_last >= 0) rows.back() = row_last;
   std::vector<BoundaryPoint> boundary;
   boundary.reserve(rows.size() / 3 * 2 + 2 * static_cast<std::size_t>(w));
   const auto add = [&](int u, int v)

@@ -38,25 +38,34 @@ private:
 
 /// Reads x, y, z of a CloudView point by organized index. Clouds whose rows are packed
 /// (row_step == width * point_step, as drivers publish them) need no row arithmetic at all.
+/// The layout is copied, not referenced: through a reference every int store of a caller's loop (an index
+/// written to an output) may alias the CloudView's int fields, and the compiler reloads all of them per point.
 class PointReader
 {
 public:
   explicit PointReader(const CloudView& cloud)
-    : cloud_(cloud), pixel_(cloud.width > 0 ? cloud.width : 1), dense_(cloud.row_step == cloud.width * cloud.point_step)
+    : cloud_(&cloud)
+    , data_(cloud.data)
+    , point_step_(static_cast<std::size_t>(cloud.point_step))
+    , row_step_(static_cast<std::size_t>(cloud.row_step))
+    , xo_(cloud.x_offset)
+    , yo_(cloud.y_offset)
+    , zo_(cloud.z_offset)
+    , pixel_(cloud.width > 0 ? cloud.width : 1)
+    , dense_(cloud.row_step == cloud.width * cloud.point_step)
   {
   }
 
   const std::uint8_t* pointBytes(int index) const
   {
-    if (dense_) return cloud_.data + static_cast<std::size_t>(index) * cloud_.point_step;
+    if (dense_) return data_ + static_cast<std::size_t>(index) * point_step_;
     int u, v;
     pixel_(index, u, v);
     return pixelBytes(u, v);
   }
   const std::uint8_t* pixelBytes(int u, int v) const
   {
-    return cloud_.data + static_cast<std::size_t>(v) * cloud_.row_step +
-           static_cast<std::size_t>(u) * cloud_.point_step;
+    return data_ + static_cast<std::size_t>(v) * row_step_ + static_cast<std::size_t>(u) * point_step_;
   }
 
   static float readFloat(const std::uint8_t* p)
@@ -67,18 +76,20 @@ public:
   }
   Eigen::Vector3f fromBytes(const std::uint8_t* p) const
   {
-    return Eigen::Vector3f(readFloat(p + cloud_.x_offset), readFloat(p + cloud_.y_offset),
-                           readFloat(p + cloud_.z_offset));
+    return Eigen::Vector3f(readFloat(p + xo_), readFloat(p + yo_), readFloat(p + zo_));
   }
   Eigen::Vector3f point(int index) const { return fromBytes(pointBytes(index)); }
   Eigen::Vector3f pixel(int u, int v) const { return fromBytes(pixelBytes(u, v)); }
-  float z(int index) const { return readFloat(pointBytes(index) + cloud_.z_offset); }
+  float z(int index) const { return readFloat(pointBytes(index) + zo_); }
 
-  const CloudView& cloud() const { return cloud_; }
+  const CloudView& cloud() const { return *cloud_; }
   const PixelOf& pixelOf() const { return pixel_; }
 
 private:
-  const CloudView& cloud_;
+  const CloudView* cloud_;
+  const std::uint8_t* data_;
+  std::size_t point_step_, row_step_;
+  int xo_, yo_, zo_;
   PixelOf pixel_;
   bool dense_;
 };

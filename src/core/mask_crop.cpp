@@ -188,48 +188,60 @@ LabelRegion runsOf(const LabelView& labels, std::uint16_t id, int x0, int y0, in
 }
 
 /// Row v of the mask eroded by a (2e + 1)^2 square: the intersection over rows v - e .. v + e of their runs,
-/// each shrunk by e at both ends. Rows outside the image, and run ends at the image border, count as mask
-/// (as cv::erode's default border does); rows outside the window as background.
-void erodedRow(const RowRuns& runs, int v, int e, int width, int height, std::vector<Run>& out,
-               std::vector<Run>& row_runs, std::vector<Run>& both)
+/// each shrunk by e at both ends, as out[0, returned count). Rows outside the image, and run ends at the image
+/// border, count as mask (as cv::erode's default border does); rows outside the window as background.
+/// The buffers are sized first and written field by field: a push_back of a Run built in registers went
+/// through the stack as two 32-bit stores read back as one 64-bit load, a store-forwarding stall that was
+/// a fifth of cropMask's time (perf).
+int erodedRow(const RowRuns& runs, int v, int e, int height, int width, std::vector<Run>& out,
+              std::vector<Run>& row_runs, std::vector<Run>& both)
 {
-  out.clear();
-  bool first = true;
-  for (int row = std::max(0, v - e); row <= std::min(height - 1, v + e); ++row)
+  const int r0 = std::max(0, v - e), r1 = std::min(height - 1, v + e);
+  if (r0 < runs.y0 || r1 > runs.y1) return 0;
+  // An intersection of sorted lists of disjoint runs has fewer runs than the lists together.
+  const std::size_t total =
+      static_cast<std::size_t>(runs.offset[r1 - runs.y0 + 1] - runs.offset[r0 - runs.y0]) + 1;
+  if (out.size() < total) out.resize(total);
+  if (row_runs.size() < total) row_runs.resize(total);
+  if (both.size() < total) both.resize(total);
+  int n_out = 0;
+  for (int row = r0; row <= r1; ++row)
   {
-    if (row < runs.y0 || row > runs.y1)
-    {
-      out.clear();
-      return;
-    }
-    row_runs.clear();
+    Run* const dst = row == r0 ? out.data() : row_runs.data();
+    int n_row = 0;
     const Run* begin = runs.runs.data() + runs.offset[row - runs.y0];
     const Run* end = runs.runs.data() + runs.offset[row - runs.y0 + 1];
     for (const Run* r = begin; r != end; ++r)
     {
-      const Run s{r->a == 0 ? 0 : r->a + e, r->b == width - 1 ? width - 1 : r->b - e};
-      if (s.a <= s.b) row_runs.push_back(s);
+      const int a = r->a == 0 ? 0 : r->a + e, b = r->b == width - 1 ? width - 1 : r->b - e;
+      dst[n_row].a = a;
+      dst[n_row].b = b;
+      n_row += a <= b;
     }
-    if (first)
+    if (row == r0)
     {
-      out.swap(row_runs);
-      first = false;
+      n_out = n_row;
     }
     else
     {
-      // Intersection of two sorted lists of disjoint runs (all three buffers keep their capacity).
-      both.clear();
-      std::size_t i = 0, j = 0;
-      while (i < out.size() && j < row_runs.size())
+      const Run* o = out.data();
+      const Run* w = row_runs.data();
+      Run* x = both.data();
+      int i = 0, j = 0, n = 0;
+      while (i < n_out && j < n_row)
       {
-        const int a = std::max(out[i].a, row_runs[j].a), b = std::min(out[i].b, row_runs[j].b);
-        if (a <= b) both.push_back(Run{a, b});
-        (out[i].b < row_runs[j].b ? i : j) += 1;
+        const int a = std::max(o[i].a, w[j].a), b = std::min(o[i].b, w[j].b);
+        x[n].a = a;
+        x[n].b = b;
+        n += a <= b;
+        (o[i].b < w[j].b ? i : j) += 1;
       }
       out.swap(both);
+      n_out = n;
     }
-    if (out.empty()) return;
+    if (n_out == 0) return 0;
   }
+  return n_out;
 }
 
 /// Depth window [lo, hi] of the cluster around the histogram mode (see MaskCropConfig).
@@ -382,31 +394,38 @@ MaskCropResult cropMask(const CloudView& cloud, const LabelView& labels, std::ui
   const std::size_t capacity = std::min(grid, static_cast<std::size_t>(r.pixels));
   if (zs.size() < capacity) zs.resize(capacity);
   result.indices.resize(capacity);
-  int kept = 0;
+  int kept = 0, eroded_pixels = 0;
   float zmin = std::numeric_limits<float>::infinity(), zmax = -zmin;
   const int e = config.erode_px;
   const int first_v = (r.y0 + stride - 1) / stride * stride;
+  // Locals: the int stores below would otherwise make the compiler reload the result's and cloud's fields.
+  int* const out_index = result.indices.data();
+  float* const out_z = zs.data();
+  const std::size_t point_step = static_cast<std::size_t>(cloud.point_step);
+  const int cloud_width = cloud.width;
   for (int v = first_v; v <= r.y1; v += stride)
   {
     // The eroded row: the runs of rows v - e .. v + e, each shrunk by e at both ends, intersected.
     // Outside the image counts as mask (the image border erodes nothing); outside the window as background.
-    erodedRow(runs, v, e, w, h, depths.eroded, depths.row_runs, depths.both);
+    const int n_runs = erodedRow(runs, v, e, h, w, depths.eroded, depths.row_runs, depths.both);
     const std::uint8_t* points = reader.pixelBytes(0, v);
-    for (const Run& run : depths.eroded)
+    for (int k = 0; k < n_runs; ++k)
     {
+      const Run run = depths.eroded[k];
       const int u0 = (run.a + stride - 1) / stride * stride;
       for (int u = u0; u <= run.b; u += stride)
       {
-        ++result.eroded_pixels;
-        const Eigen::Vector3f p = reader.fromBytes(points + static_cast<std::size_t>(u) * cloud.point_step);
+        ++eroded_pixels;
+        const Eigen::Vector3f p = reader.fromBytes(points + static_cast<std::size_t>(u) * point_step);
         if (!detail::usable(p)) continue;
-        result.indices[kept] = v * cloud.width + u;
-        zs[kept++] = p.z();
+        out_index[kept] = v * cloud_width + u;
+        out_z[kept++] = p.z();
         zmin = std::min(zmin, p.z());
         zmax = std::max(zmax, p.z());
       }
     }
   }
+  result.eroded_pixels = eroded_pixels;
   result.indices.resize(static_cast<std::size_t>(kept));
   zs.resize(static_cast<std::size_t>(kept));  // keeps its capacity for the next segment
   result.valid_points = static_cast<int>(result.indices.size());
