@@ -487,38 +487,75 @@ PlaneSegmentationResult segmentPlanes(const CloudView& cloud, const std::vector<
                                : 0.0f;
   int n = 0;
   bool ascending = true;
-  int previous = -1;
-  // Locals for everything the loop touches: the int store to organized[] may alias the CloudView's int
-  // fields and the workspace's members, which would otherwise be reloaded for every point. Invalid points are
-  // written and not counted (branch-free).
+  // Locals for everything the loops touch: the int store to organized[] may alias the CloudView's int
+  // fields and the workspace's members, which would otherwise be reloaded for every point.
   float *const xs = ws.x, *const ys = ws.y, *const zs = ws.z;
   int* const organized = ws.organized;
   const bool dense = cloud.row_step == cloud.width * cloud.point_step;
   const std::uint8_t* const data = cloud.data;
   const std::size_t step = cloud.point_step;
   const int xo = cloud.x_offset, yo = cloud.y_offset, zo = cloud.z_offset;
-  for (const int index : indices)
+  const int m = static_cast<int>(indices.size());
+  const int* const idx = indices.data();
+  // The usual input (MaskCrop's): every index in the cloud and ascending, every point valid. Checked in two
+  // passes that vectorise, then gathered without a test per point; only when a point turns out invalid is
+  // the list compacted. The gather with a bounds test, validity and order bookkeeping per point took 14 cycles
+  // a point, 37 % of PlaneSegmentation on a 4.9k-point segment (rdtsc sections); this path takes ~4.
+  int lo_index = m > 0 ? idx[0] : 0, hi_index = lo_index, descents = 0;
+  for (int i = 1; i < m; ++i)
   {
-    if (index < 0 || index >= n_cloud) continue;
-    Eigen::Vector3f q;
-    if (dense)
+    lo_index = std::min(lo_index, idx[i]);
+    hi_index = std::max(hi_index, idx[i]);
+    descents += idx[i] <= idx[i - 1];
+  }
+  if (dense && m > 0 && lo_index >= 0 && hi_index < n_cloud)
+  {
+    for (int i = 0; i < m; ++i)
     {
-      const std::uint8_t* p = data + static_cast<std::size_t>(index) * step;
-      q = Eigen::Vector3f(detail::PointReader::readFloat(p + xo), detail::PointReader::readFloat(p + yo),
-                          detail::PointReader::readFloat(p + zo));
+      const std::uint8_t* p = data + static_cast<std::size_t>(idx[i]) * step;
+      xs[i] = detail::PointReader::readFloat(p + xo);
+      ys[i] = detail::PointReader::readFloat(p + yo);
+      zs[i] = detail::PointReader::readFloat(p + zo);
+      organized[i] = idx[i];
     }
-    else
+    int invalid = 0;
+    for (int i = 0; i < m; ++i) invalid += !detail::usable(Eigen::Vector3f(xs[i], ys[i], zs[i]));
+    n = m;
+    ascending = descents == 0;
+    if (invalid > 0)
     {
-      q = reader.point(index);
+      // Compact in place; the order is judged among the valid points only.
+      n = 0;
+      for (int i = 0; i < m; ++i)
+      {
+        const Eigen::Vector3f q(xs[i], ys[i], zs[i]);
+        xs[n] = q.x();
+        ys[n] = q.y();
+        zs[n] = q.z();
+        organized[n] = organized[i];
+        n += detail::usable(q) ? 1 : 0;
+      }
+      ascending = true;
+      for (int i = 1; i < n; ++i) ascending = ascending && organized[i] > organized[i - 1];
     }
-    xs[n] = q.x();
-    ys[n] = q.y();
-    zs[n] = q.z();
-    organized[n] = index;
-    const bool ok = detail::usable(q);
-    ascending = ascending && (!ok || index > previous);
-    previous = ok ? index : previous;
-    n += ok ? 1 : 0;
+  }
+  else
+  {
+    // Indices outside the cloud or a cloud with padded rows: a test per point.
+    int previous = -1;
+    for (const int index : indices)
+    {
+      if (index < 0 || index >= n_cloud) continue;
+      const Eigen::Vector3f q = reader.point(index);
+      xs[n] = q.x();
+      ys[n] = q.y();
+      zs[n] = q.z();
+      organized[n] = index;
+      const bool ok = detail::usable(q);
+      ascending = ascending && (!ok || index > previous);
+      previous = ok ? index : previous;
+      n += ok ? 1 : 0;
+    }
   }
   if (n > 0) origin = Eigen::Vector3f(ws.x[0], ws.y[0], ws.z[0]);
   {

@@ -7,6 +7,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cmath>
 #include <set>
 
 namespace sp = substation_perception::core;
@@ -218,4 +219,46 @@ TEST(PlaneSegmentation, InvalidConfigThrowsConfigError)
   config = sp::PlaneSegmentationConfig();
   config.probability = 1.0;
   EXPECT_FALSE(config.validate().empty());
+}
+
+TEST(PlaneSegmentation, InvalidPointsAndOutOfRangeIndicesDoNotChangeTheResult)
+{
+  // The gather has a fast path (all indices in range, all points valid) and two slower ones (invalid
+  // points compacted; out-of-range indices tested one by one): all three must fit the same points alike.
+  SynthBox b;
+  const SynthFrame f = sp::testing::render({b});
+  const sp::PlaneSegmentationConfig config;
+  const std::vector<int> clean = segment(f, 1);
+  ASSERT_GT(clean.size(), 1000u);
+  std::vector<int> with_nan;  // background pixels 0..99 (NaN points) first: still ascending
+  for (int i = 0; i < 100; ++i)
+  {
+    ASSERT_FALSE(std::isfinite(f.points[4 * i + 2])) << "pixel " << i << " is not background";
+    with_nan.push_back(i);
+  }
+  with_nan.insert(with_nan.end(), clean.begin(), clean.end());
+  std::vector<int> out_of_range = clean;
+  out_of_range.insert(out_of_range.begin() + static_cast<long>(clean.size() / 2), -5);
+  out_of_range.push_back(f.camera.width * f.camera.height + 10);
+  const sp::PlaneSegmentationResult a = sp::segmentPlanes(f.cloud(), clean, config);
+  ASSERT_TRUE(a.ok()) << a.message;
+  for (const std::vector<int>* idx : {&with_nan, &out_of_range})
+  {
+    const sp::PlaneSegmentationResult r = sp::segmentPlanes(f.cloud(), *idx, config);
+    ASSERT_TRUE(r.ok()) << r.message;
+    EXPECT_EQ(r.n_points, a.n_points);
+    ASSERT_EQ(r.faces.size(), a.faces.size());
+    for (std::size_t k = 0; k < a.faces.size(); ++k)
+    {
+      EXPECT_EQ(r.faces[k].inliers, a.faces[k].inliers);
+      EXPECT_EQ(r.faces[k].normal, a.faces[k].normal);
+      EXPECT_EQ(r.faces[k].offset, a.faces[k].offset);
+    }
+  }
+  // Unsorted input: the same points in reverse order still give ascending inliers of the same face.
+  std::vector<int> reversed(clean.rbegin(), clean.rend());
+  const sp::PlaneSegmentationResult r = sp::segmentPlanes(f.cloud(), reversed, config);
+  ASSERT_TRUE(r.ok()) << r.message;
+  EXPECT_TRUE(std::is_sorted(r.faces[0].inliers.begin(), r.faces[0].inliers.end()));
+  EXPECT_LT(angleDeg(r.faces[0].normal, a.faces[0].normal), 0.5);
 }
