@@ -10,6 +10,10 @@
 #include <limits>
 #include <sstream>
 
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
+
 namespace substation_perception
 {
 namespace core
@@ -114,60 +118,97 @@ struct RowRuns
   std::vector<int> offset;
 };
 
-/// Runs of `id` in the window (one pass over its label pixels, 4 or 8 labels per 64-bit compare where the
-/// row is all id or has none of it) and the id's region in it. This replaces a cv::compare, countNonZero,
-/// boundingRect and cv::erode of the window, which took 72 us of a cabinet's 117 us crop (measured); MaskCrop of
-/// the bay frame went from 1.09 to 0.61-0.66 ms with it, in the same machine state.
+/// Bit i set where label u + i of the row is id, for i < count <= 64 (bits from count up: any value).
+/// `readable`: labels of the row from u on that may be read.
+template <typename T>
+inline std::uint64_t matchBits(const std::uint8_t* row, int u, int count, int readable, std::uint16_t id)
+{
+#if defined(__SSE2__)
+  if (readable >= 64)
+  {
+    std::uint64_t bits = 0;
+    const T* p = reinterpret_cast<const T*>(row) + u;  // read with loadu: no alignment assumed
+    if (sizeof(T) == 1)
+    {
+      const __m128i want = _mm_set1_epi8(static_cast<char>(id));
+      for (int k = 0; k < 4; ++k)
+      {
+        const __m128i v = _mm_loadu_si128(reinterpret_cast<const __m128i*>(p + 16 * k));
+        bits |= static_cast<std::uint64_t>(static_cast<unsigned>(_mm_movemask_epi8(_mm_cmpeq_epi8(v, want))))
+                << (16 * k);
+      }
+    }
+    else
+    {
+      const __m128i want = _mm_set1_epi16(static_cast<short>(id));
+      for (int k = 0; k < 4; ++k)
+      {
+        const __m128i a = _mm_loadu_si128(reinterpret_cast<const __m128i*>(p + 16 * k));
+        const __m128i b = _mm_loadu_si128(reinterpret_cast<const __m128i*>(p + 16 * k + 8));
+        const __m128i eq = _mm_packs_epi16(_mm_cmpeq_epi16(a, want), _mm_cmpeq_epi16(b, want));
+        bits |= static_cast<std::uint64_t>(static_cast<unsigned>(_mm_movemask_epi8(eq))) << (16 * k);
+      }
+    }
+    return bits;
+  }
+#endif
+  std::uint64_t bits = 0;
+  for (int i = 0; i < count; ++i) bits |= static_cast<std::uint64_t>(labelAt<T>(row, u + i) == id) << i;
+  return bits;
+}
+
+/// Runs of `id` in the window and the id's region in it: one pass over its label pixels, 64 at a time as
+/// a bit mask (SSE2 compares), the run ends from the mask's transitions. This replaces a cv::compare,
+/// countNonZero, boundingRect and cv::erode of the window, which took 72 us of a cabinet's 117 us crop; the bit
+/// masks replace a scan of 4 or 8 labels per 64-bit word with a label loop at each run end, which was ~8 % of
+/// the chain (perf).
 template <typename T>
 LabelRegion runsOfT(const LabelView& labels, std::uint16_t id, int x0, int y0, int x1, int y1, RowRuns& out)
 {
-  constexpr int kLanes = 8 / sizeof(T);
-  std::uint64_t ones = 0;  // 1 in every lane
-  for (int l = 0; l < kLanes; ++l) ones = (ones << (8 * sizeof(T))) | 1u;
-  const std::uint64_t pattern = ones * static_cast<T>(id), highs = ones << (8 * sizeof(T) - 1);
   LabelRegion r;
   out.y0 = y0;
   out.y1 = y1;
   out.runs.clear();
   out.offset.assign(1, 0);
+  const bool possible = sizeof(T) > 1 || id < 256;  // an 8-bit label is never 256 or more
   for (int v = y0; v <= y1; ++v)
   {
     const std::uint8_t* row = labels.data + static_cast<std::size_t>(v) * labels.step;
-    int u = x0;
-    while (u <= x1)
+    bool in_run = false;
+    int start = 0;
+    const auto close = [&](int end)
     {
-      // Skip labels that are not the id, a 64-bit word at a time while no lane matches.
-      while (u + kLanes - 1 <= x1)
-      {
-        std::uint64_t word;
-        std::memcpy(&word, row + sizeof(T) * u, 8);
-        const std::uint64_t x = word ^ pattern;     // a lane is 0 where the label is the id
-        if (((x - ones) & ~x & highs) != 0) break;  // some lane is zero
-        u += kLanes;
-      }
-      while (u <= x1 && labelAt<T>(row, u) != id) ++u;
-      if (u > x1) break;
-      const int a = u;
-      while (u + kLanes - 1 <= x1)
-      {
-        std::uint64_t word;
-        std::memcpy(&word, row + sizeof(T) * u, 8);
-        if (word != pattern) break;
-        u += kLanes;
-      }
-      while (u <= x1 && labelAt<T>(row, u) == id) ++u;
-      out.runs.push_back(Run{a, u - 1});
+      out.runs.push_back(Run{start, end});
       if (r.pixels == 0)
       {
-        r.x0 = a;
-        r.x1 = u - 1;
+        r.x0 = start;
+        r.x1 = end;
         r.y0 = v;
       }
-      r.pixels += u - a;
-      r.x0 = std::min(r.x0, a);
-      r.x1 = std::max(r.x1, u - 1);
+      r.pixels += end - start + 1;
+      r.x0 = std::min(r.x0, start);
+      r.x1 = std::max(r.x1, end);
       r.y1 = v;
+    };
+    for (int u = x0; possible && u <= x1; u += 64)
+    {
+      const int count = std::min(64, x1 - u + 1);
+      const std::uint64_t bits = matchBits<T>(row, u, count, labels.width - u, id);
+      // Bit i of t: label u + i differs from the one before it (the first compared with the run state).
+      std::uint64_t t = bits ^ ((bits << 1) | static_cast<std::uint64_t>(in_run));
+      if (count < 64) t &= (std::uint64_t(1) << count) - 1;
+      while (t != 0)
+      {
+        const int i = __builtin_ctzll(t);
+        t &= t - 1;
+        if (in_run)
+          close(u + i - 1);
+        else
+          start = u + i;
+        in_run = !in_run;
+      }
     }
+    if (in_run) close(x1);
     out.offset.push_back(static_cast<int>(out.runs.size()));
   }
   return r;

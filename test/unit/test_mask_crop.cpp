@@ -288,7 +288,7 @@ TEST(MaskCrop, InvalidConfigThrowsConfigError)
 // ROI window that cuts the mask. Every eroded pixel (all points valid, no depth gate, stride 1) must match.
 TEST(MaskCrop, RunErosionMatchesOpenCvErode)
 {
-  const int w = 96, h = 72;
+  const int w = 150, h = 72;  // rows of two whole 64-label blocks and a partial one
   std::vector<float> points(4 * w * h, 0.0f);
   for (int i = 0; i < w * h; ++i)
   {
