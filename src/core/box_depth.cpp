@@ -10,8 +10,12 @@
 #include <cstring>
 #include <limits>
 
-#if defined(__SSE2__)
+// SP_BOX_DEPTH_NO_SIMD: the scalar code everywhere (to test it on x86).
+#if defined(__SSE2__) && !defined(SP_BOX_DEPTH_NO_SIMD)
+#define SP_BOX_DEPTH_SSE2 1
 #include <emmintrin.h>
+#else
+#define SP_BOX_DEPTH_SSE2 0
 #endif
 
 namespace substation_perception
@@ -44,6 +48,9 @@ Rect central(const Rect& r, double rate)
 }
 
 constexpr int kFine = 1024;    ///< robust: bins of the histogram of the layer that gives the median
+/// Rows of the box between a point being read and the software prefetch of the same column: a box row is a
+/// short stream of its own (a few KB, then a jump of row_step), which the hardware prefetchers pick up late.
+constexpr int kPrefetchRows = 1;
 constexpr int kSelect = 4096;  ///< paper: bins of the histogram that finds the k-th nearest range
 
 /// x, y, z are float32 at offsets 0, 4, 8 of a 16-byte point (PointCloud2 of the RealSense driver, the
@@ -68,7 +75,7 @@ inline std::uint16_t labelAt(const std::uint8_t* row, int bytes_per_pixel, int u
   return l;
 }
 
-#if defined(__SSE2__)
+#if SP_BOX_DEPTH_SSE2
 /// Bits set in a 4-bit movemask.
 inline int bitCount4(int m)
 {
@@ -111,7 +118,7 @@ inline __m128 labelMask4(const std::uint8_t* label_row, int u, std::uint16_t id)
 /// is not finite or (kLabelBytes 1 or 2) the label is not id. Returns how many are valid.
 template <bool kPacked, int kLabelBytes>
 int rangesRow(const CloudView& c, const std::uint8_t* row, const std::uint8_t* label_row, std::uint16_t id, int u0,
-              int nu, int ds, float* r)
+              int nu, int ds, float* r, std::ptrdiff_t ahead)
 {
   const std::size_t step = kPacked ? 16u : static_cast<std::size_t>(c.point_step) * ds;
   const std::uint8_t* p = row + static_cast<std::size_t>(u0) * (kPacked ? 16u : c.point_step);
@@ -119,24 +126,30 @@ int rangesRow(const CloudView& c, const std::uint8_t* row, const std::uint8_t* l
   const float nan = std::numeric_limits<float>::quiet_NaN();
   int n = 0;
   int j = 0;
-#if defined(__SSE2__)
+#if SP_BOX_DEPTH_SSE2
   if (kPacked && (kLabelBytes != 1 || id < 256))  // an 8-bit label never equals an id above 255
   {
-    const __m128 nan4 = _mm_set1_ps(nan), zero = _mm_setzero_ps();
+    const __m128 zero = _mm_setzero_ps(), ones = _mm_castsi128_ps(_mm_set1_epi32(-1));
+    __m128i invalid = _mm_setzero_si128();  // the number of invalid samples, per lane
     for (; j + 4 <= nu; j += 4)
     {
       __m128 x, y, z;
+      _mm_prefetch(reinterpret_cast<const char*>(p + 16 * j + ahead), _MM_HINT_T0);
       load4(p + 16 * j, &x, &y, &z);
       // x - x is NaN for NaN and +-Inf: the sum is 0 only when all three are finite.
       const __m128 t = _mm_add_ps(_mm_add_ps(_mm_sub_ps(x, x), _mm_sub_ps(y, y)), _mm_sub_ps(z, z));
-      __m128 ok = _mm_cmpeq_ps(t, zero);
-      if (kLabelBytes != 0) ok = _mm_and_ps(ok, labelMask4<kLabelBytes>(label_row, u0 + j, id));
+      __m128 bad = _mm_cmpneq_ps(t, zero);  // all ones (a NaN) where not valid
+      if (kLabelBytes != 0) bad = _mm_or_ps(bad, _mm_xor_ps(labelMask4<kLabelBytes>(label_row, u0 + j, id), ones));
       const __m128 rr = _mm_add_ps(_mm_add_ps(_mm_mul_ps(x, x), _mm_mul_ps(y, y)), _mm_mul_ps(z, z));
-      const __m128 range = _mm_sqrt_ps(rr);
-      _mm_storeu_ps(r + j, _mm_or_ps(_mm_and_ps(ok, range), _mm_andnot_ps(ok, nan4)));
-      n += bitCount4(_mm_movemask_ps(ok));
+      _mm_storeu_ps(r + j, _mm_or_ps(_mm_sqrt_ps(rr), bad));
+      invalid = _mm_sub_epi32(invalid, _mm_castps_si128(bad));
     }
+    alignas(16) std::int32_t v[4];
+    _mm_store_si128(reinterpret_cast<__m128i*>(v), invalid);
+    n = j - (v[0] + v[1] + v[2] + v[3]);
   }
+#else
+  (void)ahead;
 #endif
   for (; j < nu; ++j)
   {
@@ -155,7 +168,7 @@ inline void minMax(const float* r, int n, float* lo, float* hi)
 {
   float a = *lo, b = *hi;
   int j = 0;
-#if defined(__SSE2__)
+#if SP_BOX_DEPTH_SSE2
   if (n >= 8)
   {
     __m128 a4 = _mm_set1_ps(a), b4 = _mm_set1_ps(b);
@@ -191,7 +204,7 @@ inline void binRow(const float* r, int n, float a, float b, float scale, int max
                    std::uint32_t* counts, std::size_t stride)
 {
   int j = 0;
-#if defined(__SSE2__)
+#if SP_BOX_DEPTH_SSE2
   const __m128 a4 = _mm_set1_ps(a), b4 = _mm_set1_ps(b), s4 = _mm_set1_ps(scale);
   const __m128 max4 = _mm_set1_ps(static_cast<float>(max_bin)), dump4 = _mm_set1_ps(static_cast<float>(dump));
   alignas(16) std::int32_t idx[4];
@@ -208,6 +221,8 @@ inline void binRow(const float* r, int n, float a, float b, float scale, int max
     counts[2 * stride + idx[2]] += weight;
     counts[3 * stride + idx[3]] += weight;
   }
+#else
+  (void)stride;
 #endif
   for (; j < n; ++j)
   {
@@ -236,7 +251,7 @@ void sumRow(const CloudView& c, const std::uint8_t* row, int u0, int nu, int ds,
   double sx = 0.0, sy = 0.0, sz = 0.0, sr = 0.0, srr = 0.0;
   int count = 0;
   int j = 0;
-#if defined(__SSE2__)
+#if SP_BOX_DEPTH_SSE2
   if (kPacked && nu >= 8)
   {
     const __m128 lo4 = _mm_set1_ps(lo), hi4 = _mm_set1_ps(hi), fs4 = _mm_set1_ps(fine_scale);
@@ -295,6 +310,153 @@ void sumRow(const CloudView& c, const std::uint8_t* row, int u0, int nu, int ds,
     sz += loadFloat(q + zo);
     sr += r[j];
     srr += static_cast<double>(r[j]) * r[j];
+    ++count;
+  }
+  s->x += sx;
+  s->y += sy;
+  s->z += sz;
+  s->r += sr;
+  s->rr += srr;
+  s->count += count;
+}
+
+/// robust(): the weighted range histogram of one run of samples: counts[c * stride + 1 + bin] += weight for
+/// r[j] >= a (bin = min(max_bin, (r[j] - a) * scale), binRow's bins), counts[c * stride] (the dump) for NaN.
+inline void binRowRobust(const float* r, int n, float a, float scale, int max_bin, std::uint32_t weight,
+                         std::uint32_t* counts, std::size_t stride)
+{
+  int j = 0;
+#if SP_BOX_DEPTH_SSE2
+  const __m128 a4 = _mm_set1_ps(a), s4 = _mm_set1_ps(scale), max4 = _mm_set1_ps(static_cast<float>(max_bin));
+  alignas(16) std::uint32_t idx[4];  // unsigned: no sign extension for the addressing
+  for (; j + 4 <= n; j += 4)
+  {
+    const __m128 v = _mm_loadu_ps(r + j);
+    const __m128i in = _mm_castps_si128(_mm_cmpge_ps(v, a4));
+    // (v - a) * scale >= 0 inside: the truncation of min(t, max_bin) is min(max_bin, truncation of t); + 1
+    // inside (minus the all-ones mask), 0 (the dump) outside.
+    const __m128 t = _mm_min_ps(_mm_mul_ps(_mm_sub_ps(v, a4), s4), max4);
+    _mm_store_si128(reinterpret_cast<__m128i*>(idx), _mm_sub_epi32(_mm_and_si128(_mm_cvttps_epi32(t), in), in));
+    counts[idx[0]] += weight;
+    counts[stride + idx[1]] += weight;
+    counts[2 * stride + idx[2]] += weight;
+    counts[3 * stride + idx[3]] += weight;
+  }
+#else
+  (void)stride;
+#endif
+  for (; j < n; ++j)
+  {
+    const float x = r[j];
+    counts[x >= a ? 1 + std::min(max_bin, static_cast<int>((x - a) * scale)) : 0] += weight;
+  }
+}
+
+/// robust(): sums over the points of the layer (lo <= r <= hi), relative to a reference point (x0, y0, z0)
+/// and range r0 (ref[0..3]), so that float lanes over short blocks (flushed to double) keep ~1e-7 of the
+/// spread of the values, not of the values.
+struct LayerSums
+{
+  double x = 0.0, y = 0.0, z = 0.0, r = 0.0, rr = 0.0;
+  int count = 0;
+};
+
+#if SP_BOX_DEPTH_SSE2
+inline void flush(__m128d* acc, __m128 v)
+{
+  *acc = _mm_add_pd(*acc, _mm_add_pd(_mm_cvtps_pd(v), _mm_cvtps_pd(_mm_movehl_ps(v, v))));
+}
+inline double hsum(__m128d v)
+{
+  double t[2];
+  _mm_storeu_pd(t, v);
+  return t[0] + t[1];
+}
+#endif
+
+/// Adds the points of one row of samples with lo <= r[j] <= hi to s, reading x, y, z from the cloud again, and
+/// ++fine[c * (kFine + 1) + 1 + min(kFine - 1, (r - lo) * fine_scale)] for them (bin 0 of each copy: the dump).
+template <bool kPacked>
+void layerRow(const CloudView& c, const std::uint8_t* row, int u0, int nu, int ds, const float* r, float lo, float hi,
+              const float* ref, LayerSums* s, std::uint32_t* fine, float fine_scale, std::ptrdiff_t ahead,
+              std::ptrdiff_t r_ahead)
+{
+  const std::size_t step = kPacked ? 16u : static_cast<std::size_t>(c.point_step) * ds;
+  const std::uint8_t* p = row + static_cast<std::size_t>(u0) * (kPacked ? 16u : c.point_step);
+  const int xo = kPacked ? 0 : c.x_offset, yo = kPacked ? 4 : c.y_offset, zo = kPacked ? 8 : c.z_offset;
+  double sx = 0.0, sy = 0.0, sz = 0.0, sr = 0.0, srr = 0.0;
+  int count = 0;
+  int j = 0;
+#if SP_BOX_DEPTH_SSE2
+  if (kPacked && nu >= 4)
+  {
+    constexpr int kBlock = 32;  // samples per float block: 8 per lane
+    constexpr std::size_t kStride = kFine + 1;
+    const __m128 lo4 = _mm_set1_ps(lo), hi4 = _mm_set1_ps(hi), fs4 = _mm_set1_ps(fine_scale);
+    const __m128 fmax4 = _mm_set1_ps(static_cast<float>(kFine - 1));
+    const __m128 x04 = _mm_set1_ps(ref[0]), y04 = _mm_set1_ps(ref[1]), z04 = _mm_set1_ps(ref[2]),
+                 r04 = _mm_set1_ps(ref[3]);
+    alignas(16) std::uint32_t idx[4];  // unsigned: no sign extension for the addressing
+    __m128d dx = _mm_setzero_pd(), dy = dx, dz = dx, dr = dx, drr = dx;
+    __m128i cnt = _mm_setzero_si128();
+    const int end4 = nu & ~3;
+    while (j < end4)
+    {
+      const int end = std::min(end4, j + kBlock);
+      __m128 ax = _mm_setzero_ps(), ay = ax, az = ax, ar = ax, arr = ax;
+      for (; j < end; j += 4)
+      {
+        _mm_prefetch(reinterpret_cast<const char*>(p + 16 * j + ahead), _MM_HINT_T0);
+        _mm_prefetch(reinterpret_cast<const char*>(r + j + r_ahead), _MM_HINT_T0);
+        const __m128 rv = _mm_loadu_ps(r + j);
+        const __m128 in = _mm_and_ps(_mm_cmpge_ps(rv, lo4), _mm_cmple_ps(rv, hi4));
+        if (_mm_movemask_ps(in) == 0) continue;
+        const __m128i ini = _mm_castps_si128(in);
+        const __m128 t = _mm_min_ps(_mm_mul_ps(_mm_sub_ps(rv, lo4), fs4), fmax4);
+        _mm_store_si128(reinterpret_cast<__m128i*>(idx), _mm_sub_epi32(_mm_and_si128(_mm_cvttps_epi32(t), ini), ini));
+        ++fine[idx[0]];
+        ++fine[kStride + idx[1]];
+        ++fine[2 * kStride + idx[2]];
+        ++fine[3 * kStride + idx[3]];
+        __m128 x, y, z;
+        load4(p + 16 * j, &x, &y, &z);
+        ax = _mm_add_ps(ax, _mm_and_ps(in, _mm_sub_ps(x, x04)));
+        ay = _mm_add_ps(ay, _mm_and_ps(in, _mm_sub_ps(y, y04)));
+        az = _mm_add_ps(az, _mm_and_ps(in, _mm_sub_ps(z, z04)));
+        const __m128 d = _mm_and_ps(in, _mm_sub_ps(rv, r04));
+        ar = _mm_add_ps(ar, d);
+        arr = _mm_add_ps(arr, _mm_mul_ps(d, d));
+        cnt = _mm_sub_epi32(cnt, ini);
+      }
+      flush(&dx, ax);
+      flush(&dy, ay);
+      flush(&dz, az);
+      flush(&dr, ar);
+      flush(&drr, arr);
+    }
+    sx = hsum(dx);
+    sy = hsum(dy);
+    sz = hsum(dz);
+    sr = hsum(dr);
+    srr = hsum(drr);
+    _mm_store_si128(reinterpret_cast<__m128i*>(idx), cnt);
+    count = static_cast<int>(idx[0] + idx[1] + idx[2] + idx[3]);
+  }
+#else
+  (void)ahead;
+  (void)r_ahead;
+#endif
+  for (; j < nu; ++j)
+  {
+    if (!(r[j] >= lo && r[j] <= hi)) continue;
+    ++fine[1 + std::min(kFine - 1, static_cast<int>((r[j] - lo) * fine_scale))];
+    const std::uint8_t* q = p + j * step;
+    sx += static_cast<double>(loadFloat(q + xo)) - ref[0];
+    sy += static_cast<double>(loadFloat(q + yo)) - ref[1];
+    sz += static_cast<double>(loadFloat(q + zo)) - ref[2];
+    const double d = static_cast<double>(r[j]) - ref[3];
+    sr += d;
+    srr += d * d;
     ++count;
   }
   s->x += sx;
@@ -450,18 +612,21 @@ DepthResult BoxDepthEstimator::estimateOne(const CloudView& cloud, const LabelVi
     const std::uint8_t* row = cloud.data + static_cast<std::size_t>(v) * cloud.row_step;
     const std::uint8_t* label_row = mask ? labels->data + static_cast<std::size_t>(v) * labels->step : nullptr;
     float* r = ranges_.data() + static_cast<std::size_t>(i) * g.nu;
+    // The next row's points, kPrefetchRows rows ahead (the row is one memory stream of its own).
+    const std::ptrdiff_t ahead =
+        i + kPrefetchRows < g.nv ? static_cast<std::ptrdiff_t>(cloud.row_step) * g.ds * kPrefetchRows : 0;
     if (packed && label_bytes == 0)
-      n += rangesRow<true, 0>(cloud, row, label_row, d.id, g.u0, g.nu, g.ds, r);
+      n += rangesRow<true, 0>(cloud, row, label_row, d.id, g.u0, g.nu, g.ds, r, ahead);
     else if (packed && label_bytes == 1)
-      n += rangesRow<true, 1>(cloud, row, label_row, d.id, g.u0, g.nu, g.ds, r);
+      n += rangesRow<true, 1>(cloud, row, label_row, d.id, g.u0, g.nu, g.ds, r, ahead);
     else if (packed)
-      n += rangesRow<true, 2>(cloud, row, label_row, d.id, g.u0, g.nu, g.ds, r);
+      n += rangesRow<true, 2>(cloud, row, label_row, d.id, g.u0, g.nu, g.ds, r, ahead);
     else if (label_bytes == 0)
-      n += rangesRow<false, 0>(cloud, row, label_row, d.id, g.u0, g.nu, g.ds, r);
+      n += rangesRow<false, 0>(cloud, row, label_row, d.id, g.u0, g.nu, g.ds, r, ahead);
     else if (label_bytes == 1)
-      n += rangesRow<false, 1>(cloud, row, label_row, d.id, g.u0, g.nu, g.ds, r);
+      n += rangesRow<false, 1>(cloud, row, label_row, d.id, g.u0, g.nu, g.ds, r, ahead);
     else
-      n += rangesRow<false, 2>(cloud, row, label_row, d.id, g.u0, g.nu, g.ds, r);
+      n += rangesRow<false, 2>(cloud, row, label_row, d.id, g.u0, g.nu, g.ds, r, ahead);
     if (!robust || mask)
       minMax(r, g.nu, &lo, &hi);
     else if (i >= center_idx[2] && i < center_idx[3])
@@ -561,8 +726,7 @@ void BoxDepthEstimator::robust(const CloudView& cloud, const Grid& g, const int*
   const float inv_width = 1.0f / width;
   const int bins = std::min(kBins, static_cast<int>((hi - lo) * inv_width) + 1);
   const float* ranges = ranges_.data();
-  const float inf = std::numeric_limits<float>::infinity();
-  // Weighted range histogram (integer weights: the sums are exact in any order); the last bin takes the NaNs.
+  // Weighted range histogram (integer weights: the sums are exact in any order); bin 0 takes the NaNs.
   std::uint32_t counts[4][kBins + 1];
   std::fill(&counts[0][0], &counts[0][0] + 4 * (kBins + 1), 0u);
   for (int i = 0; i < g.nv; ++i)
@@ -570,19 +734,20 @@ void BoxDepthEstimator::robust(const CloudView& cloud, const Grid& g, const int*
     const float* r = ranges + static_cast<std::size_t>(i) * g.nu;
     if (mask_layer_)
     {
-      binRow(r, g.nu, lo, inf, inv_width, bins - 1, kBins, 1, &counts[0][0], kBins + 1);
+      binRowRobust(r, g.nu, lo, inv_width, bins - 1, 1, &counts[0][0], kBins + 1);
       continue;
     }
     if (i < center[2] || i >= center[3]) continue;
     const bool inner_row = i >= inner[2] && i < inner[3];
-    binRow(r + center[0], inner[0] - center[0], lo, inf, inv_width, bins - 1, kBins, 1, &counts[0][0], kBins + 1);
-    binRow(r + inner[0], inner[1] - inner[0], lo, inf, inv_width, bins - 1, kBins, inner_row ? 3 : 1, &counts[0][0],
-           kBins + 1);
-    binRow(r + inner[1], center[1] - inner[1], lo, inf, inv_width, bins - 1, kBins, 1, &counts[0][0], kBins + 1);
+    binRowRobust(r + center[0], inner[0] - center[0], lo, inv_width, bins - 1, 1, &counts[0][0], kBins + 1);
+    binRowRobust(r + inner[0], inner[1] - inner[0], lo, inv_width, bins - 1, inner_row ? 3 : 1, &counts[0][0],
+                 kBins + 1);
+    binRowRobust(r + inner[1], center[1] - inner[1], lo, inv_width, bins - 1, 1, &counts[0][0], kBins + 1);
   }
   float hist[kBins + 4] = {0.0f};
   float* h = hist + 2;  // two empty bins either side for the smoothing kernel
-  for (int b = 0; b < bins; ++b) h[b] = static_cast<float>(counts[0][b] + counts[1][b] + counts[2][b] + counts[3][b]);
+  for (int b = 0; b < bins; ++b)
+    h[b] = static_cast<float>(counts[0][b + 1] + counts[1][b + 1] + counts[2][b + 1] + counts[3][b + 1]);
   float smooth[kBins] = {0.0f};
   int peak = 0;
   for (int b = 0; b < bins; ++b)
@@ -600,26 +765,56 @@ void BoxDepthEstimator::robust(const CloudView& cloud, const Grid& g, const int*
   const float layer_lo = lo + b0 * width, layer_hi = lo + (b1 + 1) * width;
 
   // Every sample of the box in the layer: centroid, mean and spread of the range (x, y, z read again from
-  // the cloud), and the median range from a fine histogram of the layer (no sort).
-  Sums s;
+  // the cloud), and the median range from a fine histogram of the layer (no sort). The sums are relative to
+  // the middle of the layer and to a point of it (the first in the middle row or after), for float blocks.
+  const bool packed = packedXyz16(cloud) && g.ds == 1;
+  float ref[4] = {0.0f, 0.0f, 0.0f, 0.5f * (layer_lo + layer_hi)};
+  {
+    const std::size_t total = static_cast<std::size_t>(g.nu) * g.nv;
+    const std::size_t start = static_cast<std::size_t>(g.nv / 2) * g.nu;
+    for (std::size_t k = 0; k < total; ++k)
+    {
+      const std::size_t at = k < total - start ? start + k : k - (total - start);
+      if (!(ranges[at] >= layer_lo && ranges[at] <= layer_hi)) continue;
+      const int i = static_cast<int>(at / g.nu), j = static_cast<int>(at % g.nu);
+      const std::uint8_t* q = cloud.data + static_cast<std::size_t>(g.v0 + i * g.ds) * cloud.row_step +
+                              static_cast<std::size_t>(g.u0 + j * g.ds) * cloud.point_step;
+      ref[0] = loadFloat(q + cloud.x_offset);
+      ref[1] = loadFloat(q + cloud.y_offset);
+      ref[2] = loadFloat(q + cloud.z_offset);
+      break;
+    }
+  }
+  LayerSums s;
   std::uint32_t fine[4][kFine + 1];
   std::fill(&fine[0][0], &fine[0][0] + 4 * (kFine + 1), 0u);
   const float fine_scale = layer_hi > layer_lo ? kFine / (layer_hi - layer_lo) : 0.0f;
-  const bool packed = packedXyz16(cloud) && g.ds == 1;
   for (int i = 0; i < g.nv; ++i)
   {
     const std::uint8_t* row = cloud.data + static_cast<std::size_t>(g.v0 + i * g.ds) * cloud.row_step;
     const float* r = ranges + static_cast<std::size_t>(i) * g.nu;
+    const bool more = i + kPrefetchRows < g.nv;
+    const std::ptrdiff_t ahead = more ? static_cast<std::ptrdiff_t>(cloud.row_step) * g.ds * kPrefetchRows : 0;
+    const std::ptrdiff_t r_ahead = more ? static_cast<std::ptrdiff_t>(g.nu) * kPrefetchRows : 0;
     if (packed)
-      sumRow<true>(cloud, row, g.u0, g.nu, g.ds, r, layer_lo, layer_hi, &s, &fine[0][0], fine_scale);
+      layerRow<true>(cloud, row, g.u0, g.nu, g.ds, r, layer_lo, layer_hi, ref, &s, &fine[0][0], fine_scale, ahead,
+                     r_ahead);
     else
-      sumRow<false>(cloud, row, g.u0, g.nu, g.ds, r, layer_lo, layer_hi, &s, &fine[0][0], fine_scale);
+      layerRow<false>(cloud, row, g.u0, g.nu, g.ds, r, layer_lo, layer_hi, ref, &s, &fine[0][0], fine_scale, ahead,
+                      r_ahead);
   }
-  finish(s, out);
-  if (s.count == 0 || fine_scale <= 0.0f) return;
+  out->n_points = s.count;
+  if (s.count == 0) return;
+  const double inv = 1.0 / s.count;
+  out->position = Eigen::Vector3f(static_cast<float>(ref[0] + s.x * inv), static_cast<float>(ref[1] + s.y * inv),
+                                  static_cast<float>(ref[2] + s.z * inv));
+  const double mean = s.r * inv;
+  out->distance = static_cast<float>(ref[3] + mean);
+  out->spread = static_cast<float>(std::sqrt(std::max(0.0, s.rr * inv - mean * mean)));
+  if (fine_scale <= 0.0f) return;
   // The bin holding the middle point, interpolated inside it.
   std::uint32_t f[kFine];
-  for (int b = 0; b < kFine; ++b) f[b] = fine[0][b] + fine[1][b] + fine[2][b] + fine[3][b];
+  for (int b = 0; b < kFine; ++b) f[b] = fine[0][b + 1] + fine[1][b + 1] + fine[2][b + 1] + fine[3][b + 1];
   const double half = 0.5 * s.count;
   double below = 0.0;
   int b = 0;
