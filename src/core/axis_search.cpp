@@ -100,9 +100,7 @@ struct Sides
   }
   double coord(int side, const Eigen::Vector2d& q) const { return side < 2 ? q.dot(a) : q.dot(b); }
   /// Nearest side within its band, -1 when none or when the point sits in a corner (two sides near);
-  /// x, y: the point's coordinates along a and b. Branch-free (the nearest and second-nearest of the two
-  /// pairs of sides by selects): the comparisons are unpredictable, and the loop with branches was 16 ns per
-  /// point, mostly mispredictions (perf).
+  /// x, y: the point's coordinates along a and b (two dot products, not one per side test).
   int assign(const BoundaryPoint& p, double& distance, double& x, double& y) const
   {
     x = p.q.dot(a);

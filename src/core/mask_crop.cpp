@@ -444,6 +444,7 @@ MaskCropResult cropMask(const CloudView& cloud, const LabelView& labels, std::ui
   float* const out_z = zs.data();
   const std::size_t point_step = static_cast<std::size_t>(cloud.point_step);
   const int cloud_width = cloud.width;
+  const std::size_t ahead = static_cast<std::size_t>(stride) * static_cast<std::size_t>(cloud.row_step);
   for (int v = first_v; v <= r.y1; v += stride)
   {
     // The eroded row: the runs of rows v - e .. v + e, each shrunk by e at both ends, intersected.
@@ -456,6 +457,9 @@ MaskCropResult cropMask(const CloudView& cloud, const LabelView& labels, std::ui
       const int u0 = (run.a + stride - 1) / stride * stride;
       for (int u = u0; u <= run.b; u += stride)
       {
+        // The same column of the next kept row: each row's run is a short stream of its own, which the
+        // hardware prefetchers pick up late (as in BoxDepth).
+        __builtin_prefetch(points + static_cast<std::size_t>(u) * point_step + ahead);
         ++eroded_pixels;
         const Eigen::Vector3f p = reader.fromBytes(points + static_cast<std::size_t>(u) * point_step);
         if (!detail::usable(p)) continue;
