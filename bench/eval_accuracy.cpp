@@ -2,7 +2,7 @@
 // fractions; the same views through a paper-like configuration for comparison; and the scenes of
 // config/scenes/*.yaml along their camera paths.
 //
-//   eval_accuracy [--views N] [--scene-frames N] [--stride S] [--no-baseline]
+//   eval_accuracy [--views N] [--scene-frames N] [--stride S] [--refit-sample N] [--no-baseline]
 //
 // N views per catalog class and category (default 30). A fit succeeds when it names the right face and is
 // within 2 % of the range and 2 degrees (modulo the box symmetries).
@@ -60,6 +60,7 @@ void row(const char* name, const char* config, const Summary& s)
 int main(int argc, char** argv)
 {
   int views = 30, scene_frames = 40, stride = sp::MaskCropConfig().stride;
+  int refit_sample = sp::PlaneSegmentationConfig().refit_sample_size;
   bool baseline = true;
   for (int i = 1; i < argc; ++i)
   {
@@ -69,23 +70,26 @@ int main(int argc, char** argv)
       scene_frames = std::atoi(argv[++i]);
     else if (!std::strcmp(argv[i], "--stride") && i + 1 < argc)
       stride = std::atoi(argv[++i]);
+    else if (!std::strcmp(argv[i], "--refit-sample") && i + 1 < argc)
+      refit_sample = std::atoi(argv[++i]);
     else if (!std::strcmp(argv[i], "--no-baseline"))
       baseline = false;
     else
     {
-      std::fprintf(stderr, "usage: %s [--views N] [--scene-frames N] [--stride S] [--no-baseline]\n", argv[0]);
+      std::fprintf(stderr, "usage: %s [--views N] [--scene-frames N] [--stride S] [--refit-sample N] [--no-baseline]\n", argv[0]);
       return 2;
     }
   }
   const sp::Catalog catalog = sp::Catalog::load(std::string(SP_SOURCE_DIR) + "/config/catalog.yaml");
   sp::CuboidPipelineConfig ours;
   ours.mask_crop.stride = stride;
+  ours.plane_segmentation.refit_sample_size = refit_sample;
   const sp::CuboidPipelineConfig paper = paperLike();
   std::printf(
       "Simulated D435-like camera 640x480 (fx 615), stereo depth noise 2.6 mm at 1 m growing with z^2; %d views "
       "per class (%zu classes) and category.\nsuccess = right face, translation <= 2 %% of range and rotation "
-      "<= 2 deg (modulo box symmetries). Rotation in degrees. MaskCrop stride %d.\n\n",
-      views, catalog.classes().size(), stride);
+      "<= 2 deg (modulo box symmetries). Rotation in degrees. MaskCrop stride %d, refit sample %d.\n\n",
+      views, catalog.classes().size(), stride, refit_sample);
   header();
   const Category categories[] = {Category::kFullyVisible, Category::kAdjacent, Category::kCorner, Category::kPartial,
                                  Category::kDegradedMask};
