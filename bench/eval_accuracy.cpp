@@ -76,7 +76,8 @@ int main(int argc, char** argv)
       baseline = false;
     else
     {
-      std::fprintf(stderr, "usage: %s [--views N] [--scene-frames N] [--stride S] [--refit-sample N] [--no-baseline]\n", argv[0]);
+      std::fprintf(stderr, "usage: %s [--views N] [--scene-frames N] [--stride S] [--refit-sample N] [--no-baseline]\n",
+                   argv[0]);
       return 2;
     }
   }

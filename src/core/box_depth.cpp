@@ -47,7 +47,7 @@ Rect central(const Rect& r, double rate)
   return c;
 }
 
-constexpr int kFine = 1024;    ///< robust: bins of the histogram of the layer that gives the median
+constexpr int kFine = 1024;  ///< robust: bins of the histogram of the layer that gives the median
 /// Rows of the box between a point being read and the software prefetch of the same column: a box row is a
 /// short stream of its own (a few KB, then a jump of row_step), which the hardware prefetchers pick up late.
 constexpr int kPrefetchRows = 1;
@@ -197,40 +197,6 @@ inline void minMax(const float* r, int n, float* lo, float* hi)
   *hi = b;
 }
 
-/// For r[j] in [a, b] (NaN never is): counts[min(max_bin, (r[j] - a) * scale)] += weight, else
-/// counts[dump] += weight. Four interleaved copies of the histogram (counts[c * stride + bin]) so that
-/// neighbours in the same bin do not wait on each other.
-inline void binRow(const float* r, int n, float a, float b, float scale, int max_bin, int dump, std::uint32_t weight,
-                   std::uint32_t* counts, std::size_t stride)
-{
-  int j = 0;
-#if SP_BOX_DEPTH_SSE2
-  const __m128 a4 = _mm_set1_ps(a), b4 = _mm_set1_ps(b), s4 = _mm_set1_ps(scale);
-  const __m128 max4 = _mm_set1_ps(static_cast<float>(max_bin)), dump4 = _mm_set1_ps(static_cast<float>(dump));
-  alignas(16) std::int32_t idx[4];
-  for (; j + 4 <= n; j += 4)
-  {
-    const __m128 v = _mm_loadu_ps(r + j);
-    const __m128 in = _mm_and_ps(_mm_cmpge_ps(v, a4), _mm_cmple_ps(v, b4));
-    // (v - a) * scale >= 0 inside: the truncation of min(t, max_bin) is min(max_bin, truncation of t).
-    const __m128 t = _mm_min_ps(_mm_mul_ps(_mm_sub_ps(v, a4), s4), max4);
-    _mm_store_si128(reinterpret_cast<__m128i*>(idx),
-                    _mm_cvttps_epi32(_mm_or_ps(_mm_and_ps(in, t), _mm_andnot_ps(in, dump4))));
-    counts[idx[0]] += weight;
-    counts[stride + idx[1]] += weight;
-    counts[2 * stride + idx[2]] += weight;
-    counts[3 * stride + idx[3]] += weight;
-  }
-#else
-  (void)stride;
-#endif
-  for (; j < n; ++j)
-  {
-    const float x = r[j];
-    counts[x >= a && x <= b ? std::min(max_bin, static_cast<int>((x - a) * scale)) : dump] += weight;
-  }
-}
-
 /// Sums over the points whose range lies in [lo, hi] (NaN never does).
 struct Sums
 {
@@ -239,8 +205,8 @@ struct Sums
 };
 
 /// Adds the points of one row of samples with lo <= r[j] <= hi to s, reading x, y, z from the cloud again.
-/// With fine (4 copies of kFine + 1 bins): also ++fine[min(kFine - 1, (r - lo) * fine_scale)] for them
-/// (binRow's bins), in the same pass.
+/// With fine (4 copies of kFine + 1 bins): also ++fine[min(kFine - 1, (r - lo) * fine_scale)] for them, in the
+/// same pass.
 template <bool kPacked>
 void sumRow(const CloudView& c, const std::uint8_t* row, int u0, int nu, int ds, const float* r, float lo, float hi,
             Sums* s, std::uint32_t* fine = nullptr, float fine_scale = 0.0f)
@@ -320,10 +286,11 @@ void sumRow(const CloudView& c, const std::uint8_t* row, int u0, int nu, int ds,
   s->count += count;
 }
 
-/// robust(): the weighted range histogram of one run of samples: counts[c * stride + 1 + bin] += weight for
-/// r[j] >= a (bin = min(max_bin, (r[j] - a) * scale), binRow's bins), counts[c * stride] (the dump) for NaN.
-inline void binRowRobust(const float* r, int n, float a, float scale, int max_bin, std::uint32_t weight,
-                         std::uint32_t* counts, std::size_t stride)
+/// The weighted range histogram of one run of samples: counts[c * stride + 1 + bin] += weight for r[j] >= a
+/// (bin = min(max_bin, (r[j] - a) * scale)), counts[c * stride] (the dump) for NaN. Four interleaved copies
+/// (c = 0..3) so that neighbours in the same bin do not wait on each other.
+inline void binRow(const float* r, int n, float a, float scale, int max_bin, std::uint32_t weight,
+                   std::uint32_t* counts, std::size_t stride)
 {
   int j = 0;
 #if SP_BOX_DEPTH_SSE2
@@ -670,19 +637,19 @@ void BoxDepthEstimator::paper(const CloudView& cloud, const Grid& g, int n, floa
   else if (hi > lo)
   {
     const float scale = (kSelect - 1) / (hi - lo);
-    auto bin = [&](float r) -> int  // binRow's bin
-    { return r >= lo ? std::min(kSelect - 1, static_cast<int>((r - lo) * scale)) : kSelect; };
-    std::uint32_t counts[4][kSelect + 1];
+    auto bin = [&](float r) -> int  // binRow's bin, -1 for NaN
+    { return r >= lo ? std::min(kSelect - 1, static_cast<int>((r - lo) * scale)) : -1; };
+    std::uint32_t counts[4][kSelect + 1];  // [c][0]: the NaNs; [c][1 + bin]
     std::fill(&counts[0][0], &counts[0][0] + 4 * (kSelect + 1), 0u);
-    const float inf = std::numeric_limits<float>::infinity();
     for (int i = 0; i < g.nv; ++i)
-      binRow(ranges + static_cast<std::size_t>(i) * g.nu, g.nu, lo, inf, scale, kSelect - 1, kSelect, 1, &counts[0][0],
-             kSelect + 1);
+      binRow(ranges + static_cast<std::size_t>(i) * g.nu, g.nu, lo, scale, kSelect - 1, 1, &counts[0][0], kSelect + 1);
+    for (int c = 0; c <= kSelect; ++c) counts[0][c] += counts[1][c] + counts[2][c] + counts[3][c];
+    // Every valid sample is >= lo, so the k-th is found within the kSelect bins.
+    const std::uint32_t* h = &counts[0][1];
     int b = 0;
     std::uint32_t below = 0;
-    for (int c = 0; c <= kSelect; ++c) counts[0][c] += counts[1][c] + counts[2][c] + counts[3][c];
-    for (; below + counts[0][b] < static_cast<std::uint32_t>(k); ++b) below += counts[0][b];
-    const std::uint32_t in_bin = counts[0][b];
+    for (; below + h[b] < static_cast<std::uint32_t>(k); ++b) below += h[b];
+    const std::uint32_t in_bin = h[b];
     if (selected_.size() < in_bin) selected_.resize(in_bin);
     std::size_t m = 0;
     for (std::size_t i = 0; i < total; ++i)
@@ -734,15 +701,14 @@ void BoxDepthEstimator::robust(const CloudView& cloud, const Grid& g, const int*
     const float* r = ranges + static_cast<std::size_t>(i) * g.nu;
     if (mask_layer_)
     {
-      binRowRobust(r, g.nu, lo, inv_width, bins - 1, 1, &counts[0][0], kBins + 1);
+      binRow(r, g.nu, lo, inv_width, bins - 1, 1, &counts[0][0], kBins + 1);
       continue;
     }
     if (i < center[2] || i >= center[3]) continue;
     const bool inner_row = i >= inner[2] && i < inner[3];
-    binRowRobust(r + center[0], inner[0] - center[0], lo, inv_width, bins - 1, 1, &counts[0][0], kBins + 1);
-    binRowRobust(r + inner[0], inner[1] - inner[0], lo, inv_width, bins - 1, inner_row ? 3 : 1, &counts[0][0],
-                 kBins + 1);
-    binRowRobust(r + inner[1], center[1] - inner[1], lo, inv_width, bins - 1, 1, &counts[0][0], kBins + 1);
+    binRow(r + center[0], inner[0] - center[0], lo, inv_width, bins - 1, 1, &counts[0][0], kBins + 1);
+    binRow(r + inner[0], inner[1] - inner[0], lo, inv_width, bins - 1, inner_row ? 3 : 1, &counts[0][0], kBins + 1);
+    binRow(r + inner[1], center[1] - inner[1], lo, inv_width, bins - 1, 1, &counts[0][0], kBins + 1);
   }
   float hist[kBins + 4] = {0.0f};
   float* h = hist + 2;  // two empty bins either side for the smoothing kernel

@@ -44,15 +44,15 @@ class PointReader
 {
 public:
   explicit PointReader(const CloudView& cloud)
-    : cloud_(&cloud)
-    , data_(cloud.data)
-    , point_step_(static_cast<std::size_t>(cloud.point_step))
-    , row_step_(static_cast<std::size_t>(cloud.row_step))
-    , xo_(cloud.x_offset)
-    , yo_(cloud.y_offset)
-    , zo_(cloud.z_offset)
-    , pixel_(cloud.width > 0 ? cloud.width : 1)
-    , dense_(cloud.row_step == cloud.width * cloud.point_step)
+    : cloud_(&cloud),
+      data_(cloud.data),
+      point_step_(static_cast<std::size_t>(cloud.point_step)),
+      row_step_(static_cast<std::size_t>(cloud.row_step)),
+      xo_(cloud.x_offset),
+      yo_(cloud.y_offset),
+      zo_(cloud.z_offset),
+      pixel_(cloud.width > 0 ? cloud.width : 1),
+      dense_(cloud.row_step == cloud.width * cloud.point_step)
   {
   }
 

@@ -240,8 +240,7 @@ int erodedRow(const RowRuns& runs, int v, int e, int height, int width, std::vec
   const int r0 = std::max(0, v - e), r1 = std::min(height - 1, v + e);
   if (r0 < runs.y0 || r1 > runs.y1) return 0;
   // An intersection of sorted lists of disjoint runs has fewer runs than the lists together.
-  const std::size_t total =
-      static_cast<std::size_t>(runs.offset[r1 - runs.y0 + 1] - runs.offset[r0 - runs.y0]) + 1;
+  const std::size_t total = static_cast<std::size_t>(runs.offset[r1 - runs.y0 + 1] - runs.offset[r0 - runs.y0]) + 1;
   if (out.size() < total) out.resize(total);
   if (row_runs.size() < total) row_runs.resize(total);
   if (both.size() < total) both.resize(total);
