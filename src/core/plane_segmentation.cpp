@@ -499,8 +499,9 @@ PlaneSegmentationResult segmentPlanes(const CloudView& cloud, const std::vector<
   const int* const idx = indices.data();
   // The usual input (MaskCrop's): every index in the cloud and ascending, every point valid. Checked in two
   // passes that vectorise, then gathered without a test per point; only when a point turns out invalid is
-  // the list compacted. The gather with a bounds test, validity and order bookkeeping per point took 14 cycles
-  // a point, 37 % of PlaneSegmentation on a 4.9k-point segment (rdtsc sections); this path takes ~4.
+  // the list compacted. The gather with a bounds test, validity and order bookkeeping per point was 37 % of
+  // PlaneSegmentation on a 4.9k-point segment (rdtsc sections); this path is ~25 % faster (12 -> 9 TSC cycles
+  // a point there, most of the rest waiting for the cloud's memory).
   int lo_index = m > 0 ? idx[0] : 0, hi_index = lo_index, descents = 0;
   for (int i = 1; i < m; ++i)
   {
