@@ -170,6 +170,8 @@ TEST(MaskCrop, EightBitLabelImagesWork)
   const sp::MaskCropResult r16 = sp::cropMask(f.cloud(), f.labelView(), 1, sp::MaskCropConfig());
   ASSERT_TRUE(r8.ok());
   EXPECT_EQ(r8.indices, r16.indices);
+  // An id above 255 is in no 8-bit image, even where its low byte (257 -> 1) is.
+  EXPECT_EQ(sp::cropMask(f.cloud(), v, 257, sp::MaskCropConfig()).status, sp::FitStatus::kIdMissing);
 }
 
 TEST(MaskCrop, MissingIdGivesIdMissing)
