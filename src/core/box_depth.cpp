@@ -197,19 +197,19 @@ inline void minMax(const float* r, int n, float* lo, float* hi)
   *hi = b;
 }
 
-/// Sums over the points whose range lies in [lo, hi] (NaN never does).
+/// Sums over the points whose range lies in [lo, hi] (NaN never does); robust() sums values relative to a
+/// reference point and range (layerRow).
 struct Sums
 {
   double x = 0.0, y = 0.0, z = 0.0, r = 0.0, rr = 0.0;
   int count = 0;
 };
 
-/// Adds the points of one row of samples with lo <= r[j] <= hi to s, reading x, y, z from the cloud again.
-/// With fine (4 copies of kFine + 1 bins): also ++fine[min(kFine - 1, (r - lo) * fine_scale)] for them, in the
-/// same pass.
+/// paper(): adds the points of one row of samples with lo <= r[j] <= hi to s (in double), reading x, y, z from
+/// the cloud again.
 template <bool kPacked>
 void sumRow(const CloudView& c, const std::uint8_t* row, int u0, int nu, int ds, const float* r, float lo, float hi,
-            Sums* s, std::uint32_t* fine = nullptr, float fine_scale = 0.0f)
+            Sums* s)
 {
   const std::size_t step = kPacked ? 16u : static_cast<std::size_t>(c.point_step) * ds;
   const std::uint8_t* p = row + static_cast<std::size_t>(u0) * (kPacked ? 16u : c.point_step);
@@ -220,9 +220,7 @@ void sumRow(const CloudView& c, const std::uint8_t* row, int u0, int nu, int ds,
 #if SP_BOX_DEPTH_SSE2
   if (kPacked && nu >= 8)
   {
-    const __m128 lo4 = _mm_set1_ps(lo), hi4 = _mm_set1_ps(hi), fs4 = _mm_set1_ps(fine_scale);
-    const __m128 fmax4 = _mm_set1_ps(static_cast<float>(kFine - 1)), fdump4 = _mm_set1_ps(static_cast<float>(kFine));
-    alignas(16) std::int32_t idx[4];
+    const __m128 lo4 = _mm_set1_ps(lo), hi4 = _mm_set1_ps(hi);
     __m128d ax = _mm_setzero_pd(), ay = ax, az = ax, ar = ax, arr = ax;
     auto add = [](__m128d* acc, __m128 v)
     { *acc = _mm_add_pd(_mm_add_pd(*acc, _mm_cvtps_pd(v)), _mm_cvtps_pd(_mm_movehl_ps(v, v))); };
@@ -232,16 +230,6 @@ void sumRow(const CloudView& c, const std::uint8_t* row, int u0, int nu, int ds,
       const __m128 in = _mm_and_ps(_mm_cmpge_ps(rv, lo4), _mm_cmple_ps(rv, hi4));
       const int m = _mm_movemask_ps(in);
       if (m == 0) continue;
-      if (fine != nullptr)
-      {
-        const __m128 t = _mm_min_ps(_mm_mul_ps(_mm_sub_ps(rv, lo4), fs4), fmax4);
-        _mm_store_si128(reinterpret_cast<__m128i*>(idx),
-                        _mm_cvttps_epi32(_mm_or_ps(_mm_and_ps(in, t), _mm_andnot_ps(in, fdump4))));
-        ++fine[idx[0]];
-        ++fine[kFine + 1 + idx[1]];
-        ++fine[2 * (kFine + 1) + idx[2]];
-        ++fine[3 * (kFine + 1) + idx[3]];
-      }
       __m128 x, y, z;
       load4(p + 16 * j, &x, &y, &z);
       add(&ax, _mm_and_ps(in, x));
@@ -269,7 +257,6 @@ void sumRow(const CloudView& c, const std::uint8_t* row, int u0, int nu, int ds,
   for (; j < nu; ++j)
   {
     if (!(r[j] >= lo && r[j] <= hi)) continue;
-    if (fine != nullptr) ++fine[std::min(kFine - 1, static_cast<int>((r[j] - lo) * fine_scale))];
     const std::uint8_t* q = p + j * step;
     sx += loadFloat(q + xo);
     sy += loadFloat(q + yo);
@@ -319,15 +306,6 @@ inline void binRow(const float* r, int n, float a, float scale, int max_bin, std
   }
 }
 
-/// robust(): sums over the points of the layer (lo <= r <= hi), relative to a reference point (x0, y0, z0)
-/// and range r0 (ref[0..3]), so that float lanes over short blocks (flushed to double) keep ~1e-7 of the
-/// spread of the values, not of the values.
-struct LayerSums
-{
-  double x = 0.0, y = 0.0, z = 0.0, r = 0.0, rr = 0.0;
-  int count = 0;
-};
-
 #if SP_BOX_DEPTH_SSE2
 inline void flush(__m128d* acc, __m128 v)
 {
@@ -341,11 +319,13 @@ inline double hsum(__m128d v)
 }
 #endif
 
-/// Adds the points of one row of samples with lo <= r[j] <= hi to s, reading x, y, z from the cloud again, and
-/// ++fine[c * (kFine + 1) + 1 + min(kFine - 1, (r - lo) * fine_scale)] for them (bin 0 of each copy: the dump).
+/// robust(): adds the points of one row of samples with lo <= r[j] <= hi to s, reading x, y, z from the cloud
+/// again, and ++fine[c * (kFine + 1) + 1 + min(kFine - 1, (r - lo) * fine_scale)] for them (bin 0 of each copy:
+/// the dump). The sums are relative to a reference point (x0, y0, z0) and range r0 (ref[0..3]), so that float
+/// lanes over short blocks (flushed to double) keep ~1e-7 of the spread of the values, not of the values.
 template <bool kPacked>
 void layerRow(const CloudView& c, const std::uint8_t* row, int u0, int nu, int ds, const float* r, float lo, float hi,
-              const float* ref, LayerSums* s, std::uint32_t* fine, float fine_scale, std::ptrdiff_t ahead,
+              const float* ref, Sums* s, std::uint32_t* fine, float fine_scale, std::ptrdiff_t ahead,
               std::ptrdiff_t r_ahead)
 {
   const std::size_t step = kPacked ? 16u : static_cast<std::size_t>(c.point_step) * ds;
@@ -434,16 +414,16 @@ void layerRow(const CloudView& c, const std::uint8_t* row, int u0, int nu, int d
   s->count += count;
 }
 
-/// Mean range, centroid and range standard deviation from the sums.
-void finish(const Sums& s, DepthResult* out)
+/// Mean range, centroid and range standard deviation from sums relative to ref (x, y, z, r).
+void finish(const Sums& s, const float* ref, DepthResult* out)
 {
   out->n_points = s.count;
   if (s.count == 0) return;
   const double inv = 1.0 / s.count;
-  out->position =
-      Eigen::Vector3f(static_cast<float>(s.x * inv), static_cast<float>(s.y * inv), static_cast<float>(s.z * inv));
+  out->position = Eigen::Vector3f(static_cast<float>(ref[0] + s.x * inv), static_cast<float>(ref[1] + s.y * inv),
+                                  static_cast<float>(ref[2] + s.z * inv));
   const double mean = s.r * inv;
-  out->distance = static_cast<float>(mean);
+  out->distance = static_cast<float>(ref[3] + mean);
   out->spread = static_cast<float>(std::sqrt(std::max(0.0, s.rr * inv - mean * mean)));
 }
 }  // namespace
@@ -682,7 +662,8 @@ void BoxDepthEstimator::paper(const CloudView& cloud, const Grid& g, int n, floa
         sumRow<false>(cloud, row, g.u0 + j * g.ds, 1, g.ds, r + j, 0.0f, threshold, &s);
     }
   }
-  finish(s, out);
+  const float origin[4] = {0.0f, 0.0f, 0.0f, 0.0f};  // paper(): absolute sums
+  finish(s, origin, out);
 }
 
 void BoxDepthEstimator::robust(const CloudView& cloud, const Grid& g, const int* center, const int* inner, float lo,
@@ -751,7 +732,7 @@ void BoxDepthEstimator::robust(const CloudView& cloud, const Grid& g, const int*
       break;
     }
   }
-  LayerSums s;
+  Sums s;
   std::uint32_t fine[4][kFine + 1];
   std::fill(&fine[0][0], &fine[0][0] + 4 * (kFine + 1), 0u);
   const float fine_scale = layer_hi > layer_lo ? kFine / (layer_hi - layer_lo) : 0.0f;
@@ -769,15 +750,8 @@ void BoxDepthEstimator::robust(const CloudView& cloud, const Grid& g, const int*
       layerRow<false>(cloud, row, g.u0, g.nu, g.ds, r, layer_lo, layer_hi, ref, &s, &fine[0][0], fine_scale, ahead,
                       r_ahead);
   }
-  out->n_points = s.count;
-  if (s.count == 0) return;
-  const double inv = 1.0 / s.count;
-  out->position = Eigen::Vector3f(static_cast<float>(ref[0] + s.x * inv), static_cast<float>(ref[1] + s.y * inv),
-                                  static_cast<float>(ref[2] + s.z * inv));
-  const double mean = s.r * inv;
-  out->distance = static_cast<float>(ref[3] + mean);
-  out->spread = static_cast<float>(std::sqrt(std::max(0.0, s.rr * inv - mean * mean)));
-  if (fine_scale <= 0.0f) return;
+  finish(s, ref, out);
+  if (s.count == 0 || fine_scale <= 0.0f) return;
   // The bin holding the middle point, interpolated inside it.
   std::uint32_t f[kFine];
   for (int b = 0; b < kFine; ++b) f[b] = fine[0][b + 1] + fine[1][b + 1] + fine[2][b + 1] + fine[3][b + 1];
