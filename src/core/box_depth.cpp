@@ -24,7 +24,7 @@ namespace core
 {
 namespace
 {
-constexpr int kBins = 256;
+constexpr int kBins = 1024;  ///< robust: range bins at most (20.5 m at the default 2 cm)
 
 /// Pixel rectangle [u0, u1) x [v0, v1).
 struct Rect
@@ -47,7 +47,9 @@ Rect central(const Rect& r, double rate)
   return c;
 }
 
-constexpr int kFine = 1024;  ///< robust: bins of the histogram of the layer that gives the median
+constexpr int kFine = 1024;          ///< robust, box only: bins of the histogram of the layer that gives the median
+constexpr int kMaskSubBins = 2048;   ///< robust with a mask: sub-bins of the range histogram in all (the median)
+constexpr int kMinMedianBins = 256;  ///< robust with a mask: fewer sub-bins in the layer: the fine histogram
 /// Rows of the box between a point being read and the software prefetch of the same column: a box row is a
 /// short stream of its own (a few KB, then a jump of row_step), which the hardware prefetchers pick up late.
 constexpr int kPrefetchRows = 1;
@@ -302,7 +304,8 @@ inline void binRow(const float* r, int n, float a, float scale, int max_bin, std
   for (; j < n; ++j)
   {
     const float x = r[j];
-    counts[x >= a ? 1 + std::min(max_bin, static_cast<int>((x - a) * scale)) : 0] += weight;
+    // min in float first: (x - a) * scale of a far outlier does not fit an int.
+    counts[x >= a ? 1 + static_cast<int>(std::min(static_cast<float>(max_bin), (x - a) * scale)) : 0] += weight;
   }
 }
 
@@ -320,10 +323,10 @@ inline double hsum(__m128d v)
 #endif
 
 /// robust(): adds the points of one row of samples with lo <= r[j] <= hi to s, reading x, y, z from the cloud
-/// again, and ++fine[c * (kFine + 1) + 1 + min(kFine - 1, (r - lo) * fine_scale)] for them (bin 0 of each copy:
-/// the dump). The sums are relative to a reference point (x0, y0, z0) and range r0 (ref[0..3]), so that float
-/// lanes over short blocks (flushed to double) keep ~1e-7 of the spread of the values, not of the values.
-template <bool kPacked>
+/// again, and (kFineHist) ++fine[c * (kFine + 1) + 1 + min(kFine - 1, (r - lo) * fine_scale)] for them (bin 0
+/// of each copy: the dump). The sums are relative to a reference point (x0, y0, z0) and range r0 (ref[0..3]), so that
+/// float lanes over short blocks (flushed to double) keep ~1e-7 of the spread of the values, not of the values.
+template <bool kPacked, bool kFineHist>
 void layerRow(const CloudView& c, const std::uint8_t* row, int u0, int nu, int ds, const float* r, float lo, float hi,
               const float* ref, Sums* s, std::uint32_t* fine, float fine_scale, std::ptrdiff_t ahead,
               std::ptrdiff_t r_ahead)
@@ -359,12 +362,15 @@ void layerRow(const CloudView& c, const std::uint8_t* row, int u0, int nu, int d
         const __m128 in = _mm_and_ps(_mm_cmpge_ps(rv, lo4), _mm_cmple_ps(rv, hi4));
         if (_mm_movemask_ps(in) == 0) continue;
         const __m128i ini = _mm_castps_si128(in);
-        const __m128 t = _mm_min_ps(_mm_mul_ps(_mm_sub_ps(rv, lo4), fs4), fmax4);
-        _mm_store_si128(reinterpret_cast<__m128i*>(idx), _mm_sub_epi32(_mm_and_si128(_mm_cvttps_epi32(t), ini), ini));
-        ++fine[idx[0]];
-        ++fine[kStride + idx[1]];
-        ++fine[2 * kStride + idx[2]];
-        ++fine[3 * kStride + idx[3]];
+        if (kFineHist)
+        {
+          const __m128 t = _mm_min_ps(_mm_mul_ps(_mm_sub_ps(rv, lo4), fs4), fmax4);
+          _mm_store_si128(reinterpret_cast<__m128i*>(idx), _mm_sub_epi32(_mm_and_si128(_mm_cvttps_epi32(t), ini), ini));
+          ++fine[idx[0]];
+          ++fine[kStride + idx[1]];
+          ++fine[2 * kStride + idx[2]];
+          ++fine[3 * kStride + idx[3]];
+        }
         __m128 x, y, z;
         load4(p + 16 * j, &x, &y, &z);
         ax = _mm_add_ps(ax, _mm_and_ps(in, _mm_sub_ps(x, x04)));
@@ -396,7 +402,7 @@ void layerRow(const CloudView& c, const std::uint8_t* row, int u0, int nu, int d
   for (; j < nu; ++j)
   {
     if (!(r[j] >= lo && r[j] <= hi)) continue;
-    ++fine[1 + std::min(kFine - 1, static_cast<int>((r[j] - lo) * fine_scale))];
+    if (kFineHist) ++fine[1 + std::min(kFine - 1, static_cast<int>((r[j] - lo) * fine_scale))];
     const std::uint8_t* q = p + j * step;
     sx += static_cast<double>(loadFloat(q + xo)) - ref[0];
     sy += static_cast<double>(loadFloat(q + yo)) - ref[1];
@@ -412,6 +418,17 @@ void layerRow(const CloudView& c, const std::uint8_t* row, int u0, int nu, int d
   s->r += sr;
   s->rr += srr;
   s->count += count;
+}
+
+/// Where the middle of `total` samples lies in a histogram of n bins, in bins from its start: the bin that
+/// holds it, interpolated inside it.
+double histogramMedian(const std::uint32_t* h, int n, std::uint32_t total)
+{
+  const double half = 0.5 * total;
+  double below = 0.0;
+  int b = 0;
+  while (b + 1 < n && below + h[b] < half) below += h[b++];
+  return b + (h[b] > 0 ? (half - below) / h[b] : 0.5);
 }
 
 /// Mean range, centroid and range standard deviation from sums relative to ref (x, y, z, r).
@@ -670,34 +687,55 @@ void BoxDepthEstimator::robust(const CloudView& cloud, const Grid& g, const int*
                                float hi, DepthResult* out)
 {
   if (hi < lo) return;  // nothing in the central region: no estimate
-  const float width = std::max(static_cast<float>(config_.bin_width), (hi - lo) / (kBins - 1) * 1.0001f);
+  // Bins of bin_width from the nearest sample, kBins of them at most: farther samples (a reflection, a
+  // flying pixel) go to an overflow bin that no layer takes. (Bins widened to cover [lo, hi] let one such
+  // sample make them so wide that the object and the wall behind it shared one.)
+  const float width = static_cast<float>(config_.bin_width);
   const float inv_width = 1.0f / width;
-  const int bins = std::min(kBins, static_cast<int>((hi - lo) * inv_width) + 1);
+  const float span = (hi - lo) * inv_width;  // +Inf when hi is (the square of a huge coordinate)
+  const bool overflow = !(span < static_cast<float>(kBins));
+  const int bins = overflow ? kBins : static_cast<int>(span) + 1;
+  // With a mask the histogram counts every sample of the layer once, so its sub-bins (kMaskSubBins in all)
+  // give the median too; the box-only histogram is weighted and central, so the median needs its own.
+  const int sub = mask_layer_ ? std::max(1, kMaskSubBins / bins) : 1;
+  const float scale = inv_width * static_cast<float>(sub);
+  const int top = overflow ? kBins * sub : bins * sub - 1;       // binRow's largest index; kBins * sub: overflow
+  const std::size_t stride = static_cast<std::size_t>(top) + 2;  // + the dump of the NaNs
   const float* ranges = ranges_.data();
-  // Weighted range histogram (integer weights: the sums are exact in any order); bin 0 takes the NaNs.
-  std::uint32_t counts[4][kBins + 1];
-  std::fill(&counts[0][0], &counts[0][0] + 4 * (kBins + 1), 0u);
+  // Weighted range histogram (integer weights: the sums are exact in any order).
+  if (counts_.size() < 4 * stride) counts_.resize(4 * stride);
+  std::uint32_t* counts = counts_.data();
+  std::fill(counts, counts + 4 * stride, 0u);
   for (int i = 0; i < g.nv; ++i)
   {
     const float* r = ranges + static_cast<std::size_t>(i) * g.nu;
     if (mask_layer_)
     {
-      binRow(r, g.nu, lo, inv_width, bins - 1, 1, &counts[0][0], kBins + 1);
+      binRow(r, g.nu, lo, scale, top, 1, counts, stride);
       continue;
     }
     if (i < center[2] || i >= center[3]) continue;
     const bool inner_row = i >= inner[2] && i < inner[3];
-    binRow(r + center[0], inner[0] - center[0], lo, inv_width, bins - 1, 1, &counts[0][0], kBins + 1);
-    binRow(r + inner[0], inner[1] - inner[0], lo, inv_width, bins - 1, inner_row ? 3 : 1, &counts[0][0], kBins + 1);
-    binRow(r + inner[1], center[1] - inner[1], lo, inv_width, bins - 1, 1, &counts[0][0], kBins + 1);
+    binRow(r + center[0], inner[0] - center[0], lo, scale, top, 1, counts, stride);
+    binRow(r + inner[0], inner[1] - inner[0], lo, scale, top, inner_row ? 3 : 1, counts, stride);
+    binRow(r + inner[1], center[1] - inner[1], lo, scale, top, 1, counts, stride);
   }
+  std::uint32_t* f = counts + 1;  // the four copies added up, sub-bin k at f[k]
+  for (int k = 0; k <= top; ++k) f[k] += f[stride + k] + f[2 * stride + k] + f[3 * stride + k];
   float hist[kBins + 4] = {0.0f};
   float* h = hist + 2;  // two empty bins either side for the smoothing kernel
   for (int b = 0; b < bins; ++b)
-    h[b] = static_cast<float>(counts[0][b + 1] + counts[1][b + 1] + counts[2][b + 1] + counts[3][b + 1]);
+  {
+    std::uint32_t sum = 0;
+    for (int k = b * sub; k < (b + 1) * sub; ++k) sum += f[k];
+    h[b] = static_cast<float>(sum);
+  }
+  // Up to the farthest sample in range (with an overflow the bins go on, empty, beyond it).
+  int used = bins;
+  while (used > 1 && h[used - 1] == 0.0f) --used;
   float smooth[kBins] = {0.0f};
   int peak = 0;
-  for (int b = 0; b < bins; ++b)
+  for (int b = 0; b < used; ++b)
   {
     smooth[b] = h[b - 2] + 2.0f * h[b - 1] + 3.0f * h[b] + 2.0f * h[b + 1] + h[b + 2];
     if (smooth[b] > smooth[peak]) peak = b;
@@ -708,7 +746,7 @@ void BoxDepthEstimator::robust(const CloudView& cloud, const Grid& g, const int*
   const float floor_value = mask_layer_ ? 0.5f : static_cast<float>(config_.layer_fraction) * smooth[peak];
   int b0 = peak, b1 = peak;
   while (b0 > 0 && smooth[b0 - 1] >= floor_value) --b0;
-  while (b1 + 1 < bins && smooth[b1 + 1] >= floor_value) ++b1;
+  while (b1 + 1 < used && smooth[b1 + 1] >= floor_value) ++b1;
   const float layer_lo = lo + b0 * width, layer_hi = lo + (b1 + 1) * width;
 
   // Every sample of the box in the layer: centroid, mean and spread of the range (x, y, z read again from
@@ -734,7 +772,10 @@ void BoxDepthEstimator::robust(const CloudView& cloud, const Grid& g, const int*
   }
   Sums s;
   std::uint32_t fine[4][kFine + 1];
-  std::fill(&fine[0][0], &fine[0][0] + 4 * (kFine + 1), 0u);
+  // The median from the sub-bins where they split the layer finely enough, else from a fine histogram of
+  // the layer (box only; and with a mask when the box spans many bins and the layer few of them).
+  const bool fine_pass = !mask_layer_ || (b1 + 1 - b0) * sub < kMinMedianBins;
+  if (fine_pass) std::fill(&fine[0][0], &fine[0][0] + 4 * (kFine + 1), 0u);
   const float fine_scale = layer_hi > layer_lo ? kFine / (layer_hi - layer_lo) : 0.0f;
   for (int i = 0; i < g.nv; ++i)
   {
@@ -743,24 +784,34 @@ void BoxDepthEstimator::robust(const CloudView& cloud, const Grid& g, const int*
     const bool more = i + kPrefetchRows < g.nv;
     const std::ptrdiff_t ahead = more ? static_cast<std::ptrdiff_t>(cloud.row_step) * g.ds * kPrefetchRows : 0;
     const std::ptrdiff_t r_ahead = more ? static_cast<std::ptrdiff_t>(g.nu) * kPrefetchRows : 0;
-    if (packed)
-      layerRow<true>(cloud, row, g.u0, g.nu, g.ds, r, layer_lo, layer_hi, ref, &s, &fine[0][0], fine_scale, ahead,
-                     r_ahead);
+    if (packed && fine_pass)
+      layerRow<true, true>(cloud, row, g.u0, g.nu, g.ds, r, layer_lo, layer_hi, ref, &s, &fine[0][0], fine_scale, ahead,
+                           r_ahead);
+    else if (packed)
+      layerRow<true, false>(cloud, row, g.u0, g.nu, g.ds, r, layer_lo, layer_hi, ref, &s, nullptr, 0.0f, ahead,
+                            r_ahead);
+    else if (fine_pass)
+      layerRow<false, true>(cloud, row, g.u0, g.nu, g.ds, r, layer_lo, layer_hi, ref, &s, &fine[0][0], fine_scale,
+                            ahead, r_ahead);
     else
-      layerRow<false>(cloud, row, g.u0, g.nu, g.ds, r, layer_lo, layer_hi, ref, &s, &fine[0][0], fine_scale, ahead,
-                      r_ahead);
+      layerRow<false, false>(cloud, row, g.u0, g.nu, g.ds, r, layer_lo, layer_hi, ref, &s, nullptr, 0.0f, ahead,
+                             r_ahead);
   }
   finish(s, ref, out);
-  if (s.count == 0 || fine_scale <= 0.0f) return;
+  if (s.count == 0) return;
+  if (!fine_pass)
+  {
+    // The median of the layer's sub-bins, interpolated inside the one that holds the middle sample.
+    const int k0 = b0 * sub, k1 = (b1 + 1) * sub;
+    std::uint32_t total = 0;
+    for (int k = k0; k < k1; ++k) total += f[k];
+    out->distance = static_cast<float>(lo + (k0 + histogramMedian(f + k0, k1 - k0, total)) / scale);
+    return;
+  }
+  if (fine_scale <= 0.0f) return;
   // The bin holding the middle point, interpolated inside it.
-  std::uint32_t f[kFine];
-  for (int b = 0; b < kFine; ++b) f[b] = fine[0][b + 1] + fine[1][b + 1] + fine[2][b + 1] + fine[3][b + 1];
-  const double half = 0.5 * s.count;
-  double below = 0.0;
-  int b = 0;
-  while (b + 1 < kFine && below + f[b] < half) below += f[b++];
-  const double within = f[b] > 0 ? (half - below) / f[b] : 0.5;
-  out->distance = static_cast<float>(layer_lo + (b + within) / fine_scale);
+  for (int b = 0; b < kFine; ++b) fine[0][b + 1] += fine[1][b + 1] + fine[2][b + 1] + fine[3][b + 1];
+  out->distance = static_cast<float>(layer_lo + histogramMedian(&fine[0][1], kFine, s.count) / fine_scale);
 }
 
 // ---------------------------------------------------------------- proximity alerts

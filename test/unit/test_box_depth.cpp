@@ -21,7 +21,7 @@ using namespace substation_perception::core;
 
 namespace detail
 {
-constexpr int kBins = 256;
+constexpr int kBins = 1024;
 
 /// Pixel rectangle [u0, u1) x [v0, v1).
 struct Rect
@@ -249,17 +249,29 @@ inline void ReferenceEstimator::robust(const Sample* s, const std::uint8_t* weig
     hi = std::max(hi, s[i].r);
   }
   if (hi < lo) return;  // nothing in the central region: no estimate
-  const float width = std::max(static_cast<float>(config_.bin_width), (hi - lo) / (kBins - 1) * 1.0001f);
+  // Bins of bin_width from lo, 1024 at most: farther samples overflow.
+  const float width = static_cast<float>(config_.bin_width);
   const float inv_width = 1.0f / width;
-  const int bins = std::min(kBins, static_cast<int>((hi - lo) * inv_width) + 1);
+  const float span = (hi - lo) * inv_width;
+  const bool overflow = !(span < static_cast<float>(kBins));
+  const int bins = overflow ? kBins : static_cast<int>(span) + 1;
+  // With a mask, 2048 sub-bins in all that give the median too.
+  const int sub = mask_layer_ ? std::max(1, 2048 / bins) : 1;
+  const float scale = inv_width * static_cast<float>(sub);
+  const int top = overflow ? kBins * sub : bins * sub - 1;  // top itself: the overflow
+  std::vector<std::uint32_t> f(top + 1, 0u);
+  for (int i = 0; i < n; ++i)
+    if (weight[i] != 0) f[static_cast<int>(std::min(static_cast<float>(top), (s[i].r - lo) * scale))] += weight[i];
   float hist[kBins + 4] = {0.0f};
   float* h = hist + 2;  // two empty bins either side for the smoothing kernel
-  for (int i = 0; i < n; ++i)
-    if (weight[i] != 0)
-      h[std::min(bins - 1, static_cast<int>((s[i].r - lo) * inv_width))] += static_cast<float>(weight[i]);
+  for (int b = 0; b < bins; ++b)
+    for (int k = b * sub; k < (b + 1) * sub; ++k) h[b] += static_cast<float>(f[k]);
+  // Up to the farthest sample in range (with an overflow the bins go on, empty, beyond it).
+  int used = bins;
+  while (used > 1 && h[used - 1] == 0.0f) --used;
   float smooth[kBins] = {0.0f};
   int peak = 0;
-  for (int b = 0; b < bins; ++b)
+  for (int b = 0; b < used; ++b)
   {
     smooth[b] = h[b - 2] + 2.0f * h[b - 1] + 3.0f * h[b] + 2.0f * h[b + 1] + h[b + 2];
     if (smooth[b] > smooth[peak]) peak = b;
@@ -270,8 +282,18 @@ inline void ReferenceEstimator::robust(const Sample* s, const std::uint8_t* weig
   const float floor_value = mask_layer_ ? 0.5f : static_cast<float>(config_.layer_fraction) * smooth[peak];
   int b0 = peak, b1 = peak;
   while (b0 > 0 && smooth[b0 - 1] >= floor_value) --b0;
-  while (b1 + 1 < bins && smooth[b1 + 1] >= floor_value) ++b1;
-  accumulate(s, n, lo + b0 * width, lo + (b1 + 1) * width, n, out, true);
+  while (b1 + 1 < used && smooth[b1 + 1] >= floor_value) ++b1;
+  // The median from the sub-bins when at least 256 of them split the layer, else from a fine histogram.
+  const bool sub_median = mask_layer_ && (b1 + 1 - b0) * sub >= 256;
+  accumulate(s, n, lo + b0 * width, lo + (b1 + 1) * width, n, out, !sub_median);
+  if (!sub_median || out->n_points == 0) return;
+  // The median from the layer's sub-bins: the one that holds the middle sample, interpolated inside it.
+  double total = 0.0;
+  for (int k = b0 * sub; k < (b1 + 1) * sub; ++k) total += f[k];
+  double below = 0.0;
+  int k = b0 * sub;
+  while (k + 1 < (b1 + 1) * sub && below + f[k] < 0.5 * total) below += f[k++];
+  out->distance = static_cast<float>(lo + (k + (f[k] > 0 ? (0.5 * total - below) / f[k] : 0.5)) / scale);
 }
 
 }  // namespace box_depth_reference
@@ -405,6 +427,40 @@ TEST(BoxDepth, RobustIgnoresANearerOccluderInTheBox)
   EXPECT_NEAR(m.position.z(), 3.0, 1e-4);
 }
 
+TEST(BoxDepth, AFarOutlierDoesNotMergeTheObjectWithItsBackground)
+{
+  // One sample far behind (a reflection, a flying pixel; the last: a squared range beyond float, +Inf). The
+  // bins used to widen until 256 of them reached it, and the object and the wall 3 m behind it shared one
+  // (or the median's fine bins became metres wide).
+  Synthetic clean;
+  clean.fill(6.0);
+  clean.rect(40, 30, 120, 90, 3.0, 1);
+  const core::Detection2D object = box(1, 30, 20, 100, 80);
+  for (bool masks : {false, true})
+  {
+    core::BoxDepthConfig c;
+    c.use_masks = masks;
+    core::BoxDepthEstimator robust(c);
+    const core::LabelView clean_mask = clean.mask();
+    const core::DepthResult ref = robust.estimateOne(clean.cloud(), masks ? &clean_mask : nullptr, object);
+    ASSERT_TRUE(ref.valid);
+    ASSERT_GT(ref.n_points, 80 * 60 * 95 / 100);  // the plane (a few of its sparse far corners are not)
+    for (double far : {30.0, 1e3, 3.7e6, 1e20})
+    {
+      Synthetic s = clean;
+      s.set(80, 60, far, 1);  // on the box's centre line, inside the object's mask
+      const core::LabelView mask = s.mask();
+      const core::DepthResult r = robust.estimateOne(s.cloud(), masks ? &mask : nullptr, object);
+      const std::string what = std::string(masks ? "mask" : "box") + " outlier at " + std::to_string(far) + " m";
+      ASSERT_TRUE(r.valid) << what;
+      EXPECT_EQ(r.n_points, ref.n_points - 1) << what;  // the centre sample is the outlier now
+      EXPECT_NEAR(r.distance, ref.distance, 2e-4) << what;
+      EXPECT_NEAR(r.position.z(), 3.0, 1e-4) << what;
+      EXPECT_NEAR(r.spread, ref.spread, 1e-4) << what;
+    }
+  }
+}
+
 TEST(BoxDepth, BadInputsAreFlaggedAndTheOthersStillComputed)
 {
   Synthetic s;
@@ -456,7 +512,8 @@ TEST(BoxDepth, BadInputsAreFlaggedAndTheOthersStillComputed)
 }
 
 /// A random organized cloud in a byte buffer of any layout: planes at several depths with noise, NaN and Inf
-/// dropouts, optionally quantised ranges (ties), and a label image (8- or 16-bit) that mostly follows them.
+/// dropouts, far outliers, optionally quantised ranges (ties), and a label image (8- or 16-bit) that mostly follows
+/// them.
 struct RandomCloud
 {
   int width = 97, height = 73, point_step = 16, x_offset = 0, y_offset = 4, z_offset = 8, label_bytes = 2;
@@ -496,6 +553,8 @@ struct RandomCloud
           xyz[static_cast<int>(drop * 75) % 3] = std::numeric_limits<float>::quiet_NaN();
         else if (drop < 0.05)
           xyz[static_cast<int>(drop * 300) % 3] = -std::numeric_limits<float>::infinity();
+        else if (drop < 0.053)  // far outliers up to 5e6 m, and some whose squared range overflows (+Inf)
+          for (float& c : xyz) c *= drop < 0.0525 ? static_cast<float>(std::pow(10.0, 1.0 + 6.0 * uni(*rng))) : 1e20f;
         std::uint8_t* p = bytes.data() + static_cast<std::size_t>(v * width + u) * point_step;
         std::memcpy(p + x_offset, &xyz[0], 4);
         std::memcpy(p + y_offset, &xyz[1], 4);

@@ -33,7 +33,7 @@ struct BoxDepthConfig
   double center_rate = 0.7;       ///< CR: central fraction of the box width and height used
   double nearest_fraction = 0.1;  ///< paper: the nearest 10 % of the points are averaged
   bool use_masks = true;          ///< robust: use the label image when the detection has mask pixels
-  double bin_width = 0.02;        ///< robust: range histogram bin (m); widened so 256 bins cover the box
+  double bin_width = 0.02;        ///< robust: range histogram bin (m); 1024 at most, farther samples overflow
   double layer_fraction = 0.01;   ///< robust: a layer ends where the smoothed histogram falls below this x peak
   int min_points = 10;            ///< fewer valid points used than this: no_valid_points
 
@@ -61,9 +61,9 @@ struct DepthResult
   DepthStatus status = DepthStatus::kOk;
   bool valid = false;
   Eigen::Vector3f position = Eigen::Vector3f::Zero();  ///< centroid of the used points (camera frame, m)
-  float distance = 0.0f;                               ///< mean range sqrt(x^2+y^2+z^2) of the used points (m)
-  int n_points = 0;                                    ///< points used
-  float spread = 0.0f;                                 ///< standard deviation of their ranges (m)
+  float distance = 0.0f;  ///< range sqrt(x^2+y^2+z^2) of the used points (m): paper mean, robust median
+  int n_points = 0;       ///< points used
+  float spread = 0.0f;    ///< standard deviation of their ranges (m)
   bool used_mask = false;
 };
 
@@ -99,6 +99,7 @@ private:
   bool mask_layer_ = false;      ///< the samples are mask pixels (robust() keeps the whole connected layer)
   std::vector<float> ranges_;    ///< range of every sample of the box, row by row; NaN: invalid or not in the mask
   std::vector<float> selected_;  ///< paper: the ranges of the histogram bin that holds the k-th nearest
+  std::vector<std::uint32_t> counts_;  ///< robust: four interleaved copies of the range histogram
 };
 
 /// \brief Per-class clearance table and hysteresis of the proximity alerts.
