@@ -195,6 +195,22 @@ if(CATKIN_ENABLE_TESTING)
     endif()
   endforeach()
 
+  # BoxDepth's other instruction paths, which this machine's CPU would not take: SSE2 only (CPUs without AVX2)
+  # and scalar (other architectures). The same tests against the same reference, with box_depth*.cpp compiled
+  # in (the executable's copies take the place of the library's).
+  foreach(variant sse2 scalar)
+    set(test_name test_box_depth_${variant})
+    catkin_add_gtest(${test_name} test/unit/test_box_depth.cpp src/core/box_depth.cpp src/core/box_depth_avx2.cpp
+      WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+    target_compile_options(${test_name} PRIVATE ${SP_WARNINGS})
+    if(variant STREQUAL "sse2")
+      target_compile_definitions(${test_name} PRIVATE SP_BOX_DEPTH_NO_AVX2)
+    else()
+      target_compile_definitions(${test_name} PRIVATE SP_BOX_DEPTH_NO_SIMD)
+    endif()
+    target_link_libraries(${test_name} gtest_main)
+  endforeach()
+
   # rostest nodes: test/rostest/<name>_node.cpp is the gtest node of test/rostest/<name>.test
   file(GLOB SP_ROSTESTS CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/test/rostest/*.test)
   foreach(rostest_file ${SP_ROSTESTS})

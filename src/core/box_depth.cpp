@@ -3,6 +3,8 @@
 /// reading the organized cloud in place (doc/box_depth.md).
 #include "substation_perception/core/box_depth.h"
 
+#include "box_depth_avx2.h"
+
 #include "substation_perception/core/config_error.h"
 
 #include <algorithm>
@@ -116,11 +118,12 @@ inline __m128 labelMask4(const std::uint8_t* label_row, int u, std::uint16_t id)
 }
 #endif
 
-/// One row of samples: r[j] = the range of the point at pixel u0 + j * ds of the row, NaN where a coordinate
-/// is not finite or (kLabelBytes 1 or 2) the label is not id. Returns how many are valid.
+/// One row of samples: r[j] = the range of the point at pixel u0 + j * ds of the row, NaN where the range is
+/// not finite (a coordinate is not, or the square overflows) or (kLabelBytes 1 or 2) the label is not id. Returns how
+/// many are valid.
 template <bool kPacked, int kLabelBytes>
 int rangesRow(const CloudView& c, const std::uint8_t* row, const std::uint8_t* label_row, std::uint16_t id, int u0,
-              int nu, int ds, float* r, std::ptrdiff_t ahead)
+              int nu, int ds, float* r, std::ptrdiff_t ahead, bool avx2)
 {
   const std::size_t step = kPacked ? 16u : static_cast<std::size_t>(c.point_step) * ds;
   const std::uint8_t* p = row + static_cast<std::size_t>(u0) * (kPacked ? 16u : c.point_step);
@@ -131,35 +134,39 @@ int rangesRow(const CloudView& c, const std::uint8_t* row, const std::uint8_t* l
 #if SP_BOX_DEPTH_SSE2
   if (kPacked && (kLabelBytes != 1 || id < 256))  // an 8-bit label never equals an id above 255
   {
-    const __m128 zero = _mm_setzero_ps(), ones = _mm_castsi128_ps(_mm_set1_epi32(-1));
+    if (avx2) j = box_depth_avx2::ranges(p, label_row, kLabelBytes, id, u0, nu, r, ahead, &n);
+    const int j0 = j;
+    const __m128 inf = _mm_set1_ps(std::numeric_limits<float>::infinity());
+    const __m128 ones = _mm_castsi128_ps(_mm_set1_epi32(-1));
     __m128i invalid = _mm_setzero_si128();  // the number of invalid samples, per lane
     for (; j + 4 <= nu; j += 4)
     {
       __m128 x, y, z;
       _mm_prefetch(reinterpret_cast<const char*>(p + 16 * j + ahead), _MM_HINT_T0);
       load4(p + 16 * j, &x, &y, &z);
-      // x - x is NaN for NaN and +-Inf: the sum is 0 only when all three are finite.
-      const __m128 t = _mm_add_ps(_mm_add_ps(_mm_sub_ps(x, x), _mm_sub_ps(y, y)), _mm_sub_ps(z, z));
-      __m128 bad = _mm_cmpneq_ps(t, zero);  // all ones (a NaN) where not valid
-      if (kLabelBytes != 0) bad = _mm_or_ps(bad, _mm_xor_ps(labelMask4<kLabelBytes>(label_row, u0 + j, id), ones));
+      // The squared range is NaN or +Inf when a coordinate is (or is beyond 1.8e19 m): one test for all.
       const __m128 rr = _mm_add_ps(_mm_add_ps(_mm_mul_ps(x, x), _mm_mul_ps(y, y)), _mm_mul_ps(z, z));
+      __m128 bad = _mm_cmpnlt_ps(rr, inf);  // all ones (a NaN) where not valid
+      if (kLabelBytes != 0) bad = _mm_or_ps(bad, _mm_xor_ps(labelMask4<kLabelBytes>(label_row, u0 + j, id), ones));
       _mm_storeu_ps(r + j, _mm_or_ps(_mm_sqrt_ps(rr), bad));
       invalid = _mm_sub_epi32(invalid, _mm_castps_si128(bad));
     }
     alignas(16) std::int32_t v[4];
     _mm_store_si128(reinterpret_cast<__m128i*>(v), invalid);
-    n = j - (v[0] + v[1] + v[2] + v[3]);
+    n += (j - j0) - (v[0] + v[1] + v[2] + v[3]);
   }
 #else
   (void)ahead;
+  (void)avx2;
 #endif
   for (; j < nu; ++j)
   {
     const std::uint8_t* q = p + j * step;
     const float x = loadFloat(q + xo), y = loadFloat(q + yo), z = loadFloat(q + zo);
-    bool ok = ((x - x) + (y - y) + (z - z)) == 0.0f;
+    const float rr = x * x + y * y + z * z;
+    bool ok = rr < std::numeric_limits<float>::infinity();
     if (kLabelBytes != 0) ok = ok && labelAt(label_row, kLabelBytes, u0 + j * ds) == id;
-    r[j] = ok ? std::sqrt(x * x + y * y + z * z) : nan;
+    r[j] = ok ? std::sqrt(rr) : nan;
     n += ok;
   }
   return n;
@@ -173,13 +180,29 @@ inline void minMax(const float* r, int n, float* lo, float* hi)
 #if SP_BOX_DEPTH_SSE2
   if (n >= 8)
   {
-    __m128 a4 = _mm_set1_ps(a), b4 = _mm_set1_ps(b);
+    // Four pairs of accumulators: one pair would wait on min's latency every four samples.
+    __m128 a4 = _mm_set1_ps(a), b4 = _mm_set1_ps(b), a4b = a4, b4b = b4, a4c = a4, b4c = b4, a4d = a4, b4d = b4;
+    for (; j + 16 <= n; j += 16)
+    {
+      const __m128 v0 = _mm_loadu_ps(r + j), v1 = _mm_loadu_ps(r + j + 4), v2 = _mm_loadu_ps(r + j + 8),
+                   v3 = _mm_loadu_ps(r + j + 12);
+      a4 = _mm_min_ps(v0, a4);  // v < a4 ? v : a4: a NaN v is skipped
+      b4 = _mm_max_ps(v0, b4);
+      a4b = _mm_min_ps(v1, a4b);
+      b4b = _mm_max_ps(v1, b4b);
+      a4c = _mm_min_ps(v2, a4c);
+      b4c = _mm_max_ps(v2, b4c);
+      a4d = _mm_min_ps(v3, a4d);
+      b4d = _mm_max_ps(v3, b4d);
+    }
     for (; j + 4 <= n; j += 4)
     {
       const __m128 v = _mm_loadu_ps(r + j);
-      a4 = _mm_min_ps(v, a4);  // v < a4 ? v : a4: a NaN v is skipped
+      a4 = _mm_min_ps(v, a4);
       b4 = _mm_max_ps(v, b4);
     }
+    a4 = _mm_min_ps(_mm_min_ps(a4, a4b), _mm_min_ps(a4c, a4d));  // accumulators hold no NaN
+    b4 = _mm_max_ps(_mm_max_ps(b4, b4b), _mm_max_ps(b4c, b4d));
     float av[4], bv[4];
     _mm_storeu_ps(av, a4);
     _mm_storeu_ps(bv, b4);
@@ -284,19 +307,33 @@ inline void binRow(const float* r, int n, float a, float scale, int max_bin, std
   int j = 0;
 #if SP_BOX_DEPTH_SSE2
   const __m128 a4 = _mm_set1_ps(a), s4 = _mm_set1_ps(scale), max4 = _mm_set1_ps(static_cast<float>(max_bin));
-  alignas(16) std::uint32_t idx[4];  // unsigned: no sign extension for the addressing
-  for (; j + 4 <= n; j += 4)
+  const int st = static_cast<int>(stride);
+  const __m128i copy4 = _mm_set_epi32(3 * st, 2 * st, st, 0);  // lane c counts into copy c
+  // The indices of up to 256 samples first, then the increments: the compiler otherwise moves each index
+  // from the vector register lane by lane, which costs more than a store and four loads.
+  alignas(16) std::uint32_t idx[256];  // unsigned: no sign extension for the addressing
+  const int end4 = n & ~3;
+  while (j < end4)
   {
-    const __m128 v = _mm_loadu_ps(r + j);
-    const __m128i in = _mm_castps_si128(_mm_cmpge_ps(v, a4));
-    // (v - a) * scale >= 0 inside: the truncation of min(t, max_bin) is min(max_bin, truncation of t); + 1
-    // inside (minus the all-ones mask), 0 (the dump) outside.
-    const __m128 t = _mm_min_ps(_mm_mul_ps(_mm_sub_ps(v, a4), s4), max4);
-    _mm_store_si128(reinterpret_cast<__m128i*>(idx), _mm_sub_epi32(_mm_and_si128(_mm_cvttps_epi32(t), in), in));
-    counts[idx[0]] += weight;
-    counts[stride + idx[1]] += weight;
-    counts[2 * stride + idx[2]] += weight;
-    counts[3 * stride + idx[3]] += weight;
+    const int m = std::min(end4 - j, 256);
+    for (int k = 0; k < m; k += 4)
+    {
+      const __m128 v = _mm_loadu_ps(r + j + k);
+      const __m128i in = _mm_castps_si128(_mm_cmpge_ps(v, a4));
+      // (v - a) * scale >= 0 inside: the truncation of min(t, max_bin) is min(max_bin, truncation of t); + 1
+      // inside (minus the all-ones mask), 0 (the dump) outside.
+      const __m128 t = _mm_min_ps(_mm_mul_ps(_mm_sub_ps(v, a4), s4), max4);
+      const __m128i bin = _mm_sub_epi32(_mm_and_si128(_mm_cvttps_epi32(t), in), in);
+      _mm_store_si128(reinterpret_cast<__m128i*>(idx + k), _mm_add_epi32(bin, copy4));
+    }
+    for (int k = 0; k < m; k += 4)
+    {
+      counts[idx[k]] += weight;
+      counts[idx[k + 1]] += weight;
+      counts[idx[k + 2]] += weight;
+      counts[idx[k + 3]] += weight;
+    }
+    j += m;
   }
 #else
   (void)stride;
@@ -329,7 +366,7 @@ inline double hsum(__m128d v)
 template <bool kPacked, bool kFineHist>
 void layerRow(const CloudView& c, const std::uint8_t* row, int u0, int nu, int ds, const float* r, float lo, float hi,
               const float* ref, Sums* s, std::uint32_t* fine, float fine_scale, std::ptrdiff_t ahead,
-              std::ptrdiff_t r_ahead)
+              std::ptrdiff_t r_ahead, bool avx2)
 {
   const std::size_t step = kPacked ? 16u : static_cast<std::size_t>(c.point_step) * ds;
   const std::uint8_t* p = row + static_cast<std::size_t>(u0) * (kPacked ? 16u : c.point_step);
@@ -340,6 +377,17 @@ void layerRow(const CloudView& c, const std::uint8_t* row, int u0, int nu, int d
 #if SP_BOX_DEPTH_SSE2
   if (kPacked && nu >= 4)
   {
+    if (avx2)
+    {
+      double sums[5] = {0.0, 0.0, 0.0, 0.0, 0.0};
+      j = box_depth_avx2::layer(p, r, nu, lo, hi, ref, sums, &count, kFineHist ? fine : nullptr, kFine, fine_scale,
+                                ahead, r_ahead);
+      sx = sums[0];
+      sy = sums[1];
+      sz = sums[2];
+      sr = sums[3];
+      srr = sums[4];
+    }
     constexpr int kBlock = 32;  // samples per float block: 8 per lane
     constexpr std::size_t kStride = kFine + 1;
     const __m128 lo4 = _mm_set1_ps(lo), hi4 = _mm_set1_ps(hi), fs4 = _mm_set1_ps(fine_scale);
@@ -387,17 +435,18 @@ void layerRow(const CloudView& c, const std::uint8_t* row, int u0, int nu, int d
       flush(&dr, ar);
       flush(&drr, arr);
     }
-    sx = hsum(dx);
-    sy = hsum(dy);
-    sz = hsum(dz);
-    sr = hsum(dr);
-    srr = hsum(drr);
+    sx += hsum(dx);
+    sy += hsum(dy);
+    sz += hsum(dz);
+    sr += hsum(dr);
+    srr += hsum(drr);
     _mm_store_si128(reinterpret_cast<__m128i*>(idx), cnt);
-    count = static_cast<int>(idx[0] + idx[1] + idx[2] + idx[3]);
+    count += static_cast<int>(idx[0] + idx[1] + idx[2] + idx[3]);
   }
 #else
   (void)ahead;
   (void)r_ahead;
+  (void)avx2;
 #endif
   for (; j < nu; ++j)
   {
@@ -566,6 +615,7 @@ DepthResult BoxDepthEstimator::estimateOne(const CloudView& cloud, const LabelVi
   const std::size_t capacity = static_cast<std::size_t>(g.nu) * static_cast<std::size_t>(g.nv);
   if (ranges_.size() < capacity) ranges_.resize(capacity);  // grown, never shrunk
   const bool packed = packedXyz16(cloud) && g.ds == 1;
+  const bool avx2 = packed && box_depth_avx2::available();
   const int label_bytes = mask ? labels->bytes_per_pixel : 0;
   // lo, hi: range limits of the samples the robust histogram counts (all of them for the paper's method).
   float lo = std::numeric_limits<float>::max(), hi = 0.0f;
@@ -580,17 +630,17 @@ DepthResult BoxDepthEstimator::estimateOne(const CloudView& cloud, const LabelVi
     const std::ptrdiff_t ahead =
         i + kPrefetchRows < g.nv ? static_cast<std::ptrdiff_t>(cloud.row_step) * g.ds * kPrefetchRows : 0;
     if (packed && label_bytes == 0)
-      n += rangesRow<true, 0>(cloud, row, label_row, d.id, g.u0, g.nu, g.ds, r, ahead);
+      n += rangesRow<true, 0>(cloud, row, label_row, d.id, g.u0, g.nu, g.ds, r, ahead, avx2);
     else if (packed && label_bytes == 1)
-      n += rangesRow<true, 1>(cloud, row, label_row, d.id, g.u0, g.nu, g.ds, r, ahead);
+      n += rangesRow<true, 1>(cloud, row, label_row, d.id, g.u0, g.nu, g.ds, r, ahead, avx2);
     else if (packed)
-      n += rangesRow<true, 2>(cloud, row, label_row, d.id, g.u0, g.nu, g.ds, r, ahead);
+      n += rangesRow<true, 2>(cloud, row, label_row, d.id, g.u0, g.nu, g.ds, r, ahead, avx2);
     else if (label_bytes == 0)
-      n += rangesRow<false, 0>(cloud, row, label_row, d.id, g.u0, g.nu, g.ds, r, ahead);
+      n += rangesRow<false, 0>(cloud, row, label_row, d.id, g.u0, g.nu, g.ds, r, ahead, avx2);
     else if (label_bytes == 1)
-      n += rangesRow<false, 1>(cloud, row, label_row, d.id, g.u0, g.nu, g.ds, r, ahead);
+      n += rangesRow<false, 1>(cloud, row, label_row, d.id, g.u0, g.nu, g.ds, r, ahead, avx2);
     else
-      n += rangesRow<false, 2>(cloud, row, label_row, d.id, g.u0, g.nu, g.ds, r, ahead);
+      n += rangesRow<false, 2>(cloud, row, label_row, d.id, g.u0, g.nu, g.ds, r, ahead, avx2);
     if (!robust || mask)
       minMax(r, g.nu, &lo, &hi);
     else if (i >= center_idx[2] && i < center_idx[3])
@@ -605,7 +655,7 @@ DepthResult BoxDepthEstimator::estimateOne(const CloudView& cloud, const LabelVi
   }
   mask_layer_ = mask;
   if (robust)
-    this->robust(cloud, g, center_idx, inner_idx, lo, hi, &out);
+    this->robust(cloud, g, center_idx, inner_idx, n, lo, hi, &out);
   else
     paper(cloud, g, n, lo, hi, &out);
   out.status = out.n_points > 0 ? flag : DepthStatus::kNoValidPoints;
@@ -683,8 +733,8 @@ void BoxDepthEstimator::paper(const CloudView& cloud, const Grid& g, int n, floa
   finish(s, origin, out);
 }
 
-void BoxDepthEstimator::robust(const CloudView& cloud, const Grid& g, const int* center, const int* inner, float lo,
-                               float hi, DepthResult* out)
+void BoxDepthEstimator::robust(const CloudView& cloud, const Grid& g, const int* center, const int* inner, int n,
+                               float lo, float hi, DepthResult* out)
 {
   if (hi < lo) return;  // nothing in the central region: no estimate
   // Bins of bin_width from the nearest sample, kBins of them at most: farther samples (a reflection, a
@@ -695,9 +745,10 @@ void BoxDepthEstimator::robust(const CloudView& cloud, const Grid& g, const int*
   const float span = (hi - lo) * inv_width;  // +Inf when hi is (the square of a huge coordinate)
   const bool overflow = !(span < static_cast<float>(kBins));
   const int bins = overflow ? kBins : static_cast<int>(span) + 1;
-  // With a mask the histogram counts every sample of the layer once, so its sub-bins (kMaskSubBins in all)
-  // give the median too; the box-only histogram is weighted and central, so the median needs its own.
-  const int sub = mask_layer_ ? std::max(1, kMaskSubBins / bins) : 1;
+  // With a mask the histogram counts every sample of the layer once, so its sub-bins give the median too
+  // (n / 8 of them, 256 to kMaskSubBins: they are cleared and added up per detection, which costs more than it
+  // gains for few samples); the box-only histogram is weighted and central, so the median needs its own.
+  const int sub = mask_layer_ ? std::max(1, std::min(kMaskSubBins, std::max(kMinMedianBins, n / 8)) / bins) : 1;
   const float scale = inv_width * static_cast<float>(sub);
   const int top = overflow ? kBins * sub : bins * sub - 1;       // binRow's largest index; kBins * sub: overflow
   const std::size_t stride = static_cast<std::size_t>(top) + 2;  // + the dump of the NaNs
@@ -753,6 +804,7 @@ void BoxDepthEstimator::robust(const CloudView& cloud, const Grid& g, const int*
   // the cloud), and the median range from a fine histogram of the layer (no sort). The sums are relative to
   // the middle of the layer and to a point of it (the first in the middle row or after), for float blocks.
   const bool packed = packedXyz16(cloud) && g.ds == 1;
+  const bool avx2 = packed && box_depth_avx2::available();
   float ref[4] = {0.0f, 0.0f, 0.0f, 0.5f * (layer_lo + layer_hi)};
   {
     const std::size_t total = static_cast<std::size_t>(g.nu) * g.nv;
@@ -786,16 +838,16 @@ void BoxDepthEstimator::robust(const CloudView& cloud, const Grid& g, const int*
     const std::ptrdiff_t r_ahead = more ? static_cast<std::ptrdiff_t>(g.nu) * kPrefetchRows : 0;
     if (packed && fine_pass)
       layerRow<true, true>(cloud, row, g.u0, g.nu, g.ds, r, layer_lo, layer_hi, ref, &s, &fine[0][0], fine_scale, ahead,
-                           r_ahead);
+                           r_ahead, avx2);
     else if (packed)
-      layerRow<true, false>(cloud, row, g.u0, g.nu, g.ds, r, layer_lo, layer_hi, ref, &s, nullptr, 0.0f, ahead,
-                            r_ahead);
+      layerRow<true, false>(cloud, row, g.u0, g.nu, g.ds, r, layer_lo, layer_hi, ref, &s, nullptr, 0.0f, ahead, r_ahead,
+                            avx2);
     else if (fine_pass)
       layerRow<false, true>(cloud, row, g.u0, g.nu, g.ds, r, layer_lo, layer_hi, ref, &s, &fine[0][0], fine_scale,
-                            ahead, r_ahead);
+                            ahead, r_ahead, avx2);
     else
       layerRow<false, false>(cloud, row, g.u0, g.nu, g.ds, r, layer_lo, layer_hi, ref, &s, nullptr, 0.0f, ahead,
-                             r_ahead);
+                             r_ahead, avx2);
   }
   finish(s, ref, out);
   if (s.count == 0) return;

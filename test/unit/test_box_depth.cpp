@@ -52,12 +52,6 @@ inline void readPoint(const CloudView& cloud, const std::uint8_t* row, int u, fl
   std::memcpy(z, p + cloud.z_offset, sizeof(float));
 }
 
-inline bool finite3(float x, float y, float z)
-{
-  // One test for NaN and +-Inf of all three: x - x is NaN for both.
-  return (x - x) == 0.0f && (y - y) == 0.0f && (z - z) == 0.0f;
-}
-
 /// Mean range, centroid and range standard deviation of the samples with lo <= r <= hi.
 /// Mean range (or, with median, the median range from a fine histogram: no sort), centroid and range
 /// standard deviation of the samples with lo <= r <= hi.
@@ -197,12 +191,13 @@ DepthResult ReferenceEstimator::estimateOne(const CloudView& cloud, const LabelV
       if (mask && labels->at(u, v) != d.id) continue;
       float x, y, z;
       readPoint(cloud, row, u, &x, &y, &z);
-      if (!finite3(x, y, z)) continue;
+      const float r = std::sqrt(x * x + y * y + z * z);
+      if (!(r < std::numeric_limits<float>::infinity())) continue;  // a coordinate NaN or Inf, or r beyond float
       Sample& s = samples_[n];
       s.x = x;
       s.y = y;
       s.z = z;
-      s.r = std::sqrt(x * x + y * y + z * z);
+      s.r = r;
       if (mask)
         weights_[n] = 1;
       else
@@ -255,8 +250,8 @@ inline void ReferenceEstimator::robust(const Sample* s, const std::uint8_t* weig
   const float span = (hi - lo) * inv_width;
   const bool overflow = !(span < static_cast<float>(kBins));
   const int bins = overflow ? kBins : static_cast<int>(span) + 1;
-  // With a mask, 2048 sub-bins in all that give the median too.
-  const int sub = mask_layer_ ? std::max(1, 2048 / bins) : 1;
+  // With a mask, n / 8 sub-bins in all (256 to 2048) that give the median too.
+  const int sub = mask_layer_ ? std::max(1, std::min(2048, std::max(256, n / 8)) / bins) : 1;
   const float scale = inv_width * static_cast<float>(sub);
   const int top = overflow ? kBins * sub : bins * sub - 1;  // top itself: the overflow
   std::vector<std::uint32_t> f(top + 1, 0u);
@@ -429,7 +424,7 @@ TEST(BoxDepth, RobustIgnoresANearerOccluderInTheBox)
 
 TEST(BoxDepth, AFarOutlierDoesNotMergeTheObjectWithItsBackground)
 {
-  // One sample far behind (a reflection, a flying pixel; the last: a squared range beyond float, +Inf). The
+  // One sample far behind (a reflection, a flying pixel; the last: a range beyond float, invalid). The
   // bins used to widen until 256 of them reached it, and the object and the wall 3 m behind it shared one
   // (or the median's fine bins became metres wide).
   Synthetic clean;
@@ -553,7 +548,7 @@ struct RandomCloud
           xyz[static_cast<int>(drop * 75) % 3] = std::numeric_limits<float>::quiet_NaN();
         else if (drop < 0.05)
           xyz[static_cast<int>(drop * 300) % 3] = -std::numeric_limits<float>::infinity();
-        else if (drop < 0.053)  // far outliers up to 5e6 m, and some whose squared range overflows (+Inf)
+        else if (drop < 0.053)  // far outliers up to 5e6 m, and some whose range overflows float
           for (float& c : xyz) c *= drop < 0.0525 ? static_cast<float>(std::pow(10.0, 1.0 + 6.0 * uni(*rng))) : 1e20f;
         std::uint8_t* p = bytes.data() + static_cast<std::size_t>(v * width + u) * point_step;
         std::memcpy(p + x_offset, &xyz[0], 4);

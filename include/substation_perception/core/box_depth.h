@@ -92,7 +92,7 @@ private:
     int u0 = 0, v0 = 0, ds = 1, nu = 0, nv = 0;
   };
   void paper(const CloudView& cloud, const Grid& g, int n, float lo, float hi, DepthResult* out);
-  void robust(const CloudView& cloud, const Grid& g, const int* center, const int* inner, float lo, float hi,
+  void robust(const CloudView& cloud, const Grid& g, const int* center, const int* inner, int n, float lo, float hi,
               DepthResult* out);
 
   BoxDepthConfig config_;
