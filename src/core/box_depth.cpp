@@ -51,7 +51,7 @@ Rect central(const Rect& r, double rate)
 
 constexpr int kFine = 1024;          ///< robust, box only: bins of the histogram of the layer that gives the median
 constexpr int kMaskSubBins = 2048;   ///< robust with a mask: sub-bins of the range histogram in all (the median)
-constexpr int kMinMedianBins = 256;  ///< robust with a mask: fewer sub-bins in the layer: the fine histogram
+constexpr int kMinMedianBins = 256;  ///< robust with a mask: a layer of fewer sub-bins gets a fine histogram
 /// Rows of the box between a point being read and the software prefetch of the same column: a box row is a
 /// short stream of its own (a few KB, then a jump of row_step), which the hardware prefetchers pick up late.
 constexpr int kPrefetchRows = 1;
