@@ -80,13 +80,6 @@ inline std::uint16_t labelAt(const std::uint8_t* row, int bytes_per_pixel, int u
 }
 
 #if SP_BOX_DEPTH_SSE2
-/// Bits set in a 4-bit movemask.
-inline int bitCount4(int m)
-{
-  static const std::uint8_t kCount[16] = {0, 1, 1, 2, 1, 2, 2, 3, 1, 2, 2, 3, 2, 3, 3, 4};
-  return kCount[m & 15];
-}
-
 /// x, y, z of four consecutive packed 16-byte points.
 inline void load4(const std::uint8_t* q, __m128* x, __m128* y, __m128* z)
 {
@@ -222,81 +215,13 @@ inline void minMax(const float* r, int n, float* lo, float* hi)
   *hi = b;
 }
 
-/// Sums over the points whose range lies in [lo, hi] (NaN never does); robust() sums values relative to a
-/// reference point and range (layerRow).
+/// Sums over the points whose range lies in [lo, hi] (NaN never does), relative to a reference point and range
+/// (layerRow).
 struct Sums
 {
   double x = 0.0, y = 0.0, z = 0.0, r = 0.0, rr = 0.0;
   int count = 0;
 };
-
-/// paper(): adds the points of one row of samples with lo <= r[j] <= hi to s (in double), reading x, y, z from
-/// the cloud again.
-template <bool kPacked>
-void sumRow(const CloudView& c, const std::uint8_t* row, int u0, int nu, int ds, const float* r, float lo, float hi,
-            Sums* s)
-{
-  const std::size_t step = kPacked ? 16u : static_cast<std::size_t>(c.point_step) * ds;
-  const std::uint8_t* p = row + static_cast<std::size_t>(u0) * (kPacked ? 16u : c.point_step);
-  const int xo = kPacked ? 0 : c.x_offset, yo = kPacked ? 4 : c.y_offset, zo = kPacked ? 8 : c.z_offset;
-  double sx = 0.0, sy = 0.0, sz = 0.0, sr = 0.0, srr = 0.0;
-  int count = 0;
-  int j = 0;
-#if SP_BOX_DEPTH_SSE2
-  if (kPacked && nu >= 8)
-  {
-    const __m128 lo4 = _mm_set1_ps(lo), hi4 = _mm_set1_ps(hi);
-    __m128d ax = _mm_setzero_pd(), ay = ax, az = ax, ar = ax, arr = ax;
-    auto add = [](__m128d* acc, __m128 v)
-    { *acc = _mm_add_pd(_mm_add_pd(*acc, _mm_cvtps_pd(v)), _mm_cvtps_pd(_mm_movehl_ps(v, v))); };
-    for (; j + 4 <= nu; j += 4)
-    {
-      const __m128 rv = _mm_loadu_ps(r + j);
-      const __m128 in = _mm_and_ps(_mm_cmpge_ps(rv, lo4), _mm_cmple_ps(rv, hi4));
-      const int m = _mm_movemask_ps(in);
-      if (m == 0) continue;
-      __m128 x, y, z;
-      load4(p + 16 * j, &x, &y, &z);
-      add(&ax, _mm_and_ps(in, x));
-      add(&ay, _mm_and_ps(in, y));
-      add(&az, _mm_and_ps(in, z));
-      const __m128 rin = _mm_and_ps(in, rv);
-      const __m128d r01 = _mm_cvtps_pd(rin), r23 = _mm_cvtps_pd(_mm_movehl_ps(rin, rin));
-      ar = _mm_add_pd(_mm_add_pd(ar, r01), r23);
-      arr = _mm_add_pd(_mm_add_pd(arr, _mm_mul_pd(r01, r01)), _mm_mul_pd(r23, r23));
-      count += bitCount4(m);
-    }
-    double t[2];
-    _mm_storeu_pd(t, ax);
-    sx = t[0] + t[1];
-    _mm_storeu_pd(t, ay);
-    sy = t[0] + t[1];
-    _mm_storeu_pd(t, az);
-    sz = t[0] + t[1];
-    _mm_storeu_pd(t, ar);
-    sr = t[0] + t[1];
-    _mm_storeu_pd(t, arr);
-    srr = t[0] + t[1];
-  }
-#endif
-  for (; j < nu; ++j)
-  {
-    if (!(r[j] >= lo && r[j] <= hi)) continue;
-    const std::uint8_t* q = p + j * step;
-    sx += loadFloat(q + xo);
-    sy += loadFloat(q + yo);
-    sz += loadFloat(q + zo);
-    sr += r[j];
-    srr += static_cast<double>(r[j]) * r[j];
-    ++count;
-  }
-  s->x += sx;
-  s->y += sy;
-  s->z += sz;
-  s->r += sr;
-  s->rr += srr;
-  s->count += count;
-}
 
 /// The weighted range histogram of one run of samples: counts[c * stride + 1 + bin] += weight for r[j] >= a
 /// (bin = min(max_bin, (r[j] - a) * scale)), counts[c * stride] (the dump) for NaN. Four interleaved copies
@@ -359,7 +284,7 @@ inline double hsum(__m128d v)
 }
 #endif
 
-/// robust(): adds the points of one row of samples with lo <= r[j] <= hi to s, reading x, y, z from the cloud
+/// Adds the points of one row of samples with lo <= r[j] <= hi to s, reading x, y, z from the cloud
 /// again, and (kFineHist) ++fine[c * (kFine + 1) + 1 + min(kFine - 1, (r - lo) * fine_scale)] for them (bin 0
 /// of each copy: the dump). The sums are relative to a reference point (x0, y0, z0) and range r0 (ref[0..3]), so that
 /// float lanes over short blocks (flushed to double) keep ~1e-7 of the spread of the values, not of the values.
@@ -467,6 +392,28 @@ void layerRow(const CloudView& c, const std::uint8_t* row, int u0, int nu, int d
   s->r += sr;
   s->rr += srr;
   s->count += count;
+}
+
+/// x, y, z into ref[0..2] of a sample of the grid (nu x nv samples from pixel (u0, v0), every ds-th) with
+/// lo <= r <= hi, the first from the middle row on (then from the top): the point that layerRow's sums are
+/// relative to.
+void referencePoint(const CloudView& c, const float* ranges, int u0, int v0, int ds, int nu, int nv, float lo, float hi,
+                    float* ref)
+{
+  const std::size_t total = static_cast<std::size_t>(nu) * nv;
+  const std::size_t start = static_cast<std::size_t>(nv / 2) * nu;
+  for (std::size_t k = 0; k < total; ++k)
+  {
+    const std::size_t at = k < total - start ? start + k : k - (total - start);
+    if (!(ranges[at] >= lo && ranges[at] <= hi)) continue;
+    const int i = static_cast<int>(at / nu), j = static_cast<int>(at % nu);
+    const std::uint8_t* q = c.data + static_cast<std::size_t>(v0 + i * ds) * c.row_step +
+                            static_cast<std::size_t>(u0 + j * ds) * c.point_step;
+    ref[0] = loadFloat(q + c.x_offset);
+    ref[1] = loadFloat(q + c.y_offset);
+    ref[2] = loadFloat(q + c.z_offset);
+    return;
+  }
 }
 
 /// Where the middle of `total` samples lies in a histogram of n bins, in bins from its start: the bin that
@@ -705,17 +652,21 @@ void BoxDepthEstimator::paper(const CloudView& cloud, const Grid& g, int n, floa
     std::nth_element(selected_.begin(), selected_.begin() + kth, selected_.begin() + m);
     threshold = selected_[kth];
   }
-  // Points below the k-th range are all in; ties at it fill up to k, in row order.
+  // Points below the k-th range are all in; ties at it fill up to k, in row order. The ranges are summed
+  // relative to the k-th, x, y, z as they are (a search for one of the points to sum them relative to, as
+  // robust() does, would cost more than the sums: they are a tenth of the samples, anywhere in the box).
+  const float ref[4] = {0.0f, 0.0f, 0.0f, threshold};
   Sums s;
   const bool packed = packedXyz16(cloud) && g.ds == 1;
+  const bool avx2_rows = packed && box_depth_avx2::available();
   for (int i = 0; i < g.nv; ++i)
   {
     const std::uint8_t* row = cloud.data + static_cast<std::size_t>(g.v0 + i * g.ds) * cloud.row_step;
     const float* r = ranges + static_cast<std::size_t>(i) * g.nu;
     if (packed)
-      sumRow<true>(cloud, row, g.u0, g.nu, g.ds, r, 0.0f, threshold, &s);
+      layerRow<true, false>(cloud, row, g.u0, g.nu, g.ds, r, 0.0f, threshold, ref, &s, nullptr, 0.0f, 0, 0, avx2_rows);
     else
-      sumRow<false>(cloud, row, g.u0, g.nu, g.ds, r, 0.0f, threshold, &s);
+      layerRow<false, false>(cloud, row, g.u0, g.nu, g.ds, r, 0.0f, threshold, ref, &s, nullptr, 0.0f, 0, 0, false);
   }
   if (s.count > k)
   {
@@ -726,11 +677,11 @@ void BoxDepthEstimator::paper(const CloudView& cloud, const Grid& g, int n, floa
       const std::uint8_t* row = cloud.data + static_cast<std::size_t>(g.v0 + i * g.ds) * cloud.row_step;
       const float* r = ranges + static_cast<std::size_t>(i) * g.nu;
       for (int j = 0; j < g.nu && s.count < k; ++j)
-        sumRow<false>(cloud, row, g.u0 + j * g.ds, 1, g.ds, r + j, 0.0f, threshold, &s);
+        layerRow<false, false>(cloud, row, g.u0 + j * g.ds, 1, g.ds, r + j, 0.0f, threshold, ref, &s, nullptr, 0.0f, 0,
+                               0, false);
     }
   }
-  const float origin[4] = {0.0f, 0.0f, 0.0f, 0.0f};  // paper(): absolute sums
-  finish(s, origin, out);
+  finish(s, ref, out);
 }
 
 void BoxDepthEstimator::robust(const CloudView& cloud, const Grid& g, const int* center, const int* inner, int n,
@@ -806,22 +757,7 @@ void BoxDepthEstimator::robust(const CloudView& cloud, const Grid& g, const int*
   const bool packed = packedXyz16(cloud) && g.ds == 1;
   const bool avx2 = packed && box_depth_avx2::available();
   float ref[4] = {0.0f, 0.0f, 0.0f, 0.5f * (layer_lo + layer_hi)};
-  {
-    const std::size_t total = static_cast<std::size_t>(g.nu) * g.nv;
-    const std::size_t start = static_cast<std::size_t>(g.nv / 2) * g.nu;
-    for (std::size_t k = 0; k < total; ++k)
-    {
-      const std::size_t at = k < total - start ? start + k : k - (total - start);
-      if (!(ranges[at] >= layer_lo && ranges[at] <= layer_hi)) continue;
-      const int i = static_cast<int>(at / g.nu), j = static_cast<int>(at % g.nu);
-      const std::uint8_t* q = cloud.data + static_cast<std::size_t>(g.v0 + i * g.ds) * cloud.row_step +
-                              static_cast<std::size_t>(g.u0 + j * g.ds) * cloud.point_step;
-      ref[0] = loadFloat(q + cloud.x_offset);
-      ref[1] = loadFloat(q + cloud.y_offset);
-      ref[2] = loadFloat(q + cloud.z_offset);
-      break;
-    }
-  }
+  referencePoint(cloud, ranges, g.u0, g.v0, g.ds, g.nu, g.nv, layer_lo, layer_hi, ref);
   Sums s;
   std::uint32_t fine[4][kFine + 1];
   // The median from the sub-bins where they split the layer finely enough, else from a fine histogram of
