@@ -752,8 +752,8 @@ void BoxDepthEstimator::robust(const CloudView& cloud, const Grid& g, const int*
   const float layer_lo = lo + b0 * width, layer_hi = lo + (b1 + 1) * width;
 
   // Every sample of the box in the layer: centroid, mean and spread of the range (x, y, z read again from
-  // the cloud), and the median range from a fine histogram of the layer (no sort). The sums are relative to
-  // the middle of the layer and to a point of it (the first in the middle row or after), for float blocks.
+  // the cloud), and (fine_pass) a fine histogram of the layer for the median (no sort). The sums are relative
+  // to the middle of the layer and to a point of it, for float blocks.
   const bool packed = packedXyz16(cloud) && g.ds == 1;
   const bool avx2 = packed && box_depth_avx2::available();
   float ref[4] = {0.0f, 0.0f, 0.0f, 0.5f * (layer_lo + layer_hi)};
