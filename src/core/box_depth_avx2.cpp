@@ -1,7 +1,7 @@
 /// \file
 /// \brief BoxDepthEstimator's passes eight samples at a time (box_depth_avx2.h). The same operations per sample
 /// as the SSE2 code of box_depth.cpp (no FMA: the ranges are identical to the bit) in half the instructions:
-/// the robust method 10-18 % faster than with SSE2 alone (doc/box_depth.md). The functions alone are compiled
+/// the robust method takes 0.85-0.90x its time with SSE2 alone (doc/box_depth.md). The functions alone are compiled
 /// for AVX2 (target attribute), so the library still runs on any x86-64; available() checks the CPU.
 #include "box_depth_avx2.h"
 
