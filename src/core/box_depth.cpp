@@ -724,7 +724,8 @@ void BoxDepthEstimator::robust(const CloudView& cloud, const Grid& g, const int*
   }
   std::uint32_t* f = counts + 1;  // the four copies added up, sub-bin k at f[k]
   for (int k = 0; k <= top; ++k) f[k] += f[stride + k] + f[2 * stride + k] + f[3 * stride + k];
-  float hist[kBins + 4] = {0.0f};
+  float hist[kBins + 4];  // only the bins in use are cleared: kBins is 1024, most boxes span far fewer
+  std::fill(hist, hist + bins + 4, 0.0f);
   float* h = hist + 2;  // two empty bins either side for the smoothing kernel
   for (int b = 0; b < bins; ++b)
   {
@@ -735,7 +736,7 @@ void BoxDepthEstimator::robust(const CloudView& cloud, const Grid& g, const int*
   // Up to the farthest sample in range (with an overflow the bins go on, empty, beyond it).
   int used = bins;
   while (used > 1 && h[used - 1] == 0.0f) --used;
-  float smooth[kBins] = {0.0f};
+  float smooth[kBins];  // written for [0, used) before it is read
   int peak = 0;
   for (int b = 0; b < used; ++b)
   {
