@@ -81,7 +81,8 @@ generate_dynamic_reconfigure_options(
 
 catkin_package(
   INCLUDE_DIRS include
-  LIBRARIES ${PROJECT_NAME}_core ${PROJECT_NAME}_nodelets
+  LIBRARIES ${PROJECT_NAME}_common ${PROJECT_NAME}_io ${PROJECT_NAME}_chain ${PROJECT_NAME}_depth ${PROJECT_NAME}_map
+    ${PROJECT_NAME}_sim ${PROJECT_NAME}_ros ${PROJECT_NAME}_nodelets
   CATKIN_DEPENDS
     dynamic_reconfigure
     geometry_msgs
@@ -105,20 +106,56 @@ catkin_package(
 include_directories(include)
 include_directories(SYSTEM ${catkin_INCLUDE_DIRS} ${EIGEN3_INCLUDE_DIRS} ${OpenCV_INCLUDE_DIRS})
 
-# ---------------------------------------------------------------- core (ROS-free)
-file(GLOB SP_CORE_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/core/*.cpp)
-add_library(${PROJECT_NAME}_core ${SP_CORE_SOURCES})
-target_include_directories(${PROJECT_NAME}_core SYSTEM PRIVATE ${PCL_INCLUDE_DIRS} ${OCTOMAP_INCLUDE_DIRS})
-target_compile_options(${PROJECT_NAME}_core PRIVATE ${SP_WARNINGS})
-target_compile_definitions(${PROJECT_NAME}_core PRIVATE ${PCL_DEFINITIONS})
-target_link_libraries(${PROJECT_NAME}_core ${OpenCV_LIBS} ${PCL_COMMON_LIBRARIES} ${PCL_IO_LIBRARIES}
-  ${OCTOMAP_LIBRARIES} yaml-cpp)
+# ---------------------------------------------------------------- the ROS-free core, one library per subsystem
+# Each links only the subsystems the dependency rule lets it use (doc/architecture.md); --no-undefined makes a call
+# into any other one a link error, and cmake/check_layout.cmake fails the build on a forbidden #include.
+add_custom_target(${PROJECT_NAME}_layout_check
+  COMMAND ${CMAKE_COMMAND} -DSP_ROOT=${PROJECT_SOURCE_DIR} -P ${PROJECT_SOURCE_DIR}/cmake/check_layout.cmake
+  COMMENT "Checking the subsystems' dependency rule")
 
-# ---------------------------------------------------------------- nodelets (thin ROS glue)
-file(GLOB SP_NODELET_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/ros/*.cpp ${PROJECT_SOURCE_DIR}/src/nodelets/*.cpp)
+# sp_library(<subsystem> [USES <subsystems>...] [LIBS <libraries>...] [PCL] [OCTOMAP])
+function(sp_library subsystem)
+  cmake_parse_arguments(ARG "PCL;OCTOMAP" "" "USES;LIBS" ${ARGN})
+  set(target ${PROJECT_NAME}_${subsystem})
+  file(GLOB sources CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/${subsystem}/*.cpp)
+  add_library(${target} ${sources})
+  target_compile_options(${target} PRIVATE ${SP_WARNINGS})
+  set_property(TARGET ${target} APPEND_STRING PROPERTY LINK_FLAGS " -Wl,--no-undefined")
+  foreach(used ${ARG_USES})
+    target_link_libraries(${target} ${PROJECT_NAME}_${used})
+  endforeach()
+  target_link_libraries(${target} ${ARG_LIBS})
+  if(ARG_PCL)  # PCL only where a source includes it: its headers cost 30-60 s a translation unit
+    target_include_directories(${target} SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
+    target_compile_definitions(${target} PRIVATE ${PCL_DEFINITIONS})
+  endif()
+  if(ARG_OCTOMAP)
+    target_include_directories(${target} SYSTEM PRIVATE ${OCTOMAP_INCLUDE_DIRS})
+  endif()
+  add_dependencies(${target} ${PROJECT_NAME}_layout_check)
+endfunction()
+
+sp_library(common)
+sp_library(io USES common LIBS ${OpenCV_LIBS} ${PCL_COMMON_LIBRARIES} ${PCL_IO_LIBRARIES} yaml-cpp PCL)
+sp_library(chain USES common io LIBS ${OpenCV_LIBS})
+sp_library(depth USES common)
+sp_library(map USES common io chain LIBS ${OCTOMAP_LIBRARIES} yaml-cpp OCTOMAP)
+sp_library(sim USES common io LIBS ${OpenCV_LIBS} yaml-cpp)
+set(SP_CORE_LIBRARIES ${PROJECT_NAME}_common ${PROJECT_NAME}_io ${PROJECT_NAME}_chain ${PROJECT_NAME}_depth
+  ${PROJECT_NAME}_map ${PROJECT_NAME}_sim)
+
+# ---------------------------------------------------------------- ROS glue shared by the nodelets, and the nodelets
+file(GLOB SP_ROS_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/ros/*.cpp)
+add_library(${PROJECT_NAME}_ros ${SP_ROS_SOURCES})
+target_compile_options(${PROJECT_NAME}_ros PRIVATE ${SP_WARNINGS})
+target_link_libraries(${PROJECT_NAME}_ros ${SP_CORE_LIBRARIES} ${catkin_LIBRARIES})
+add_dependencies(${PROJECT_NAME}_ros ${PROJECT_NAME}_generate_messages_cpp ${PROJECT_NAME}_gencfg
+  ${catkin_EXPORTED_TARGETS} ${PROJECT_NAME}_layout_check)
+
+file(GLOB SP_NODELET_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/nodelets/*.cpp)
 add_library(${PROJECT_NAME}_nodelets ${SP_NODELET_SOURCES})
 target_compile_options(${PROJECT_NAME}_nodelets PRIVATE ${SP_WARNINGS})
-target_link_libraries(${PROJECT_NAME}_nodelets ${PROJECT_NAME}_core ${catkin_LIBRARIES})
+target_link_libraries(${PROJECT_NAME}_nodelets ${PROJECT_NAME}_ros ${SP_CORE_LIBRARIES} ${catkin_LIBRARIES})
 add_dependencies(${PROJECT_NAME}_nodelets ${PROJECT_NAME}_generate_messages_cpp ${PROJECT_NAME}_gencfg
   ${catkin_EXPORTED_TARGETS})
 if(octomap_msgs_FOUND)
@@ -132,7 +169,7 @@ foreach(tool_src ${SP_TOOL_SOURCES})
   get_filename_component(tool ${tool_src} NAME_WE)
   add_executable(${tool} ${tool_src})
   target_compile_options(${tool} PRIVATE ${SP_WARNINGS})
-  target_link_libraries(${tool} ${PROJECT_NAME}_core)
+  target_link_libraries(${tool} ${SP_CORE_LIBRARIES})
   install(TARGETS ${tool} RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 endforeach()
 
@@ -142,29 +179,32 @@ foreach(bench_src ${SP_BENCH_SOURCES})
   add_executable(${bench} ${bench_src})
   target_compile_options(${bench} PRIVATE ${SP_WARNINGS})
   target_compile_definitions(${bench} PRIVATE SP_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
-    SP_SHARED_DIR="${PROJECT_SOURCE_DIR}/../shared" ${PCL_DEFINITIONS})
-  target_include_directories(${bench} SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
-  # bench_chain measures PCL's SACSegmentation next to our RANSAC.
-  target_link_libraries(${bench} ${PROJECT_NAME}_core ${PCL_SAMPLE_CONSENSUS_LIBRARIES} ${PCL_SEGMENTATION_LIBRARIES})
+    SP_SHARED_DIR="${PROJECT_SOURCE_DIR}/../shared")
+  target_include_directories(${bench} PRIVATE ${PROJECT_SOURCE_DIR}/test/support)
+  target_link_libraries(${bench} ${SP_CORE_LIBRARIES})
 endforeach()
+# bench_chain measures PCL's SACSegmentation next to our RANSAC.
+target_include_directories(bench_chain SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
+target_compile_definitions(bench_chain PRIVATE ${PCL_DEFINITIONS})
+target_link_libraries(bench_chain ${PCL_SAMPLE_CONSENSUS_LIBRARIES} ${PCL_SEGMENTATION_LIBRARIES})
 target_include_directories(bench_enclosure_map SYSTEM PRIVATE ${OCTOMAP_INCLUDE_DIRS})
 target_link_libraries(bench_enclosure_map ${OCTOMAP_LIBRARIES})
 
 # ---------------------------------------------------------------- ROS nodes
 add_executable(demo_monitor src/nodes/demo_monitor.cpp)
 target_compile_options(demo_monitor PRIVATE ${SP_WARNINGS})
-target_link_libraries(demo_monitor ${PROJECT_NAME}_nodelets ${catkin_LIBRARIES})
+target_link_libraries(demo_monitor ${PROJECT_NAME}_ros ${catkin_LIBRARIES})
 add_dependencies(demo_monitor ${PROJECT_NAME}_generate_messages_cpp)
 
 # screenshot_colours: counts the map's and the enclosures' colours in an rviz screenshot (the rviz check of
 # test/rviz; users can run it on their own screenshots too).
 add_executable(screenshot_colours test/rviz/screenshot_colours.cpp)
 target_compile_options(screenshot_colours PRIVATE ${SP_WARNINGS})
-target_link_libraries(screenshot_colours ${PROJECT_NAME}_nodelets ${catkin_LIBRARIES} ${OpenCV_LIBS})
+target_link_libraries(screenshot_colours ${PROJECT_NAME}_ros ${catkin_LIBRARIES} ${OpenCV_LIBS})
 add_dependencies(screenshot_colours ${PROJECT_NAME}_generate_messages_cpp)
 
 # ---------------------------------------------------------------- install
-install(TARGETS ${PROJECT_NAME}_core ${PROJECT_NAME}_nodelets
+install(TARGETS ${SP_CORE_LIBRARIES} ${PROJECT_NAME}_ros ${PROJECT_NAME}_nodelets
   ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   RUNTIME DESTINATION ${CATKIN_GLOBAL_BIN_DESTINATION})
@@ -176,22 +216,28 @@ install(PROGRAMS scripts/rviz_screenshot DESTINATION ${CATKIN_PACKAGE_BIN_DESTIN
 
 # ---------------------------------------------------------------- tests
 if(CATKIN_ENABLE_TESTING)
+  function(sp_test_target target)
+    target_compile_options(${target} PRIVATE ${SP_WARNINGS})
+    target_compile_definitions(${target} PRIVATE SP_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+      SP_SHARED_DIR="${PROJECT_SOURCE_DIR}/../shared")
+    target_include_directories(${target} PRIVATE ${PROJECT_SOURCE_DIR}/test/support)
+    target_link_libraries(${target} gtest_main)
+  endfunction()
   find_package(rostest REQUIRED)
   find_package(roslaunch REQUIRED)
 
-  file(GLOB SP_UNIT_TESTS CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/test/unit/test_*.cpp)
+  # test/unit/<subsystem>/test_*.cpp: gtests without a master; those under ros/ test the ROS glue.
+  file(GLOB SP_UNIT_TESTS CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/test/unit/*/test_*.cpp)
   foreach(test_src ${SP_UNIT_TESTS})
     get_filename_component(test_name ${test_src} NAME_WE)
+    get_filename_component(test_dir ${test_src} DIRECTORY)
+    get_filename_component(subsystem ${test_dir} NAME)
     catkin_add_gtest(${test_name} ${test_src} WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
-    target_compile_options(${test_name} PRIVATE ${SP_WARNINGS})
-    target_compile_definitions(${test_name} PRIVATE SP_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
-      SP_SHARED_DIR="${PROJECT_SOURCE_DIR}/../shared")
-    target_link_libraries(${test_name} gtest_main)
-    if(test_name MATCHES "^test_ros_")  # tests of the ROS glue, still without a master
-      target_link_libraries(${test_name} ${PROJECT_NAME}_nodelets ${catkin_LIBRARIES})
+    sp_test_target(${test_name})
+    target_link_libraries(${test_name} ${SP_CORE_LIBRARIES})
+    if(subsystem STREQUAL "ros")
+      target_link_libraries(${test_name} ${PROJECT_NAME}_ros ${catkin_LIBRARIES})
       add_dependencies(${test_name} ${PROJECT_NAME}_generate_messages_cpp)
-    else()
-      target_link_libraries(${test_name} ${PROJECT_NAME}_core)
     endif()
   endforeach()
 
@@ -200,16 +246,24 @@ if(CATKIN_ENABLE_TESTING)
   # in (the executable's copies take the place of the library's).
   foreach(variant sse2 scalar)
     set(test_name test_box_depth_${variant})
-    catkin_add_gtest(${test_name} test/unit/test_box_depth.cpp src/core/box_depth.cpp src/core/box_depth_avx2.cpp
-      WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
-    target_compile_options(${test_name} PRIVATE ${SP_WARNINGS})
+    catkin_add_gtest(${test_name} test/unit/depth/test_box_depth.cpp src/depth/box_depth.cpp
+      src/depth/box_depth_avx2.cpp WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+    sp_test_target(${test_name})
     if(variant STREQUAL "sse2")
       target_compile_definitions(${test_name} PRIVATE SP_BOX_DEPTH_NO_AVX2)
     else()
       target_compile_definitions(${test_name} PRIVATE SP_BOX_DEPTH_NO_SIMD)
     endif()
-    target_link_libraries(${test_name} gtest_main)
   endforeach()
+
+  # The dependency rule: the check passes on this tree and fails on a tree that breaks it.
+  add_test(NAME layout_rule
+    COMMAND ${CMAKE_COMMAND} -DSP_ROOT=${PROJECT_SOURCE_DIR} -P ${PROJECT_SOURCE_DIR}/cmake/check_layout.cmake)
+  add_test(NAME layout_rule_catches_violation
+    COMMAND ${CMAKE_COMMAND} -DSP_ROOT=${PROJECT_SOURCE_DIR}/test/layout/broken -P
+            ${PROJECT_SOURCE_DIR}/cmake/check_layout.cmake)
+  set_tests_properties(layout_rule_catches_violation PROPERTIES
+    PASS_REGULAR_EXPRESSION "chain/ may not include sim/.*depth/ is ROS-free.*outside every subsystem folder")
 
   # rostest nodes: test/rostest/<name>_node.cpp is the gtest node of test/rostest/<name>.test
   file(GLOB SP_ROSTESTS CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/test/rostest/*.test)

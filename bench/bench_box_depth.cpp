@@ -2,7 +2,7 @@
 // one core; median and p90 over repeated frames, the median per box pixel, and the ratio to the paper's
 // 0.921 s per frame at ds = 8.
 // Usage: bench_box_depth [repetitions]
-#include "../test/unit/box_depth_frame.h"
+#include "box_depth_frame.h"
 
 #include <algorithm>
 #include <chrono>

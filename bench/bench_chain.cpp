@@ -6,10 +6,11 @@
 //   bench_chain [--reps N] [--scene FILE] [--stride S] [--no-pcl]
 //
 // Target (ARCHITECTURE.md): the whole chain <= 2 ms median for such a frame.
-#include "substation_perception/core/cuboid_pipeline.h"
-#include "substation_perception/core/scene_folder.h"
-#include "substation_perception/core/sim_renderer.h"
-#include "substation_perception/core/sim_scene.h"
+#include "substation_perception/chain/cuboid_pipeline.h"
+#include "substation_perception/io/scene_folder.h"
+#include "substation_perception/sim/renderer.h"
+#include "substation_perception/sim/segmentation.h"
+#include "substation_perception/sim/scene.h"
 
 #include <pcl/ModelCoefficients.h>
 #include <pcl/point_types.h>

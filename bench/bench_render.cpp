@@ -4,9 +4,10 @@
 /// Usage: bench_render [scene.yaml] [frames]. One thread; prints median, p90 and max milliseconds per frame
 /// of render() with the default noise (wall clock and the thread's CPU time, which leaves out time the core
 /// spent on other processes), and of groundTruth() plus a perfect makeSegmentation() separately.
-#include "substation_perception/core/config_error.h"
-#include "substation_perception/core/sim_renderer.h"
-#include "substation_perception/core/sim_scene.h"
+#include "substation_perception/common/config_error.h"
+#include "substation_perception/sim/renderer.h"
+#include "substation_perception/sim/segmentation.h"
+#include "substation_perception/sim/scene.h"
 
 #include <algorithm>
 #include <chrono>

@@ -6,8 +6,8 @@
 //
 // N views per catalog class and category (default 30). A fit succeeds when it names the right face and is
 // within 2 % of the range and 2 degrees (modulo the box symmetries).
-#include "../test/unit/sim_eval_support.h"  // shared with test_sim_accuracy
-#include "substation_perception/core/sim_scene.h"
+#include "sim_eval_support.h"  // shared with test_sim_accuracy
+#include "substation_perception/sim/scene.h"
 
 #include <cstdio>
 #include <cstdlib>

@@ -2,7 +2,8 @@
 # Sourced, not run. Debian 12 (bookworm) with ROS 1 from Debian's own packages.
 
 SP_REPO="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
-SP_WS="${SP_WORKSPACE:-$SP_REPO/.workspace}"
+# The catkin workspace lies outside the package tree (one per clone), so rosrun and rospack never crawl into it.
+SP_WS="${SP_WORKSPACE:-${XDG_CACHE_HOME:-$HOME/.cache}/substation_perception/ws-$(printf %s "$SP_REPO" | cksum | cut -d' ' -f1)}"
 # pyenv's python3 may come first on PATH; catkin, pluginlib and rostest need Debian's.
 export PATH=/usr/bin:/bin:$PATH
 

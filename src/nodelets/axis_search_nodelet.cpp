@@ -1,6 +1,6 @@
 // AxisSearch: points + faces -> rectangles (the minimum-area rectangle of each face's inliers: axes,
 // extents, the 5 key points, corners, cut sides). Thin glue around core::searchAxes; see doc/cuboid_fitting.md.
-#include "substation_perception/core/axis_search.h"
+#include "substation_perception/chain/axis_search.h"
 #include "substation_perception/ros/chain_conversions.h"
 #include "substation_perception/ros/chain_params.h"
 #include "substation_perception/ros/conversions.h"

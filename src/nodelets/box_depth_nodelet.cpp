@@ -3,8 +3,8 @@
 //
 // Threading: the synchronizer may call process() from several threads of the manager; the estimator's
 // scratch buffers and the alert state are guarded by state_mutex_, the config by config_mutex_.
-#include "substation_perception/core/box_depth.h"
-#include "substation_perception/core/config_error.h"
+#include "substation_perception/depth/box_depth.h"
+#include "substation_perception/common/config_error.h"
 #include "substation_perception/ros/conversions.h"
 #include "substation_perception/ros/keyed_throttle.h"
 #include "substation_perception/ros/synced_stage.h"

@@ -1,7 +1,7 @@
 // CuboidPose: rectangles + catalog -> cuboids (which face of the known box is visible, 6-DoF pose with
 // covariance, fit quality), rviz markers and one tf frame per cuboid. Needs no cloud: the rectangles
 // carry all the geometry. Thin glue around core::estimateCuboid; see doc/cuboid_fitting.md.
-#include "substation_perception/core/cuboid_pose.h"
+#include "substation_perception/chain/cuboid_pose.h"
 #include "substation_perception/ros/chain_conversions.h"
 #include "substation_perception/ros/chain_params.h"
 #include "substation_perception/ros/conversions.h"

@@ -5,11 +5,11 @@
 //
 // Not lazy: the map must accumulate whether or not anyone watches it. Threading: the manager may run callbacks
 // concurrently; one mutex guards the map, the registry and the parameters that services change.
-#include "substation_perception/core/config_error.h"
-#include "substation_perception/core/enclosure_registry.h"
-#include "substation_perception/core/inspection_path.h"
-#include "substation_perception/core/map_store.h"
-#include "substation_perception/core/occupancy_map.h"
+#include "substation_perception/common/config_error.h"
+#include "substation_perception/map/enclosure_registry.h"
+#include "substation_perception/map/inspection_path.h"
+#include "substation_perception/map/map_store.h"
+#include "substation_perception/map/occupancy_map.h"
 #include "substation_perception/ros/conversions.h"
 #include "substation_perception/ros/cuboid_markers.h"
 #include "substation_perception/ros/keyed_throttle.h"

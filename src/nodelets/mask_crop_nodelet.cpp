@@ -1,6 +1,6 @@
 // MaskCrop: points + segmentation -> segments (per instance: organized indices of its valid points after
 // mask erosion and depth gating). Thin glue around core::cropFrame; see doc/cuboid_fitting.md.
-#include "substation_perception/core/frame_crop.h"
+#include "substation_perception/chain/frame_crop.h"
 #include "substation_perception/ros/chain_conversions.h"
 #include "substation_perception/ros/chain_params.h"
 #include "substation_perception/ros/conversions.h"

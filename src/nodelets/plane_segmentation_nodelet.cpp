@@ -1,6 +1,6 @@
 // PlaneSegmentation: points + segments -> faces (up to three near-orthogonal RANSAC planes per segment,
 // with inlier indices). Thin glue around core::segmentPlanes; see doc/cuboid_fitting.md.
-#include "substation_perception/core/plane_segmentation.h"
+#include "substation_perception/chain/plane_segmentation.h"
 #include "substation_perception/ros/chain_conversions.h"
 #include "substation_perception/ros/chain_params.h"
 #include "substation_perception/ros/conversions.h"

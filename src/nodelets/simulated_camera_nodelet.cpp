@@ -2,10 +2,11 @@
 // Thin glue around core::SceneRenderer; see doc/simulated_camera.md.
 //
 // Threading: one ros::Timer on the nodelet's single-threaded queue does all the work, so no locking.
-#include "substation_perception/core/camera_info_file.h"
-#include "substation_perception/core/config_error.h"
-#include "substation_perception/core/sim_equipment.h"
-#include "substation_perception/core/sim_renderer.h"
+#include "substation_perception/io/camera_info_file.h"
+#include "substation_perception/common/config_error.h"
+#include "substation_perception/sim/equipment.h"
+#include "substation_perception/sim/renderer.h"
+#include "substation_perception/sim/segmentation.h"
 #include "substation_perception/ros/conversions.h"
 
 #include <substation_perception/CuboidArray.h>

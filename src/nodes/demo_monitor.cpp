@@ -4,7 +4,7 @@
 #include <substation_perception/InstanceSegmentation.h>
 #include <substation_perception/ObjectDistanceArray.h>
 
-#include "substation_perception/core/cuboid_pose.h"
+#include "substation_perception/chain/cuboid_pose.h"
 #include "substation_perception/ros/conversions.h"
 
 #include <ros/ros.h>

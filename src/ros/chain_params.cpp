@@ -1,6 +1,6 @@
 #include "substation_perception/ros/chain_params.h"
 
-#include "substation_perception/core/config_error.h"
+#include "substation_perception/common/config_error.h"
 
 #include <string>
 

@@ -1,5 +1,5 @@
 // rostest of the cuboid chain's wiring, all nodelets in this process's nodelet::Loader (one manager).
-#include "substation_perception/core/cuboid_pose.h"
+#include "substation_perception/chain/cuboid_pose.h"
 #include "substation_perception/ros/conversions.h"
 
 #include <substation_perception/CuboidArray.h>

@@ -1,8 +1,8 @@
 // rostest of the EnclosureMap nodelet: in this process's nodelet::Loader, plus one `nodelet standalone` child
 // process that is killed with SIGKILL and restarted.
-#include "substation_perception/core/enclosure_registry.h"
-#include "substation_perception/core/map_store.h"
-#include "substation_perception/core/occupancy_map.h"
+#include "substation_perception/map/enclosure_registry.h"
+#include "substation_perception/map/map_store.h"
+#include "substation_perception/map/occupancy_map.h"
 #include "substation_perception/ros/conversions.h"
 
 #include <substation_perception/ClearBox.h>

@@ -2,11 +2,11 @@
 /// \brief Core <-> message conversions of the cuboid chain's intermediate results (indices and geometry).
 #pragma once
 
-#include "substation_perception/core/axis_search.h"
-#include "substation_perception/core/cuboid_pose.h"
-#include "substation_perception/core/mask_crop.h"
-#include "substation_perception/core/plane_segmentation.h"
-#include "substation_perception/core/sim_renderer.h"
+#include "substation_perception/chain/axis_search.h"
+#include "substation_perception/chain/cuboid_pose.h"
+#include "substation_perception/chain/mask_crop.h"
+#include "substation_perception/chain/plane_segmentation.h"
+#include "substation_perception/sim/renderer.h"
 
 #include <substation_perception/Cuboid.h>
 #include <substation_perception/Detection.h>

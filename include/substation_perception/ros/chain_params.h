@@ -4,12 +4,12 @@
 /// Every function throws core::ConfigError naming the parameter when a value is invalid.
 #pragma once
 
-#include "substation_perception/core/axis_search.h"
-#include "substation_perception/core/catalog.h"
-#include "substation_perception/core/cuboid_pose.h"
-#include "substation_perception/core/frame_crop.h"
-#include "substation_perception/core/mask_crop.h"
-#include "substation_perception/core/plane_segmentation.h"
+#include "substation_perception/chain/axis_search.h"
+#include "substation_perception/io/catalog.h"
+#include "substation_perception/chain/cuboid_pose.h"
+#include "substation_perception/chain/frame_crop.h"
+#include "substation_perception/chain/mask_crop.h"
+#include "substation_perception/chain/plane_segmentation.h"
 
 #include <ros/node_handle.h>
 

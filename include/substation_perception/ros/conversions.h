@@ -2,8 +2,8 @@
 /// \brief Conversions between the ROS-free core and ROS messages, and in-place views of incoming messages.
 #pragma once
 
-#include "substation_perception/core/cloud_view.h"
-#include "substation_perception/core/sim_renderer.h"
+#include "substation_perception/common/cloud_view.h"
+#include "substation_perception/sim/renderer.h"
 
 #include <substation_perception/Cuboid.h>
 #include <substation_perception/Detection.h>

@@ -1,0 +1,341 @@
+// The only core translation unit with PCL (pcl::io for the PCD files); no PCL type leaves it.
+#include "substation_perception/io/scene_folder.h"
+
+#include "substation_perception/common/config_error.h"
+
+#include <pcl/PCLPointCloud2.h>
+#include <pcl/io/pcd_io.h>
+#include <yaml-cpp/yaml.h>
+#include <opencv2/imgcodecs.hpp>
+
+#include <sys/stat.h>
+
+#include <cerrno>
+#include <cmath>
+#include <cstring>
+#include <fstream>
+#include <iomanip>
+#include <limits>
+#include <sstream>
+
+namespace substation_perception
+{
+namespace core
+{
+CloudView SceneFolder::cloud() const
+{
+  return CloudView::packedXyz(points.data(), width, height);
+}
+
+LabelView SceneFolder::labelView() const
+{
+  LabelView v;
+  v.data = reinterpret_cast<const std::uint8_t*>(labels.data());
+  v.width = width;
+  v.height = height;
+  v.step = 2 * width;
+  v.bytes_per_pixel = 2;
+  return v;
+}
+
+const GroundTruthBox* SceneFolder::truth(std::uint16_t id) const
+{
+  for (const GroundTruthBox& g : ground_truth)
+    if (g.instance_id == id) return &g;
+  return nullptr;
+}
+
+namespace
+{
+std::string join(const std::string& dir, const std::string& file)
+{
+  return dir.empty() || dir.back() == '/' ? dir + file : dir + "/" + file;
+}
+
+std::string baseName(std::string dir)
+{
+  while (dir.size() > 1 && dir.back() == '/') dir.pop_back();
+  const std::size_t slash = dir.find_last_of('/');
+  return slash == std::string::npos ? dir : dir.substr(slash + 1);
+}
+
+bool fileExists(const std::string& path)
+{
+  struct stat st;
+  return ::stat(path.c_str(), &st) == 0 && S_ISREG(st.st_mode);
+}
+
+YAML::Node loadYaml(const std::string& path)
+{
+  if (!fileExists(path)) throw ConfigError(path, "missing");
+  try
+  {
+    return YAML::LoadFile(path);
+  }
+  catch (const YAML::Exception& e)
+  {
+    throw ConfigError(path, std::string("malformed YAML: ") + e.what());
+  }
+}
+
+template <typename T>
+T get(const YAML::Node& node, const std::string& path, const std::string& field)
+{
+  if (!node) throw ConfigError(path, field + ": missing");
+  try
+  {
+    return node.as<T>();
+  }
+  catch (const YAML::Exception&)
+  {
+    throw ConfigError(path, field + ": has the wrong type");
+  }
+}
+
+std::vector<double> numbers(const YAML::Node& node, const std::string& path, const std::string& field, std::size_t n)
+{
+  if (!node || !node.IsSequence() || node.size() != n)
+    throw ConfigError(path, field + ": must be a list of " + std::to_string(n) + " numbers");
+  std::vector<double> out(n);
+  for (std::size_t i = 0; i < n; ++i) out[i] = get<double>(node[i], path, field + "[" + std::to_string(i) + "]");
+  return out;
+}
+
+void readCloud(const std::string& path, SceneFolder& scene)
+{
+  if (!fileExists(path)) throw ConfigError(path, "missing");
+  // The header first: PCL 1.13's PCDReader::read crashes on a file whose header it could not parse.
+  pcl::PCDReader reader;
+  pcl::PCLPointCloud2 header;
+  Eigen::Vector4f origin;
+  Eigen::Quaternionf orientation;
+  int version = 0, data_type = 0;
+  unsigned int data_index = 0;
+  if (reader.readHeader(path, header, origin, orientation, version, data_type, data_index) < 0 ||
+      header.fields.empty() || header.width == 0 || header.height == 0)
+    throw ConfigError(path, "not a PCD file (no FIELDS / WIDTH / HEIGHT / POINTS header)");
+  pcl::PCLPointCloud2 cloud;
+  if (reader.read(path, cloud) < 0) throw ConfigError(path, "cannot be read as a PCD file");
+  if (cloud.height <= 1) throw ConfigError(path, "cloud is not organized (HEIGHT must be > 1)");
+  int offset[4] = {-1, -1, -1, -1};
+  const char* names[4] = {"x", "y", "z", "rgb"};
+  for (const pcl::PCLPointField& f : cloud.fields)
+  {
+    for (int k = 0; k < 4; ++k)
+    {
+      const bool name_ok = f.name == names[k] || (k == 3 && f.name == "rgba");
+      if (!name_ok) continue;
+      if (k < 3 && (f.datatype != pcl::PCLPointField::FLOAT32 || f.count != 1))
+        throw ConfigError(path, std::string("field ") + names[k] + " must be one float32");
+      offset[k] = static_cast<int>(f.offset);
+    }
+  }
+  for (int k = 0; k < 3; ++k)
+    if (offset[k] < 0) throw ConfigError(path, std::string("has no field ") + names[k]);
+  scene.width = static_cast<int>(cloud.width);
+  scene.height = static_cast<int>(cloud.height);
+  const std::size_t n = static_cast<std::size_t>(scene.width) * scene.height;
+  if (cloud.data.size() < static_cast<std::size_t>(cloud.row_step) * cloud.height)
+    throw ConfigError(path, "truncated point data");
+  scene.points.assign(4 * n, 0.0f);
+  for (int v = 0; v < scene.height; ++v)
+  {
+    for (int u = 0; u < scene.width; ++u)
+    {
+      const std::uint8_t* p = cloud.data.data() + static_cast<std::size_t>(v) * cloud.row_step +
+                              static_cast<std::size_t>(u) * cloud.point_step;
+      float* out = &scene.points[4 * (static_cast<std::size_t>(v) * scene.width + u)];
+      for (int k = 0; k < 4; ++k)
+        if (offset[k] >= 0) std::memcpy(out + k, p + offset[k], sizeof(float));
+    }
+  }
+}
+
+void readLabels(const std::string& path, SceneFolder& scene)
+{
+  if (!fileExists(path)) throw ConfigError(path, "missing");
+  const cv::Mat image = cv::imread(path, cv::IMREAD_UNCHANGED);
+  if (image.empty()) throw ConfigError(path, "cannot be read as an image");
+  if (image.channels() != 1) throw ConfigError(path, "must be a single-channel image");
+  if (image.depth() != CV_8U && image.depth() != CV_16U) throw ConfigError(path, "must be 8- or 16-bit");
+  if (image.cols != scene.width || image.rows != scene.height)
+  {
+    std::ostringstream s;
+    s << "is " << image.cols << "x" << image.rows << " but cloud.pcd is " << scene.width << "x" << scene.height;
+    throw ConfigError(path, s.str());
+  }
+  scene.labels.resize(static_cast<std::size_t>(scene.width) * scene.height);
+  for (int v = 0; v < image.rows; ++v)
+    for (int u = 0; u < image.cols; ++u)
+      scene.labels[static_cast<std::size_t>(v) * scene.width + u] =
+          image.depth() == CV_8U ? image.at<std::uint8_t>(v, u) : image.at<std::uint16_t>(v, u);
+}
+
+void readInstances(const std::string& path, SceneFolder& scene)
+{
+  const YAML::Node root = loadYaml(path);
+  if (!root || root.IsNull()) return;  // a frame without detections
+  if (!root.IsSequence()) throw ConfigError(path, "must be a list of {id, class, score}");
+  for (std::size_t i = 0; i < root.size(); ++i)
+  {
+    const std::string field = "[" + std::to_string(i) + "]";
+    const int id = get<int>(root[i]["id"], path, field + ".id");
+    if (id <= 0 || id > 65535) throw ConfigError(path, field + ".id: must be in [1, 65535]");
+    Detection2D d;
+    d.id = static_cast<std::uint16_t>(id);
+    d.class_name = get<std::string>(root[i]["class"], path, field + ".class");
+    d.score = root[i]["score"] ? get<float>(root[i]["score"], path, field + ".score") : 1.0f;
+    scene.instances.push_back(d);
+  }
+}
+
+void readCameraInfo(const std::string& path, SceneFolder& scene)
+{
+  const YAML::Node root = loadYaml(path);
+  CameraIntrinsics c;
+  c.width = get<int>(root["width"], path, "width");
+  c.height = get<int>(root["height"], path, "height");
+  const std::vector<double> k = numbers(root["K"], path, "K", 9);
+  c.fx = k[0];
+  c.cx = k[2];
+  c.fy = k[4];
+  c.cy = k[5];
+  const std::string problem = c.validate();
+  if (!problem.empty()) throw ConfigError(path, problem);
+  if (c.width != scene.width || c.height != scene.height)
+  {
+    std::ostringstream s;
+    s << "is for " << c.width << "x" << c.height << " but cloud.pcd is " << scene.width << "x" << scene.height;
+    throw ConfigError(path, s.str());
+  }
+  scene.camera = c;
+}
+
+void readGroundTruth(const std::string& path, SceneFolder& scene)
+{
+  const YAML::Node root = loadYaml(path);
+  const YAML::Node instances = root["instances"];
+  if (!instances || !instances.IsMap())
+    throw ConfigError(path, "instances: must be a map id -> {class, T_cam_box, dims}");
+  for (const auto& entry : instances)
+  {
+    const std::string field = "instances." + entry.first.as<std::string>();
+    GroundTruthBox g;
+    const int id = get<int>(entry.first, path, field);
+    if (id <= 0 || id > 65535) throw ConfigError(path, field + ": id must be in [1, 65535]");
+    g.instance_id = static_cast<std::uint16_t>(id);
+    g.class_name = get<std::string>(entry.second["class"], path, field + ".class");
+    const std::vector<double> t = numbers(entry.second["T_cam_box"], path, field + ".T_cam_box", 16);
+    const std::vector<double> d = numbers(entry.second["dims"], path, field + ".dims", 3);
+    Eigen::Matrix4d m;
+    for (int i = 0; i < 16; ++i) m(i / 4, i % 4) = t[i];
+    g.T_cam_box.matrix() = m;
+    g.T_map_box = g.T_cam_box;
+    g.dimensions = Eigen::Vector3d(d[0], d[1], d[2]);
+    scene.ground_truth.push_back(g);
+  }
+}
+
+void makeDirectory(const std::string& dir)
+{
+  std::string partial;
+  std::stringstream ss(dir);
+  std::string piece;
+  if (!dir.empty() && dir[0] == '/') partial = "/";
+  while (std::getline(ss, piece, '/'))
+  {
+    if (piece.empty()) continue;
+    partial += piece + "/";
+    if (::mkdir(partial.c_str(), 0755) != 0 && errno != EEXIST)
+      throw ConfigError(dir, std::string("cannot create directory: ") + std::strerror(errno));
+  }
+}
+
+std::ofstream openOut(const std::string& path)
+{
+  std::ofstream out(path);
+  if (!out) throw ConfigError(path, "cannot be written");
+  out << std::setprecision(9);
+  return out;
+}
+}  // namespace
+
+SceneFolder readSceneFolder(const std::string& directory)
+{
+  SceneFolder scene;
+  scene.path = directory;
+  scene.name = baseName(directory);
+  readCloud(join(directory, "cloud.pcd"), scene);
+  readLabels(join(directory, "labels.png"), scene);
+  readInstances(join(directory, "instances.yaml"), scene);
+  readCameraInfo(join(directory, "camera_info.yaml"), scene);
+  const std::string gt = join(directory, "gt.yaml");
+  if (fileExists(gt)) readGroundTruth(gt, scene);
+  return scene;
+}
+
+void writeSceneFolder(const std::string& directory, const SceneFolder& scene, const std::string& note)
+{
+  const std::size_t n = static_cast<std::size_t>(scene.width) * scene.height;
+  if (scene.width <= 0 || scene.height <= 1 || scene.points.size() != 4 * n || scene.labels.size() != n)
+    throw ConfigError(directory, "scene buffers do not match width x height");
+  makeDirectory(directory);
+
+  pcl::PCLPointCloud2 cloud;
+  cloud.width = static_cast<std::uint32_t>(scene.width);
+  cloud.height = static_cast<std::uint32_t>(scene.height);
+  cloud.point_step = 16;
+  cloud.row_step = 16 * cloud.width;
+  cloud.is_dense = false;
+  const char* names[4] = {"x", "y", "z", "rgb"};
+  for (int k = 0; k < 4; ++k)
+  {
+    pcl::PCLPointField f;
+    f.name = names[k];
+    f.offset = static_cast<std::uint32_t>(4 * k);
+    f.datatype = pcl::PCLPointField::FLOAT32;
+    f.count = 1;
+    cloud.fields.push_back(f);
+  }
+  cloud.data.resize(4 * n * sizeof(float));
+  std::memcpy(cloud.data.data(), scene.points.data(), cloud.data.size());
+  const std::string pcd = join(directory, "cloud.pcd");
+  if (pcl::io::savePCDFile(pcd, cloud, Eigen::Vector4f::Zero(), Eigen::Quaternionf::Identity(), true) < 0)
+    throw ConfigError(pcd, "cannot be written");
+
+  const std::string png = join(directory, "labels.png");
+  const cv::Mat labels(scene.height, scene.width, CV_16UC1, const_cast<std::uint16_t*>(scene.labels.data()));
+  if (!cv::imwrite(png, labels)) throw ConfigError(png, "cannot be written");
+
+  std::ofstream inst = openOut(join(directory, "instances.yaml"));
+  if (!note.empty()) inst << "# " << note << "\n";
+  if (scene.instances.empty()) inst << "[]\n";
+  for (const Detection2D& d : scene.instances)
+    inst << "- id: " << d.id << "\n  class: " << d.class_name << "\n  score: " << d.score << "\n";
+
+  const CameraIntrinsics& c = scene.camera;
+  std::ofstream info = openOut(join(directory, "camera_info.yaml"));
+  info << "header:\n  frame_id: camera_optical_frame\nwidth: " << scene.width << "\nheight: " << scene.height
+       << "\ndistortion_model: plumb_bob\nD: [0.0, 0.0, 0.0, 0.0, 0.0]\n"
+       << "K: [" << c.fx << ", 0.0, " << c.cx << ", 0.0, " << c.fy << ", " << c.cy << ", 0.0, 0.0, 1.0]\n"
+       << "R: [1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0]\n"
+       << "P: [" << c.fx << ", 0.0, " << c.cx << ", 0.0, 0.0, " << c.fy << ", " << c.cy
+       << ", 0.0, 0.0, 0.0, 1.0, 0.0]\n"
+       << "binning_x: 0\nbinning_y: 0\nroi:\n  x_offset: 0\n  y_offset: 0\n  height: 0\n  width: 0\n"
+       << "  do_rectify: false\n";
+
+  if (scene.ground_truth.empty()) return;
+  std::ofstream gt = openOut(join(directory, "gt.yaml"));
+  gt << "# T_cam_box: 4x4 row-major (16 numbers), box frame -> camera optical frame, metres;\n"
+     << "# box origin = box centre, axes along the edges; dims [x,y,z] in metres along those axes.\ninstances:\n";
+  for (const GroundTruthBox& g : scene.ground_truth)
+  {
+    const Eigen::Matrix4d m = g.T_cam_box.matrix();
+    gt << "  " << g.instance_id << ":\n    class: " << g.class_name << "\n    T_cam_box: [";
+    for (int i = 0; i < 16; ++i) gt << (i ? ", " : "") << m(i / 4, i % 4);
+    gt << "]\n    dims: [" << g.dimensions.x() << ", " << g.dimensions.y() << ", " << g.dimensions.z() << "]\n";
+  }
+}
+
+}  // namespace core
+}  // namespace substation_perception

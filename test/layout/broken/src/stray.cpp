@@ -1,0 +1,1 @@
+// A source outside every subsystem folder: the layout check must reject it.

@@ -1,0 +1,285 @@
+// CuboidPose: face identification, umeyama pose, canonical frame, partial faces, corner views,
+// unknown classes, covariance, bad input. Rectangles are built from known box poses.
+#include "substation_perception/common/config_error.h"
+#include "substation_perception/chain/cuboid_pose.h"
+#include "synthetic_frame.h"
+
+#include <gtest/gtest.h>
+#include <Eigen/Cholesky>
+
+#include <algorithm>
+#include <random>
+
+namespace sp = substation_perception::core;
+using sp::testing::angleDeg;
+
+namespace
+{
+const Eigen::Vector3d kCabinet(0.8, 0.6, 2.0);
+
+double rotationErrorDeg(const Eigen::Matrix3d& a, const Eigen::Matrix3d& b, const Eigen::Vector3d& dims)
+{
+  double best = 180.0;
+  for (const Eigen::Matrix3d& s : sp::boxSymmetries(dims, 1e-9))
+    best = std::min(best, Eigen::AngleAxisd(Eigen::Matrix3d(b.transpose() * a * s)).angle() * 180.0 / M_PI);
+  return best;
+}
+
+/// The rectangle of face (axis k, sign s) of a box at T_cam_box = [R | t], as AxisSearch would report a
+/// whole, noise-free face.
+sp::FaceRectangle faceOf(const Eigen::Matrix3d& R, const Eigen::Vector3d& t, const Eigen::Vector3d& dims, int k, int s)
+{
+  sp::FaceRectangle r;
+  r.normal = s * R.col(k);
+  r.center = t + 0.5 * dims[k] * r.normal;
+  const int i = (k + 1) % 3, j = (k + 2) % 3;
+  const bool i_longer = dims[i] >= dims[j];
+  r.axis_u = R.col(i_longer ? i : j);
+  r.axis_v = r.normal.cross(r.axis_u);
+  r.extents = Eigen::Vector2d(std::max(dims[i], dims[j]), std::min(dims[i], dims[j]));
+  const Eigen::Vector3d hu = 0.5 * r.extents.x() * r.axis_u, hv = 0.5 * r.extents.y() * r.axis_v;
+  r.key_points = {{r.center + hu, r.center - hu, r.center + hv, r.center - hv, r.center}};
+  r.corners = {{r.center + hu + hv, r.center - hu + hv, r.center - hu - hv, r.center + hu - hv}};
+  r.side_support = {{100, 100, 100, 100}};
+  r.edge_rms = 0.002;
+  r.plane_rms = 0.003;
+  r.n_inliers = 20000;
+  r.pixel_size_m = 0.004;
+  r.fill_ratio = 0.97;
+  return r;
+}
+
+/// Cuts the rectangle along axis u: keeps `keep` of its length from the -u side; the +u side is cut.
+sp::FaceRectangle cutU(sp::FaceRectangle r, double keep)
+{
+  const double lu = r.extents.x() * keep;
+  const Eigen::Vector3d minus_end = r.center - 0.5 * r.extents.x() * r.axis_u;
+  r.center = minus_end + 0.5 * lu * r.axis_u;
+  r.extents.x() = lu;
+  if (r.extents.x() < r.extents.y())
+  {
+    // keep axis_u along the longer side, as AxisSearch does
+    std::swap(r.extents.x(), r.extents.y());
+    const Eigen::Vector3d u = r.axis_u;
+    r.axis_u = r.axis_v;
+    r.axis_v = -u;
+    r.side_cut = {{false, false, false, true}};  // the old +u side is now -v
+  }
+  else
+  {
+    r.side_cut = {{true, false, false, false}};
+  }
+  const Eigen::Vector3d hu = 0.5 * r.extents.x() * r.axis_u, hv = 0.5 * r.extents.y() * r.axis_v;
+  r.key_points = {{r.center + hu, r.center - hu, r.center + hv, r.center - hv, r.center}};
+  r.corners = {{r.center + hu + hv, r.center - hu + hv, r.center - hu - hv, r.center + hu - hv}};
+  return r;
+}
+
+/// A box rotation whose face (k, s) looks at the camera (tilted and spun at random).
+Eigen::Matrix3d facing(int k, int s, std::mt19937_64& rng)
+{
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  // Map box axis k (signed) to camera -z, then spin about it and tilt by up to 30 deg.
+  const Eigen::Vector3d axis = s * Eigen::Vector3d::Unit(k);
+  const Eigen::Matrix3d to_camera =
+      Eigen::Quaterniond::FromTwoVectors(axis, -Eigen::Vector3d::UnitZ()).toRotationMatrix();
+  return sp::testing::rot(Eigen::Vector3d(u(rng), u(rng), 0.0), 30.0 * std::abs(u(rng))) *
+         sp::testing::rot(Eigen::Vector3d::UnitZ(), 180.0 * u(rng)) * to_camera;
+}
+}  // namespace
+
+TEST(BoxSymmetries, CountTheProperRotationsThatKeepTheBox)
+{
+  EXPECT_EQ(sp::boxSymmetries(Eigen::Vector3d(0.8, 0.6, 2.0), 0.01).size(), 4u);
+  EXPECT_EQ(sp::boxSymmetries(Eigen::Vector3d(0.6, 0.6, 2.0), 0.01).size(), 8u);
+  EXPECT_EQ(sp::boxSymmetries(Eigen::Vector3d(0.5, 0.5, 0.5), 0.01).size(), 24u);
+  // The wood block of the YCB catalog: 0.0893 vs 0.0898 is one dimension within 1 %.
+  EXPECT_EQ(sp::boxSymmetries(Eigen::Vector3d(0.0893, 0.0898, 0.2061), 0.01).size(), 8u);
+  for (const Eigen::Matrix3d& s : sp::boxSymmetries(Eigen::Vector3d(0.6, 0.6, 2.0), 0.01))
+  {
+    EXPECT_NEAR(s.determinant(), 1.0, 1e-12);
+    EXPECT_NEAR((s.cwiseAbs() * Eigen::Vector3d(0.6, 0.6, 2.0) - Eigen::Vector3d(0.6, 0.6, 2.0)).norm(), 0.0, 1e-12);
+  }
+}
+
+TEST(CuboidPose, IdentifiesEveryFaceInBothOrientationsAndRecoversThePose)
+{
+  const std::uint64_t seed = 77;
+  std::mt19937_64 rng(seed);
+  const sp::CuboidPoseConfig config;
+  for (int trial = 0; trial < 10; ++trial)
+  {
+    for (int k = 0; k < 3; ++k)
+    {
+      for (const int s : {-1, 1})
+      {
+        SCOPED_TRACE("seed " + std::to_string(seed) + " trial " + std::to_string(trial) + " face " +
+                     std::to_string(s * (k + 1)));
+        const Eigen::Matrix3d R = facing(k, s, rng);
+        const Eigen::Vector3d t(0.2, -0.1, 3.5);
+        const sp::CuboidEstimate e = sp::estimateCuboid({faceOf(R, t, kCabinet, k, s)}, &kCabinet, config);
+        ASSERT_TRUE(e.ok()) << e.message;
+        EXPECT_TRUE(e.known_class);
+        EXPECT_LT(rotationErrorDeg(e.rotation, R, kCabinet), 1e-6);
+        EXPECT_LT((e.position - t).norm(), 1e-9);
+        EXPECT_NEAR(e.rotation.determinant(), 1.0, 1e-9);
+        EXPECT_EQ(e.face.size(), 2u);
+        EXPECT_EQ(e.face[1], "xyz"[k]);  // the axis letter; its sign depends on the canonical frame
+        EXPECT_EQ(e.faces_used, 1);
+        EXPECT_FALSE(e.partial);
+        EXPECT_NEAR(e.dimension_mismatch, 0.0, 1e-9);
+        EXPECT_EQ(e.dimensions, kCabinet);
+      }
+    }
+  }
+}
+
+TEST(CuboidPose, CanonicalFrameIsTheSameForEverySymmetricEquivalent)
+{
+  // An upright cabinet (box z = camera up), turned 20 deg: the canonical frame has z up, x to the right.
+  const Eigen::Matrix3d R = sp::testing::uprightFacing(20.0, 10.0);
+  const Eigen::Vector3d t(0.0, 0.0, 3.0);
+  const sp::CuboidPoseConfig config;
+  const sp::CuboidEstimate ref = sp::estimateCuboid({faceOf(R, t, kCabinet, 1, -1)}, &kCabinet, config);
+  ASSERT_TRUE(ref.ok());
+  EXPECT_GT(ref.rotation.col(2).dot(config.up), 0.9);
+  EXPECT_GT(ref.rotation.col(0).dot(config.right), 0.9);
+  EXPECT_EQ(ref.face, "-y");
+  for (const Eigen::Matrix3d& s : sp::boxSymmetries(kCabinet, 0.01))
+  {
+    const Eigen::Matrix3d equivalent = R * s;
+    // The same physical face, described through the equivalent frame.
+    const sp::CuboidEstimate e = sp::estimateCuboid({faceOf(R, t, kCabinet, 1, -1)}, &kCabinet, config);
+    EXPECT_LT((sp::canonicalRotation(equivalent, kCabinet, config) - ref.rotation).norm(), 1e-9);
+    EXPECT_LT((e.rotation - ref.rotation).norm(), 1e-9);
+  }
+}
+
+TEST(CuboidPose, ReferenceRotationPicksTheClosestEquivalent)
+{
+  const Eigen::Matrix3d R = sp::testing::uprightFacing(20.0, 10.0);
+  const sp::CuboidPoseConfig config;
+  for (const Eigen::Matrix3d& s : sp::boxSymmetries(kCabinet, 0.01))
+  {
+    const Eigen::Matrix3d reference = R * s * sp::testing::rot(Eigen::Vector3d(1, 2, 3), 5.0);
+    const sp::CuboidEstimate e =
+        sp::estimateCuboid({faceOf(R, Eigen::Vector3d(0, 0, 3), kCabinet, 1, -1)}, &kCabinet, config, &reference);
+    EXPECT_LT((e.rotation - R * s).norm(), 1e-9);
+  }
+}
+
+TEST(CuboidPose, FaceCutByTheImageBorderIsAnchoredAtItsRealEdgeAndPartial)
+{
+  const Eigen::Matrix3d R = sp::testing::uprightFacing(15.0, 5.0);
+  const Eigen::Vector3d t(0.0, 0.0, 3.0);
+  // The front face (0.8 x 2.0): only 1.1 of its 2.0 m height is seen, the top is cut.
+  const sp::FaceRectangle cut = cutU(faceOf(R, t, kCabinet, 1, -1), 0.55);
+  const sp::CuboidEstimate e = sp::estimateCuboid({cut}, &kCabinet, sp::CuboidPoseConfig());
+  ASSERT_TRUE(e.ok());
+  EXPECT_TRUE(e.partial);
+  EXPECT_LT((e.position - t).norm(), 1e-6) << "anchored at the real edge, the centre is exact";
+  EXPECT_LT(rotationErrorDeg(e.rotation, R, kCabinet), 1e-6);
+  EXPECT_NEAR(e.dimension_mismatch, 0.0, 1e-9) << "a cut side is only a lower bound";
+}
+
+TEST(CuboidPose, FaceClearlySmallerThanTheCatalogIsPartialEvenWithoutACutSide)
+{
+  const Eigen::Matrix3d R = sp::testing::uprightFacing(0.0);
+  // 0.4 x 0.3 m seen of a 0.8 x 0.6 x 2.0 cabinet: smaller than every catalog face, and the occlusion
+  // was not detected (no side cut).
+  sp::FaceRectangle r = faceOf(R, Eigen::Vector3d(0, 0, 3), Eigen::Vector3d(0.3, 0.6, 0.4), 1, -1);
+  const sp::CuboidEstimate e = sp::estimateCuboid({r}, &kCabinet, sp::CuboidPoseConfig());
+  ASSERT_TRUE(e.ok());
+  EXPECT_TRUE(e.partial);
+  EXPECT_GT(e.dimension_mismatch, 0.2);
+}
+
+TEST(CuboidPose, TwoAndThreeFacesConstrainThePoseTogether)
+{
+  const Eigen::Matrix3d R = sp::testing::uprightFacing(35.0, 25.0);
+  const Eigen::Vector3d t(0.1, 0.2, 3.0);
+  std::vector<sp::FaceRectangle> faces;
+  for (int k = 0; k < 3; ++k)
+  {
+    const int s = R.col(k).dot(t) < 0.0 ? 1 : -1;  // the visible side of axis k
+    faces.push_back(faceOf(R, t, kCabinet, k, s));
+  }
+  for (const std::size_t n : {2u, 3u})
+  {
+    const std::vector<sp::FaceRectangle> used(faces.begin(), faces.begin() + n);
+    const sp::CuboidEstimate e = sp::estimateCuboid(used, &kCabinet, sp::CuboidPoseConfig());
+    ASSERT_TRUE(e.ok());
+    EXPECT_EQ(e.faces_used, static_cast<int>(n));
+    EXPECT_LT(rotationErrorDeg(e.rotation, R, kCabinet), 1e-6);
+    EXPECT_LT((e.position - t).norm(), 1e-9);
+    EXPECT_EQ(std::count(e.face.begin(), e.face.end(), ','), static_cast<long>(n) - 1) << e.face;
+  }
+}
+
+TEST(CuboidPose, ExtraFaceThatDoesNotFitTheBoxIsDropped)
+{
+  const Eigen::Matrix3d R = sp::testing::uprightFacing(10.0);
+  const Eigen::Vector3d t(0.0, 0.0, 3.0);
+  const sp::FaceRectangle front = faceOf(R, t, kCabinet, 1, -1);
+  // A "side" 3 m long: not a face of this box (a wall, a neighbour).
+  const sp::FaceRectangle wrong = faceOf(R, t, Eigen::Vector3d(3.0, 0.6, 3.0), 0, 1);
+  const sp::CuboidEstimate e = sp::estimateCuboid({front, wrong}, &kCabinet, sp::CuboidPoseConfig());
+  ASSERT_TRUE(e.ok());
+  EXPECT_EQ(e.faces_used, 1);
+  EXPECT_LT((e.position - t).norm(), 1e-9);
+}
+
+TEST(CuboidPose, UnknownClassGetsTheFacePoseAndMeasuredSides)
+{
+  const Eigen::Matrix3d R = sp::testing::uprightFacing(20.0);
+  const sp::FaceRectangle r = faceOf(R, Eigen::Vector3d(0, 0, 3), kCabinet, 1, -1);
+  const sp::CuboidEstimate e = sp::estimateCuboid({r}, nullptr, sp::CuboidPoseConfig());
+  ASSERT_TRUE(e.ok());
+  EXPECT_FALSE(e.known_class);
+  EXPECT_EQ(e.face, "measured");
+  EXPECT_EQ(e.dimensions, Eigen::Vector3d(2.0, 0.8, 0.0));
+  EXPECT_LT((e.position - r.center).norm(), 1e-12);
+  EXPECT_LT((e.rotation.col(2) - r.normal).norm(), 1e-12);
+  EXPECT_LT(angleDeg(e.rotation.col(0), r.axis_u, true), 1e-6);
+  EXPECT_NEAR(e.rotation.determinant(), 1.0, 1e-9);
+  EXPECT_GT(e.rotation.col(0).dot(Eigen::Vector3d(1, -1, 0)), 0.0);  // into the half-plane of right + up
+}
+
+TEST(CuboidPose, CovarianceIsSymmetricPositiveAndLargestWhereTheFitKnowsLeast)
+{
+  const Eigen::Matrix3d R = sp::testing::uprightFacing(0.0);
+  const Eigen::Vector3d t(0, 0, 3);
+  const sp::FaceRectangle whole = faceOf(R, t, kCabinet, 1, -1);
+  const sp::CuboidEstimate e = sp::estimateCuboid({whole}, &kCabinet, sp::CuboidPoseConfig());
+  ASSERT_TRUE(e.ok());
+  Eigen::Matrix<double, 6, 6> c;
+  for (int i = 0; i < 36; ++i) c(i / 6, i % 6) = e.covariance[i];
+  EXPECT_LT((c - c.transpose()).norm(), 1e-15);
+  const Eigen::LLT<Eigen::Matrix<double, 6, 6>> llt(c);
+  EXPECT_EQ(llt.info(), Eigen::Success) << "not positive definite";
+  // The plane fixes the depth (camera z here) better than the edges fix the face's in-plane position.
+  EXPECT_LT(c(2, 2), c(0, 0));
+  EXPECT_LT(c(2, 2), c(1, 1));
+  // A face cut on both ends of its height: the height position is unknown within the unseen length.
+  sp::FaceRectangle both = cutU(whole, 0.5);
+  both.side_cut = {{true, true, false, false}};
+  const sp::CuboidEstimate p = sp::estimateCuboid({both}, &kCabinet, sp::CuboidPoseConfig());
+  ASSERT_TRUE(p.ok());
+  EXPECT_GT(p.covariance[1 * 6 + 1], 100.0 * e.covariance[1 * 6 + 1]);  // camera y = the box height
+}
+
+TEST(CuboidPose, BadInputGivesAStatus)
+{
+  const sp::CuboidPoseConfig config;
+  EXPECT_EQ(sp::estimateCuboid({}, &kCabinet, config).status, sp::FitStatus::kDegenerate);
+  sp::FaceRectangle bad = faceOf(Eigen::Matrix3d::Identity(), Eigen::Vector3d(0, 0, 3), kCabinet, 2, -1);
+  bad.status = sp::FitStatus::kDegenerate;
+  EXPECT_EQ(sp::estimateCuboid({bad}, &kCabinet, config).status, sp::FitStatus::kDegenerate);
+  const sp::FaceRectangle good = faceOf(Eigen::Matrix3d::Identity(), Eigen::Vector3d(0, 0, 3), kCabinet, 2, -1);
+  const Eigen::Vector3d zero(0.0, 0.6, 2.0);
+  EXPECT_EQ(sp::estimateCuboid({good}, &zero, config).status, sp::FitStatus::kInvalidInput);
+  sp::CuboidPoseConfig broken;
+  broken.right = broken.up;
+  EXPECT_FALSE(broken.validate().empty());
+  EXPECT_THROW(sp::estimateCuboid({good}, &kCabinet, broken), sp::ConfigError);
+}

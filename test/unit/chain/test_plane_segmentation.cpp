@@ -1,0 +1,264 @@
+// PlaneSegmentation: own RANSAC + robust refit, up to three orthogonal faces, bad input.
+#include "substation_perception/common/config_error.h"
+#include "substation_perception/chain/mask_crop.h"
+#include "substation_perception/chain/plane_segmentation.h"
+#include "synthetic_frame.h"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <set>
+
+namespace sp = substation_perception::core;
+using sp::testing::angleDeg;
+using sp::testing::SynthBox;
+using sp::testing::SynthFrame;
+using sp::testing::SynthPlane;
+
+namespace
+{
+constexpr double kD435 = 0.0026;  // depth sigma at 1 m (grows with z^2)
+
+std::vector<int> segment(const SynthFrame& f, std::uint16_t id)
+{
+  const sp::MaskCropResult r = sp::cropMask(f.cloud(), f.labelView(), id, sp::MaskCropConfig());
+  EXPECT_TRUE(r.ok()) << r.message;
+  return r.indices;
+}
+}  // namespace
+
+TEST(PlaneSegmentation, ThresholdGrowsWithRangeSquared)
+{
+  sp::PlaneSegmentationConfig c;
+  EXPECT_DOUBLE_EQ(c.threshold(0.5), c.distance_threshold);
+  EXPECT_DOUBLE_EQ(c.threshold(1.0), c.distance_threshold);
+  EXPECT_NEAR(c.threshold(2.0), 4.0 * c.distance_threshold, 1e-12);
+  c.threshold_grows_with_range = false;
+  EXPECT_DOUBLE_EQ(c.threshold(3.0), c.distance_threshold);
+}
+
+TEST(PlaneSegmentation, FitsANoisyFaceWithTheNormalTowardsTheCamera)
+{
+  for (const std::uint64_t seed : {1u, 2u, 3u})
+  {
+    SCOPED_TRACE("noise seed " + std::to_string(seed));
+    SynthBox b;
+    b.R = sp::testing::uprightFacing(20.0, 10.0);
+    b.t = Eigen::Vector3d(0.1, 0.0, 2.5);
+    const SynthFrame f = sp::testing::render({b}, {}, kD435, seed);
+    // Only the front face: a mask of the pixels whose points lie on it.
+    const Eigen::Vector3d n_true = -b.R.col(1);  // the -y face looks at the camera
+    const sp::PlaneSegmentationConfig config;
+    sp::PlaneSegmentationConfig one = config;
+    one.max_planes = 1;
+    const sp::PlaneSegmentationResult r = sp::segmentPlanes(f.cloud(), segment(f, 1), one);
+    ASSERT_TRUE(r.ok()) << r.message;
+    ASSERT_EQ(r.faces.size(), 1u);
+    const sp::PlaneFace& face = r.faces[0];
+    EXPECT_LT(angleDeg(face.normal, n_true), 0.2);
+    EXPECT_GT(face.offset, 0.0);  // camera on the positive side
+    EXPECT_LT(face.normal.dot(face.centroid), 0.0);
+    EXPECT_NEAR(face.distance(face.centroid), 0.0, 1e-6);
+    const double sigma = kD435 * 2.4 * 2.4;
+    EXPECT_LT(face.rms, 1.2 * sigma);
+    EXPECT_GT(face.inlier_ratio, 0.5);
+    EXPECT_TRUE(std::is_sorted(face.inliers.begin(), face.inliers.end()));
+  }
+}
+
+TEST(PlaneSegmentation, CornerViewGivesThreeOrthogonalDisjointFaces)
+{
+  // A 0.4 x 0.3 x 0.5 box seen from above on its corner: front, side and top faces.
+  SynthBox b;
+  b.dims = Eigen::Vector3d(0.4, 0.3, 0.5);
+  b.R = sp::testing::uprightFacing(40.0, 30.0);
+  b.t = Eigen::Vector3d(0.0, 0.0, 1.6);
+  const SynthFrame f = sp::testing::render({b}, {}, kD435, 7);
+  const sp::PlaneSegmentationResult r = sp::segmentPlanes(f.cloud(), segment(f, 1), sp::PlaneSegmentationConfig());
+  ASSERT_TRUE(r.ok()) << r.message;
+  ASSERT_EQ(r.faces.size(), 3u);
+  std::set<int> all;
+  std::size_t total = 0;
+  for (std::size_t i = 0; i < r.faces.size(); ++i)
+  {
+    for (std::size_t j = i + 1; j < r.faces.size(); ++j)
+      EXPECT_NEAR(angleDeg(r.faces[i].normal, r.faces[j].normal), 90.0, 2.0);
+    // Each normal is one of the box's axes, signed towards the camera.
+    double best = 180.0;
+    for (int k = 0; k < 3; ++k) best = std::min(best, angleDeg(r.faces[i].normal, b.R.col(k), true));
+    EXPECT_LT(best, 1.0) << "face " << i;
+    EXPECT_LT(r.faces[i].normal.dot(r.faces[i].centroid), 0.0);
+    all.insert(r.faces[i].inliers.begin(), r.faces[i].inliers.end());
+    total += r.faces[i].inliers.size();
+  }
+  EXPECT_EQ(all.size(), total) << "a point belongs to at most one face";
+  EXPECT_GE(r.faces[0].inliers.size(), r.faces[1].inliers.size());
+}
+
+TEST(PlaneSegmentation, SmallBoxAtAnAngleIsNotTiltedByItsNeighbourFace)
+{
+  // The accuracy note of ARCHITECTURE.md: a wide band takes strips of the neighbouring face and tilts the
+  // fit. With the tight z^2 band, the robust refit and the reassignment, the dominant face stays true.
+  SynthBox b;
+  b.dims = Eigen::Vector3d(0.16, 0.07, 0.21);
+  b.R = sp::testing::uprightFacing(35.0, 25.0);
+  b.t = Eigen::Vector3d(0.0, 0.0, 0.8);
+  for (const std::uint64_t seed : {11u, 12u, 13u, 14u})
+  {
+    SCOPED_TRACE("noise seed " + std::to_string(seed));
+    const SynthFrame f = sp::testing::render({b}, {}, kD435, seed);
+    const sp::PlaneSegmentationResult r = sp::segmentPlanes(f.cloud(), segment(f, 1), sp::PlaneSegmentationConfig());
+    ASSERT_TRUE(r.ok());
+    ASSERT_GE(r.faces.size(), 2u);
+    double best = 180.0;
+    for (int k = 0; k < 3; ++k) best = std::min(best, angleDeg(r.faces[0].normal, b.R.col(k), true));
+    EXPECT_LT(best, 1.0);
+  }
+}
+
+TEST(PlaneSegmentation, FloorUnderTheBoxIsNotTakenAsAFace)
+{
+  // A cabinet standing on a floor, seen from above; its mask spills onto the floor in front of it.
+  SynthBox b;
+  b.R = sp::testing::uprightFacing(0.0, 20.0);
+  b.t = Eigen::Vector3d(0.0, 0.3, 3.0);
+  const Eigen::Vector3d up = b.R.col(2);
+  const Eigen::Vector3d bottom = b.t - 0.5 * b.dims.z() * up;
+  SynthPlane floor{up, -up.dot(bottom), 0};
+  SynthFrame f = sp::testing::render({b}, {floor}, 0.0, 1);
+  const std::vector<sp::LabelRegion> regions = sp::labelRegions(f.labelView(), 1);
+  // Spill: 40 rows of floor below the cabinet's bottom edge get its label.
+  for (int v = regions[1].y1; v < std::min(f.camera.height, regions[1].y1 + 40); ++v)
+    for (int u = regions[1].x0; u <= regions[1].x1; ++u) f.setLabel(u, v, 1);
+  sp::MaskCropConfig crop_config;
+  crop_config.depth_gating = false;  // the floor is in depth contact with the box: no gap to gate on
+  const sp::MaskCropResult crop = sp::cropMask(f.cloud(), f.labelView(), 1, crop_config);
+  ASSERT_TRUE(crop.ok());
+  const sp::PlaneSegmentationResult r = sp::segmentPlanes(f.cloud(), crop.indices, sp::PlaneSegmentationConfig());
+  ASSERT_TRUE(r.ok());
+  EXPECT_LT(angleDeg(r.faces[0].normal, -b.R.col(1)), 0.5);
+  for (std::size_t i = 1; i < r.faces.size(); ++i)
+    EXPECT_GT(angleDeg(r.faces[i].normal, up), 5.0) << "face " << i << " is the floor";
+}
+
+TEST(PlaneSegmentation, IsDeterministicForASeed)
+{
+  SynthBox b;
+  b.R = sp::testing::uprightFacing(30.0, 15.0);
+  const SynthFrame f = sp::testing::render({b}, {}, kD435, 5);
+  const std::vector<int> idx = segment(f, 1);
+  sp::PlaneSegmentationConfig config;
+  const sp::PlaneSegmentationResult a = sp::segmentPlanes(f.cloud(), idx, config);
+  const sp::PlaneSegmentationResult c = sp::segmentPlanes(f.cloud(), idx, config);
+  ASSERT_EQ(a.faces.size(), c.faces.size());
+  for (std::size_t i = 0; i < a.faces.size(); ++i)
+  {
+    EXPECT_EQ(a.faces[i].inliers, c.faces[i].inliers);
+    EXPECT_EQ(a.faces[i].normal, c.faces[i].normal);
+  }
+  config.seed = 99;
+  const sp::PlaneSegmentationResult d = sp::segmentPlanes(f.cloud(), idx, config);
+  ASSERT_TRUE(d.ok());
+  EXPECT_LT(angleDeg(a.faces[0].normal, d.faces[0].normal), 0.2);
+}
+
+TEST(PlaneSegmentation, RefitOnAllPointsAgreesWithTheSubsample)
+{
+  SynthBox b;
+  b.R = sp::testing::uprightFacing(10.0, 5.0);
+  b.t = Eigen::Vector3d(0.0, 0.0, 2.0);
+  const SynthFrame f = sp::testing::render({b}, {}, kD435, 9);
+  const std::vector<int> idx = segment(f, 1);
+  sp::PlaneSegmentationConfig config;
+  config.max_planes = 1;
+  const sp::PlaneSegmentationResult sub = sp::segmentPlanes(f.cloud(), idx, config);
+  config.refit_sample_size = 0;
+  const sp::PlaneSegmentationResult all = sp::segmentPlanes(f.cloud(), idx, config);
+  ASSERT_TRUE(sub.ok() && all.ok());
+  EXPECT_LT(angleDeg(sub.faces[0].normal, all.faces[0].normal), 0.15);
+  EXPECT_LT(angleDeg(sub.faces[0].normal, -b.R.col(1)), 0.15);
+  EXPECT_LT(angleDeg(all.faces[0].normal, -b.R.col(1)), 0.15);
+}
+
+TEST(PlaneSegmentation, BadInputGivesAStatus)
+{
+  SynthBox b;
+  const SynthFrame f = sp::testing::render({b});
+  const sp::PlaneSegmentationConfig config;
+  EXPECT_EQ(sp::segmentPlanes(f.cloud(), {}, config).status, sp::FitStatus::kTooFewPoints);
+  // Indices of background pixels (NaN points) only.
+  std::vector<int> nan_indices;
+  for (int i = 0; i < 200; ++i) nan_indices.push_back(i);
+  EXPECT_EQ(sp::segmentPlanes(f.cloud(), nan_indices, config).status, sp::FitStatus::kAllInvalid);
+  // Out-of-range indices are ignored, not read.
+  std::vector<int> idx = segment(f, 1);
+  idx.push_back(-5);
+  idx.push_back(f.camera.width * f.camera.height + 10);
+  EXPECT_TRUE(sp::segmentPlanes(f.cloud(), idx, config).ok());
+  sp::CloudView unorganized = f.cloud();
+  unorganized.height = 1;
+  EXPECT_EQ(sp::segmentPlanes(unorganized, idx, config).status, sp::FitStatus::kInvalidInput);
+  // Collinear points: no plane.
+  std::vector<int> line;
+  for (int u = 0; u < f.camera.width; ++u)
+    if (f.labels[f.index(u, 240)] == 1) line.push_back(f.index(u, 240));
+  EXPECT_EQ(sp::segmentPlanes(f.cloud(), line, config).status, sp::FitStatus::kNoPlane);
+}
+
+TEST(PlaneSegmentation, InvalidConfigThrowsConfigError)
+{
+  const SynthFrame f = sp::testing::render({SynthBox()});
+  sp::PlaneSegmentationConfig config;
+  EXPECT_TRUE(config.validate().empty());
+  config.max_planes = 4;
+  EXPECT_THROW(sp::segmentPlanes(f.cloud(), {1, 2, 3}, config), sp::ConfigError);
+  config = sp::PlaneSegmentationConfig();
+  config.distance_threshold = 0.0;
+  EXPECT_FALSE(config.validate().empty());
+  config = sp::PlaneSegmentationConfig();
+  config.probability = 1.0;
+  EXPECT_FALSE(config.validate().empty());
+}
+
+TEST(PlaneSegmentation, InvalidPointsAndOutOfRangeIndicesDoNotChangeTheResult)
+{
+  // The gather has a fast path (all indices in range, all points valid) and two slower ones (invalid
+  // points compacted; out-of-range indices tested one by one): all three must fit the same points alike.
+  SynthBox b;
+  const SynthFrame f = sp::testing::render({b});
+  const sp::PlaneSegmentationConfig config;
+  const std::vector<int> clean = segment(f, 1);
+  ASSERT_GT(clean.size(), 1000u);
+  std::vector<int> with_nan;  // background pixels 0..99 (NaN points) first: still ascending
+  for (int i = 0; i < 100; ++i)
+  {
+    ASSERT_FALSE(std::isfinite(f.points[4 * i + 2])) << "pixel " << i << " is not background";
+    with_nan.push_back(i);
+  }
+  with_nan.insert(with_nan.end(), clean.begin(), clean.end());
+  std::vector<int> out_of_range = clean;
+  out_of_range.insert(out_of_range.begin() + static_cast<long>(clean.size() / 2), -5);
+  out_of_range.push_back(f.camera.width * f.camera.height + 10);
+  const sp::PlaneSegmentationResult a = sp::segmentPlanes(f.cloud(), clean, config);
+  ASSERT_TRUE(a.ok()) << a.message;
+  for (const std::vector<int>* idx : {&with_nan, &out_of_range})
+  {
+    const sp::PlaneSegmentationResult r = sp::segmentPlanes(f.cloud(), *idx, config);
+    ASSERT_TRUE(r.ok()) << r.message;
+    EXPECT_EQ(r.n_points, a.n_points);
+    ASSERT_EQ(r.faces.size(), a.faces.size());
+    for (std::size_t k = 0; k < a.faces.size(); ++k)
+    {
+      EXPECT_EQ(r.faces[k].inliers, a.faces[k].inliers);
+      EXPECT_EQ(r.faces[k].normal, a.faces[k].normal);
+      EXPECT_EQ(r.faces[k].offset, a.faces[k].offset);
+    }
+  }
+  // Unsorted input: the same points in reverse order still give ascending inliers of the same face.
+  std::vector<int> reversed(clean.rbegin(), clean.rend());
+  const sp::PlaneSegmentationResult r = sp::segmentPlanes(f.cloud(), reversed, config);
+  ASSERT_TRUE(r.ok()) << r.message;
+  EXPECT_TRUE(std::is_sorted(r.faces[0].inliers.begin(), r.faces[0].inliers.end()));
+  EXPECT_LT(angleDeg(r.faces[0].normal, a.faces[0].normal), 0.5);
+}

@@ -1,0 +1,178 @@
+// scene_folder: write a frame as a scene folder, read it back bit for bit; errors name the file.
+#include "substation_perception/common/config_error.h"
+#include "substation_perception/io/scene_folder.h"
+#include "synthetic_frame.h"
+
+#include <gtest/gtest.h>
+#include <opencv2/imgcodecs.hpp>
+
+#include <ftw.h>
+#include <unistd.h>
+
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <fstream>
+#include <string>
+
+namespace sp = substation_perception::core;
+
+namespace
+{
+int removeEntry(const char* path, const struct stat*, int, struct FTW*)
+{
+  return ::remove(path);
+}
+
+/// A fresh directory under /tmp, removed with everything in it when the test ends.
+class TempDir
+{
+public:
+  TempDir()
+  {
+    char tmpl[] = "/tmp/sp_scene_folder_XXXXXX";
+    const char* d = ::mkdtemp(tmpl);
+    EXPECT_NE(d, nullptr);
+    path_ = d ? d : "";
+  }
+  ~TempDir()
+  {
+    if (!path_.empty()) ::nftw(path_.c_str(), removeEntry, 16, FTW_DEPTH | FTW_PHYS);
+  }
+  const std::string& path() const { return path_; }
+
+private:
+  std::string path_;
+};
+
+sp::SceneFolder sampleScene()
+{
+  sp::testing::SynthBox b;
+  b.R = sp::testing::uprightFacing(20.0);
+  const sp::testing::SynthFrame f = sp::testing::render({b}, {}, 0.0026, 3);
+  sp::SceneFolder s;
+  s.width = f.camera.width;
+  s.height = f.camera.height;
+  s.camera = f.camera;
+  s.points = f.points;
+  s.labels = f.labels;
+  sp::Detection2D d;
+  d.id = 1;
+  d.class_name = "cabinet";
+  d.score = 0.75f;
+  s.instances.push_back(d);
+  sp::GroundTruthBox g;
+  g.instance_id = 1;
+  g.class_name = "cabinet";
+  g.dimensions = b.dims;
+  g.T_cam_box = Eigen::Isometry3d::Identity();
+  g.T_cam_box.linear() = b.R;
+  g.T_cam_box.translation() = b.t;
+  g.T_map_box = g.T_cam_box;
+  s.ground_truth.push_back(g);
+  return s;
+}
+
+void expectErrorNaming(const std::string& dir, const std::string& file)
+{
+  try
+  {
+    sp::readSceneFolder(dir);
+    ADD_FAILURE() << "no error for " << file;
+  }
+  catch (const sp::ConfigError& e)
+  {
+    EXPECT_NE(std::string(e.what()).find(file), std::string::npos) << e.what();
+  }
+}
+}  // namespace
+
+TEST(SceneFolder, WritesAndReadsBackAFrameExactly)
+{
+  const TempDir tmp;
+  const std::string dir = tmp.path() + "/frame_0";
+  const sp::SceneFolder s = sampleScene();
+  sp::writeSceneFolder(dir, s, "synthetic test frame");
+  const sp::SceneFolder r = sp::readSceneFolder(dir);
+  EXPECT_EQ(r.name, "frame_0");
+  ASSERT_EQ(r.width, s.width);
+  ASSERT_EQ(r.height, s.height);
+  EXPECT_EQ(std::memcmp(r.points.data(), s.points.data(), s.points.size() * sizeof(float)), 0);  // NaN too
+  EXPECT_EQ(r.labels, s.labels);
+  ASSERT_EQ(r.instances.size(), 1u);
+  EXPECT_EQ(r.instances[0].id, 1);
+  EXPECT_EQ(r.instances[0].class_name, "cabinet");
+  EXPECT_FLOAT_EQ(r.instances[0].score, 0.75f);
+  EXPECT_DOUBLE_EQ(r.camera.fx, s.camera.fx);
+  EXPECT_DOUBLE_EQ(r.camera.cy, s.camera.cy);
+  ASSERT_EQ(r.ground_truth.size(), 1u);
+  EXPECT_LT((r.ground_truth[0].T_cam_box.matrix() - s.ground_truth[0].T_cam_box.matrix()).norm(), 1e-8);
+  EXPECT_EQ(r.ground_truth[0].dimensions, s.ground_truth[0].dimensions);
+  ASSERT_NE(r.truth(1), nullptr);
+  EXPECT_EQ(r.truth(2), nullptr);
+  // The views read the owned buffers in place.
+  const sp::CloudView c = r.cloud();
+  EXPECT_TRUE(c.validate().empty());
+  EXPECT_EQ(c.data, reinterpret_cast<const std::uint8_t*>(r.points.data()));
+  const int i = 240 * r.width + 320;
+  EXPECT_EQ(c.z(i), r.points[4 * i + 2]);
+  EXPECT_EQ(r.labelView().at(320, 240), r.labels[i]);
+}
+
+TEST(SceneFolder, ReadsEightBitLabelImages)
+{
+  const TempDir tmp;
+  const std::string dir = tmp.path() + "/eight_bit";
+  const sp::SceneFolder s = sampleScene();
+  sp::writeSceneFolder(dir, s);
+  cv::Mat labels8(s.height, s.width, CV_8UC1);
+  for (int k = 0; k < s.width * s.height; ++k) labels8.data[k] = static_cast<std::uint8_t>(s.labels[k]);
+  ASSERT_TRUE(cv::imwrite(dir + "/labels.png", labels8));
+  EXPECT_EQ(sp::readSceneFolder(dir).labels, s.labels);
+}
+
+TEST(SceneFolder, ErrorsNameTheFile)
+{
+  const TempDir tmp;
+  const std::string root = tmp.path();
+  expectErrorNaming(root + "/nothing_here", "cloud.pcd");
+
+  const sp::SceneFolder s = sampleScene();
+  const std::string size = root + "/size";
+  sp::writeSceneFolder(size, s);
+  ASSERT_TRUE(cv::imwrite(size + "/labels.png", cv::Mat(240, 320, CV_16UC1, cv::Scalar(0))));
+  expectErrorNaming(size, "labels.png");
+
+  const std::string colour = root + "/colour";
+  sp::writeSceneFolder(colour, s);
+  ASSERT_TRUE(cv::imwrite(colour + "/labels.png", cv::Mat(s.height, s.width, CV_8UC3, cv::Scalar(0, 0, 0))));
+  expectErrorNaming(colour, "labels.png");
+
+  const std::string yaml = root + "/yaml";
+  sp::writeSceneFolder(yaml, s);
+  std::ofstream(yaml + "/instances.yaml") << "- {id: -3, class: x}\n";
+  expectErrorNaming(yaml, "instances.yaml");
+
+  const std::string info = root + "/info";
+  sp::writeSceneFolder(info, s);
+  std::ofstream(info + "/camera_info.yaml") << "width: 640\nheight: 480\nK: [0, 0, 1]\n";
+  expectErrorNaming(info, "camera_info.yaml");
+
+  const std::string gt = root + "/gt";
+  sp::writeSceneFolder(gt, s);
+  std::ofstream(gt + "/gt.yaml") << "instances: {1: {class: cabinet, T_cam_box: [1, 0, 0], dims: [1, 1, 1]}}\n";
+  expectErrorNaming(gt, "gt.yaml");
+
+  const std::string garbage = root + "/garbage";
+  sp::writeSceneFolder(garbage, s);
+  std::ofstream(garbage + "/cloud.pcd") << "not a pcd\n";
+  expectErrorNaming(garbage, "cloud.pcd");
+}
+
+TEST(SceneFolder, WriterRejectsInconsistentBuffers)
+{
+  sp::SceneFolder s = sampleScene();
+  s.labels.pop_back();
+  const TempDir tmp;
+  EXPECT_THROW(sp::writeSceneFolder(tmp.path() + "/bad", s), sp::ConfigError);
+}

@@ -1,0 +1,114 @@
+// Accuracy of the whole chain against the simulator's ground truth (helper-1's SceneRenderer with its
+// stereo depth-noise model), on views built in code. Asserts the issue's targets on fully visible faces
+// and prints the other categories (bench/eval_accuracy prints the full table).
+#include "sim_eval_support.h"
+#include "substation_perception/sim/scene.h"
+
+#include <gtest/gtest.h>
+
+#include <cstdio>
+
+#ifndef SP_SOURCE_DIR
+#define SP_SOURCE_DIR "."
+#endif
+
+namespace sp = substation_perception::core;
+using namespace sp::sim_eval;
+
+namespace
+{
+const sp::Catalog& catalog()
+{
+  static const sp::Catalog c = sp::Catalog::load(std::string(SP_SOURCE_DIR) + "/config/catalog.yaml");
+  return c;
+}
+
+Summary run(Category category, int per_class, std::uint64_t first_seed, double max_range = 0.0)
+{
+  Summary s;
+  std::uint64_t seed = first_seed;
+  const sp::CuboidPipelineConfig config;
+  for (const auto& c : catalog().classes())
+  {
+    for (int i = 0; i < per_class; ++i, ++seed)
+    {
+      const ViewResult r = evaluateView(makeView(category, c.first, catalog(), seed, max_range), catalog(), config);
+      if (category != Category::kPartial && r.cut_by_border) continue;  // not the category it was meant for
+      s.add(r);
+    }
+  }
+  std::printf(
+      "%-20s seeds %llu-%llu: %d views, fitted %d, face %.1f %%, success %.1f %% | median t %.1f mm "
+      "(%.2f %% of range; %.1f mm up to 2 m), median rotation %.2f deg (p90 %.2f)\n",
+      categoryName(category), static_cast<unsigned long long>(first_seed), static_cast<unsigned long long>(seed - 1),
+      s.views, s.fitted, 100.0 * s.faceRate(), 100.0 * s.successRate(), 1000.0 * median(s.t), 100.0 * median(s.t_rel),
+      1000.0 * median(s.t_near), median(s.r), percentile(s.r, 0.9));
+  return s;
+}
+}  // namespace
+
+TEST(SimAccuracy, FullyVisibleFacesMeetTheTargets)
+{
+  // Issue targets: median translation error <= 1 % of range and <= 10 mm up to 2 m, median rotation
+  // error <= 1 deg modulo the box symmetries, correct face >= 98 %.
+  const Summary s = run(Category::kFullyVisible, 16, 1000);
+  ASSERT_GE(s.views, 70);
+  EXPECT_EQ(s.fitted, s.views);
+  EXPECT_LE(median(s.t_rel), 0.01);
+  ASSERT_GE(s.t_near.size(), 10u);
+  EXPECT_LE(median(s.t_near), 0.010);
+  EXPECT_LE(median(s.r), 1.0);
+  EXPECT_GE(s.faceRate(), 0.98);
+}
+
+TEST(SimAccuracy, CloseRangeViewsMeetTheTargets)
+{
+  // The small classes from 1-2 m, where the 10 mm bound matters most.
+  Summary s;
+  std::uint64_t seed = 5000;
+  const sp::CuboidPipelineConfig config;
+  for (const char* c : {"white_box", "junction_box", "cabinet_small"})
+    for (int i = 0; i < 10; ++i, ++seed)
+    {
+      const ViewResult r = evaluateView(makeView(Category::kFullyVisible, c, catalog(), seed, 2.0), catalog(), config);
+      if (!r.cut_by_border && r.range <= 2.2) s.add(r);
+    }
+  std::printf("close range: %d views, median t %.1f mm, median rotation %.2f deg, face %.1f %%\n", s.views,
+              1000.0 * median(s.t), median(s.r), 100.0 * s.faceRate());
+  ASSERT_GE(s.views, 15);
+  EXPECT_LE(median(s.t), 0.010);
+  EXPECT_LE(median(s.r), 1.0);
+  EXPECT_GE(s.faceRate(), 0.98);
+}
+
+TEST(SimAccuracy, HarderCategoriesAreMostlyRight)
+{
+  // Regression bounds, well below what they measure (bench/eval_accuracy prints the figures).
+  EXPECT_GE(run(Category::kAdjacent, 8, 2000).successRate(), 0.85);
+  EXPECT_GE(run(Category::kCorner, 8, 3000).successRate(), 0.85);
+  EXPECT_GE(run(Category::kDegradedMask, 8, 4000).successRate(), 0.8);
+  const Summary partial = run(Category::kPartial, 8, 6000);
+  EXPECT_GE(partial.successRate(), 0.4);
+  EXPECT_GE(partial.partial, partial.fitted / 2) << "cut or occluded boxes are mostly flagged partial";
+}
+
+TEST(SimAccuracy, CabinetRowSceneFromConfig)
+{
+  // helper-1's config/scenes/cabinet_row.yaml along its camera path: every box fully in view is fitted.
+  const std::string path = std::string(SP_SOURCE_DIR) + "/config/scenes/cabinet_row.yaml";
+  const sp::Scene scene = sp::loadScene(path);
+  const sp::SceneRenderer renderer(scene, sp::CameraIntrinsics(), sp::DepthNoiseModel(), 7);
+  Summary whole;
+  int frames = 0;
+  for (double t = 0.0; t < scene.camera_path.duration(); t += scene.camera_path.duration() / 12.0, ++frames)
+    for (const ViewResult& r : scoreFrame(renderer, scene.camera_path.poseAt(t), frames, sp::SegmentationDegradation(),
+                                          scene.catalog, sp::CuboidPipelineConfig(), 2000))
+      if (!r.cut_by_border) whole.add(r);
+  std::printf(
+      "cabinet_row.yaml: %d frames, %d boxes in full view, fitted %d, face %.1f %%, success %.1f %%, "
+      "median t %.1f mm, median rotation %.2f deg\n",
+      frames, whole.views, whole.fitted, 100.0 * whole.faceRate(), 100.0 * whole.successRate(),
+      1000.0 * median(whole.t), median(whole.r));
+  ASSERT_GT(whole.views, 0);
+  EXPECT_GE(whole.successRate(), 0.8);
+}
