@@ -6,7 +6,7 @@
 #include "substation_perception/chain/cuboid_pose.h"
 #include "substation_perception/chain/mask_crop.h"
 #include "substation_perception/chain/plane_segmentation.h"
-#include "substation_perception/sim/renderer.h"
+#include "substation_perception/common/detection.h"
 
 #include <substation_perception/Cuboid.h>
 #include <substation_perception/Detection.h>

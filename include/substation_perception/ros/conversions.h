@@ -3,7 +3,8 @@
 #pragma once
 
 #include "substation_perception/common/cloud_view.h"
-#include "substation_perception/sim/renderer.h"
+#include "substation_perception/common/detection.h"
+#include "substation_perception/common/ground_truth_box.h"
 
 #include <substation_perception/Cuboid.h>
 #include <substation_perception/Detection.h>
