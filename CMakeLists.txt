@@ -71,12 +71,15 @@ add_service_files(
   SaveMap.srv
 )
 generate_messages(DEPENDENCIES geometry_msgs nav_msgs sensor_msgs std_msgs)
+# Each .cfg is named after the class it generates (gen.generate(..., "<Name>Reconfigure")): dynamic_reconfigure
+# declares <file name>Config.h as the output, and a name that differs makes every build regenerate the headers
+# and recompile every nodelet.
 generate_dynamic_reconfigure_options(
-  cfg/AxisSearch.cfg
-  cfg/BoxDepth.cfg
-  cfg/CuboidPose.cfg
-  cfg/MaskCrop.cfg
-  cfg/PlaneSegmentation.cfg
+  cfg/AxisSearchReconfigure.cfg
+  cfg/BoxDepthReconfigure.cfg
+  cfg/CuboidPoseReconfigure.cfg
+  cfg/MaskCropReconfigure.cfg
+  cfg/PlaneSegmentationReconfigure.cfg
 )
 
 catkin_package(

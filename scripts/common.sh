@@ -26,6 +26,9 @@ sp_install_deps() {
 }
 
 sp_build() {
+  [ -d "$SP_REPO/.workspace" ] &&
+    echo "[substation_perception] $SP_REPO/.workspace is an old workspace inside the package (rosrun crawls into it" \
+         "and warns of a file system loop): it is no longer used, remove it" >&2
   mkdir -p "$SP_WS/src"
   ln -sfn "$SP_REPO" "$SP_WS/src/substation_perception"
   echo "[substation_perception] building in $SP_WS"
