@@ -461,47 +461,89 @@ PlaneSegmentationResult failure(PlaneSegmentationResult result, FitStatus status
   result.faces.clear();
   return result;
 }
-}  // namespace
 
-PlaneSegmentationResult segmentPlanes(const CloudView& cloud, const std::vector<int>& indices,
-                                      const PlaneSegmentationConfig& config)
+/// The usual input (MaskCrop's): every index in the cloud and ascending, every point valid. Gathers the
+/// points into ws.x/y/z/organized without a test per point (the caller checked the index range); only when
+/// a point turns out invalid is the list compacted. Returns the number of valid points; `ascending` tells
+/// whether their indices ascend. The gather with a bounds test, validity and order bookkeeping per point was
+/// 37 % of PlaneSegmentation on a 4.9k-point segment (rdtsc sections); this path is ~25 % faster (12 -> 9 TSC
+/// cycles a point there, most of the rest waiting for the cloud's memory).
+int gatherDense(const CloudView& cloud, const int* const idx, const int m, const int descents, Workspace& ws,
+                bool& ascending)
 {
-  const std::string config_problem = config.validate();
-  if (!config_problem.empty()) throw ConfigError("plane_segmentation", config_problem);
-  PlaneSegmentationResult result;
-  const std::string cloud_problem = cloud.validate();
-  if (!cloud_problem.empty()) return failure(result, FitStatus::kInvalidInput, "cloud: " + cloud_problem);
-
-  // Gather the valid points once; every later pass reads this compact buffer. Per-thread scratch: a
-  // frame's segments reuse it instead of allocating (and page-faulting) megabytes each.
-  Workspace& ws = detail::threadScratch<Workspace>();
-  const detail::PointReader reader(cloud);
-  const int n_cloud = cloud.size();
-  const std::size_t capacity = indices.size() + 4;
-  ws.reserve(capacity);
-  Eigen::Vector3f origin = Eigen::Vector3f::Zero();
-  ws.t0 = static_cast<float>(config.distance_threshold);
-  // Room for the 4-lane passes to read (and ignore) up to 3 points past the end.
-  const float inv_range2 = config.threshold_grows_with_range
-                               ? static_cast<float>(1.0 / (config.threshold_range_m * config.threshold_range_m))
-                               : 0.0f;
-  int n = 0;
-  bool ascending = true;
   // Locals for everything the loops touch: the int store to organized[] may alias the CloudView's int
   // fields and the workspace's members, which would otherwise be reloaded for every point.
   float *const xs = ws.x, *const ys = ws.y, *const zs = ws.z;
   int* const organized = ws.organized;
-  const bool dense = cloud.row_step == cloud.width * cloud.point_step;
   const std::uint8_t* const data = cloud.data;
   const std::size_t step = cloud.point_step;
   const int xo = cloud.x_offset, yo = cloud.y_offset, zo = cloud.z_offset;
+  for (int i = 0; i < m; ++i)
+  {
+    const std::uint8_t* p = data + static_cast<std::size_t>(idx[i]) * step;
+    xs[i] = detail::PointReader::readFloat(p + xo);
+    ys[i] = detail::PointReader::readFloat(p + yo);
+    zs[i] = detail::PointReader::readFloat(p + zo);
+    organized[i] = idx[i];
+  }
+  int invalid = 0;
+  for (int i = 0; i < m; ++i) invalid += !detail::usable(Eigen::Vector3f(xs[i], ys[i], zs[i]));
+  int n = m;
+  ascending = descents == 0;
+  if (invalid > 0)
+  {
+    // Compact in place; the order is judged among the valid points only.
+    n = 0;
+    for (int i = 0; i < m; ++i)
+    {
+      const Eigen::Vector3f q(xs[i], ys[i], zs[i]);
+      xs[n] = q.x();
+      ys[n] = q.y();
+      zs[n] = q.z();
+      organized[n] = organized[i];
+      n += detail::usable(q) ? 1 : 0;
+    }
+    ascending = true;
+    for (int i = 1; i < n; ++i) ascending = ascending && organized[i] > organized[i - 1];
+  }
+  return n;
+}
+
+/// Indices outside the cloud or a cloud with padded rows: the gather with a test per point. Returns the
+/// number of valid points and whether their indices ascend.
+int gatherChecked(const CloudView& cloud, const std::vector<int>& indices, Workspace& ws, bool& ascending)
+{
+  const detail::PointReader reader(cloud);
+  const int n_cloud = cloud.size();
+  float *const xs = ws.x, *const ys = ws.y, *const zs = ws.z;
+  int* const organized = ws.organized;
+  int n = 0;
+  ascending = true;
+  int previous = -1;
+  for (const int index : indices)
+  {
+    if (index < 0 || index >= n_cloud) continue;
+    const Eigen::Vector3f q = reader.point(index);
+    xs[n] = q.x();
+    ys[n] = q.y();
+    zs[n] = q.z();
+    organized[n] = index;
+    const bool ok = detail::usable(q);
+    ascending = ascending && (!ok || index > previous);
+    previous = ok ? index : previous;
+    n += ok ? 1 : 0;
+  }
+  return n;
+}
+
+/// Gathers the valid points of `indices` into the workspace (absolute coordinates); returns their count.
+/// Two passes that vectorise check the indices first (range, order), to pick gatherDense when they allow.
+int gatherPoints(const CloudView& cloud, const std::vector<int>& indices, Workspace& ws, bool& ascending)
+{
+  const bool dense = cloud.row_step == cloud.width * cloud.point_step;
+  const int n_cloud = cloud.size();
   const int m = static_cast<int>(indices.size());
   const int* const idx = indices.data();
-  // The usual input (MaskCrop's): every index in the cloud and ascending, every point valid. Checked in two
-  // passes that vectorise, then gathered without a test per point; only when a point turns out invalid is
-  // the list compacted. The gather with a bounds test, validity and order bookkeeping per point was 37 % of
-  // PlaneSegmentation on a 4.9k-point segment (rdtsc sections); this path is ~25 % faster (12 -> 9 TSC cycles
-  // a point there, most of the rest waiting for the cloud's memory).
   int lo_index = m > 0 ? idx[0] : 0, hi_index = lo_index, descents = 0;
   for (int i = 1; i < m; ++i)
   {
@@ -509,58 +551,17 @@ PlaneSegmentationResult segmentPlanes(const CloudView& cloud, const std::vector<
     hi_index = std::max(hi_index, idx[i]);
     descents += idx[i] <= idx[i - 1];
   }
-  if (dense && m > 0 && lo_index >= 0 && hi_index < n_cloud)
-  {
-    for (int i = 0; i < m; ++i)
-    {
-      const std::uint8_t* p = data + static_cast<std::size_t>(idx[i]) * step;
-      xs[i] = detail::PointReader::readFloat(p + xo);
-      ys[i] = detail::PointReader::readFloat(p + yo);
-      zs[i] = detail::PointReader::readFloat(p + zo);
-      organized[i] = idx[i];
-    }
-    int invalid = 0;
-    for (int i = 0; i < m; ++i) invalid += !detail::usable(Eigen::Vector3f(xs[i], ys[i], zs[i]));
-    n = m;
-    ascending = descents == 0;
-    if (invalid > 0)
-    {
-      // Compact in place; the order is judged among the valid points only.
-      n = 0;
-      for (int i = 0; i < m; ++i)
-      {
-        const Eigen::Vector3f q(xs[i], ys[i], zs[i]);
-        xs[n] = q.x();
-        ys[n] = q.y();
-        zs[n] = q.z();
-        organized[n] = organized[i];
-        n += detail::usable(q) ? 1 : 0;
-      }
-      ascending = true;
-      for (int i = 1; i < n; ++i) ascending = ascending && organized[i] > organized[i - 1];
-    }
-  }
-  else
-  {
-    // Indices outside the cloud or a cloud with padded rows: a test per point.
-    int previous = -1;
-    for (const int index : indices)
-    {
-      if (index < 0 || index >= n_cloud) continue;
-      const Eigen::Vector3f q = reader.point(index);
-      xs[n] = q.x();
-      ys[n] = q.y();
-      zs[n] = q.z();
-      organized[n] = index;
-      const bool ok = detail::usable(q);
-      ascending = ascending && (!ok || index > previous);
-      previous = ok ? index : previous;
-      n += ok ? 1 : 0;
-    }
-  }
+  if (dense && m > 0 && lo_index >= 0 && hi_index < n_cloud) return gatherDense(cloud, idx, m, descents, ws, ascending);
+  return gatherChecked(cloud, indices, ws, ascending);
+}
+
+/// Coordinates relative to the first point and the z^2-growing band, 4 points at a time (reads and writes
+/// up to 3 points past n, which the workspace has room for); sets ws.origin, ws.n and ws.padded.
+void makeRelative(Workspace& ws, int n, float inv_range2)
+{
+  Eigen::Vector3f origin = Eigen::Vector3f::Zero();
   if (n > 0) origin = Eigen::Vector3f(ws.x[0], ws.y[0], ws.z[0]);
   {
-    // Relative coordinates and the z^2-growing band, 4 points at a time.
     using namespace detail;
     const F4 ox = splat4(origin.x()), oy = splat4(origin.y()), oz = splat4(origin.z());
     const F4 t0 = splat4(ws.t0), k = splat4(inv_range2), one = splat4(1.0f);
@@ -577,26 +578,50 @@ PlaneSegmentationResult segmentPlanes(const CloudView& cloud, const std::vector<
   ws.origin = origin.cast<double>();
   ws.n = n;
   ws.padded = (n + 3) / 4 * 4;
-  result.n_points = n;
-  if (n < config.min_inliers)
-  {
-    std::ostringstream msg;  // only on failure: a stream costs a locale lookup
-    msg << "segment has " << n << " valid points, fewer than min_inliers " << config.min_inliers;
-    return failure(result, n == 0 && !indices.empty() ? FitStatus::kAllInvalid : FitStatus::kTooFewPoints, msg.str());
-  }
-  for (int i = n; i < ws.padded; ++i) ws.x[i] = ws.y[i] = ws.z[i] = ws.t[i] = 0.0f;  // band 0: never an inlier
-  std::fill(ws.owner, ws.owner + ws.padded, -1.0f);
+}
 
-  detail::FastRandom rng(config.seed);
-  std::vector<Plane> planes;
-  struct RefitBuffers
+/// The refit's subsample and its gathered copy: per-thread scratch.
+struct RefitBuffers
+{
+  std::vector<int> points;
+  Sample sample;
+};
+
+/// Refit of a plane on a subsample of the points owned by `owner` (`available` of them), normal towards the camera.
+Plane refitOwned(const Workspace& ws, float owner, int available, const Plane& plane, int iterations,
+                 const PlaneSegmentationConfig& config, detail::FastRandom& rng, RefitBuffers& buffers)
+{
+  subsample(ws, owner, available, config.refit_sample_size, rng, buffers.points);
+  buffers.sample.gather(ws, buffers.points, static_cast<float>(config.refit_band_scale));
+  Plane refitted = refit(buffers.sample, plane, iterations);
+  orientTowardsCamera(refitted, ws.origin);
+  return refitted;
+}
+
+/// A refitted candidate against the planes already accepted: near-orthogonal to each, and convex: each face
+/// lies behind the other's plane, which rules out a floor or wall seen through the mask (the box stands in
+/// front of it).
+bool fitsAccepted(const Plane& plane, const std::vector<Plane>& planes, const Workspace& ws,
+                  const PlaneSegmentationConfig& config, double max_dot)
+{
+  bool keep = true;
+  for (const Plane& o : planes)
   {
-    std::vector<int> points;
-    Sample sample;
-  };
-  RefitBuffers& refit_buffers = detail::threadScratch<RefitBuffers>();
-  std::vector<int>& refit_points = refit_buffers.points;
-  Sample& sample = refit_buffers.sample;
+    const double tol = 2.0 * config.threshold(std::max(o.centroid.z(), plane.centroid.z()) + ws.origin.z());
+    keep = keep && std::abs(plane.n.dot(o.n)) <= max_dot;
+    keep = keep && sideOf(plane, o.centroid) <= tol && sideOf(o, plane.centroid) <= tol;
+  }
+  return keep;
+}
+
+/// Greedy extraction of up to max_planes planes among the free points: RANSAC, refit, the checks against
+/// the planes found so far, then the plane claims its inliers (owner = its index). Adds the RANSAC
+/// iterations to `iterations`.
+std::vector<Plane> findPlanes(Workspace& ws, const PlaneSegmentationConfig& config, detail::FastRandom& rng,
+                              RefitBuffers& refit_buffers, int& iterations)
+{
+  const int n = ws.n;
+  std::vector<Plane> planes;
   const double max_dot = std::sin(config.orthogonality_tolerance_deg * M_PI / 180.0);
   int n_free = n;
   for (int k = 0; k < config.max_planes; ++k)
@@ -605,24 +630,12 @@ PlaneSegmentationResult segmentPlanes(const CloudView& cloud, const std::vector<
                               : std::max(config.min_inliers, static_cast<int>(std::ceil(config.min_face_fraction * n)));
     if (n_free < needed) break;
     Plane plane;
-    const double fraction = ransac(ws, n_free, k == 0 ? 0.0 : static_cast<double>(needed) / n_free, planes, config, rng,
-                                   plane, result.iterations);
+    const double fraction =
+        ransac(ws, n_free, k == 0 ? 0.0 : static_cast<double>(needed) / n_free, planes, config, rng, plane, iterations);
     // The sample already tells whether the plane can have enough inliers (half of it, for sampling noise).
     if (fraction <= 0.0 || fraction * n_free < 0.5 * needed) break;
-    subsample(ws, -1.0f, n_free, config.refit_sample_size, rng, refit_points);
-    sample.gather(ws, refit_points, static_cast<float>(config.refit_band_scale));
-    plane = refit(sample, plane, config.refit_iterations);
-    orientTowardsCamera(plane, ws.origin);
-    bool keep = true;
-    for (const Plane& o : planes)
-    {
-      // Near-orthogonal after the refit, and convex: each face lies behind the other's plane, which
-      // rules out a floor or wall seen through the mask (the box stands in front of it).
-      const double tol = 2.0 * config.threshold(std::max(o.centroid.z(), plane.centroid.z()) + ws.origin.z());
-      keep = keep && std::abs(plane.n.dot(o.n)) <= max_dot;
-      keep = keep && sideOf(plane, o.centroid) <= tol && sideOf(o, plane.centroid) <= tol;
-    }
-    if (!keep) break;
+    plane = refitOwned(ws, -1.0f, n_free, plane, config.refit_iterations, config, rng, refit_buffers);
+    if (!fitsAccepted(plane, planes, ws, config, max_dot)) break;
     // Claim the inliers in the same pass that counts them; give them back if there are too few.
     plane.inliers = claimInliers(ws, plane, static_cast<float>(k));
     if (plane.inliers < needed)
@@ -633,94 +646,80 @@ PlaneSegmentationResult segmentPlanes(const CloudView& cloud, const std::vector<
     n_free -= plane.inliers;
     planes.push_back(plane);
   }
-  if (planes.empty())
-  {
-    std::ostringstream msg;
-    msg << "no plane with at least " << config.min_inliers << " inliers among " << n << " points";
-    return failure(result, FitStatus::kNoPlane, msg.str());
-  }
+  return planes;
+}
 
+/// Every point to the plane it fits best (within its band, else none); counts[j]: the points of plane j.
+/// Points near a shared edge went to the first plane that claimed them; this undoes that.
+void assignBestPlane(Workspace& ws, const detail::F4 (&coeff)[3][4], int n_planes, int (&counts)[3])
+{
   using namespace detail;
-  const int n_planes = static_cast<int>(planes.size());
-  F4 coeff[3][4];
-  const auto splatAll = [&]()
+  const F4 none = splat4(-1.0f), big = splat4(std::numeric_limits<float>::max());
+  for (int i = 0; i < ws.padded; i += 4)
   {
-    for (int j = 0; j < n_planes; ++j) splatPlane(planes[j], coeff[j]);
-  };
-  splatAll();
-  if (n_planes > 1)
-  {
-    // Points near a shared edge went to the first plane that claimed them: give every point to the plane
-    // it fits best and refit, so no face keeps a strip of its neighbour.
-    const F4 none = splat4(-1.0f), big = splat4(std::numeric_limits<float>::max());
-    int counts[3] = {0, 0, 0};
-    for (int i = 0; i < ws.padded; i += 4)
-    {
-      F4 best_r = big, best_j = none;
-      for (int j = 0; j < n_planes; ++j)
-      {
-        const F4 r = ws.absResidual4(coeff[j], i);
-        const F4 better = less4(r, best_r);
-        best_r = select4(better, r, best_r);
-        best_j = select4(better, splat4(static_cast<float>(j)), best_j);
-      }
-      const F4 owner = select4(less4(best_r, load4(&ws.t[i])), best_j, none);
-      store4(&ws.owner[i], owner);
-      for (int j = 0; j < n_planes; ++j)
-      {
-        const F4 mine = splat4(static_cast<float>(j));
-        counts[j] += count4(bits4(and4(less4(owner, mine + splat4(0.5f)), less4(mine - splat4(0.5f), owner))));
-      }
-    }
+    F4 best_r = big, best_j = none;
     for (int j = 0; j < n_planes; ++j)
     {
-      subsample(ws, static_cast<float>(j), counts[j], config.refit_sample_size, rng, refit_points);
-      sample.gather(ws, refit_points, static_cast<float>(config.refit_band_scale));
-      planes[j] = refit(sample, planes[j], 1);
-      orientTowardsCamera(planes[j], ws.origin);
-      planes[j].inliers = counts[j];
-    }
-    splatAll();
-  }
-
-  // Output pass: the inliers of each final plane among the points it owns, 4 lanes at a time, written
-  // branch-free (every lane is stored, the count advances only for inliers).
-  std::vector<PlaneFace> faces(static_cast<std::size_t>(n_planes));
-  double sum2[3] = {0.0, 0.0, 0.0};
-  for (int j = 0; j < n_planes; ++j)
-  {
-    const F4 lo = splat4(j - 0.5f), hi = splat4(j + 0.5f);
-    std::vector<int>& out = faces[j].inliers;
-    out.resize(static_cast<std::size_t>(ws.padded));
-    int* dst = out.data();
-    int count = 0;
-    F4 r2sum = splat4(0.0f);
-    for (int i = 0; i < ws.padded; i += 4)
-    {
       const F4 r = ws.absResidual4(coeff[j], i);
-      F4 in = less4(r, load4(&ws.t[i]));
-      if (n_planes > 1)
-      {
-        const F4 owner = load4(&ws.owner[i]);
-        in = and4(in, and4(less4(lo, owner), less4(owner, hi)));
-      }
-      r2sum = r2sum + select4(in, r * r, splat4(0.0f));
-      const int bits = bits4(in);
-      dst[count] = ws.organized[i];
-      count += bits & 1;
-      dst[count] = ws.organized[i + 1];
-      count += (bits >> 1) & 1;
-      dst[count] = ws.organized[i + 2];
-      count += (bits >> 2) & 1;
-      dst[count] = ws.organized[i + 3];
-      count += (bits >> 3) & 1;
+      const F4 better = less4(r, best_r);
+      best_r = select4(better, r, best_r);
+      best_j = select4(better, splat4(static_cast<float>(j)), best_j);
     }
-    out.resize(static_cast<std::size_t>(count));
-    float lanes[4];
-    store4(lanes, r2sum);
-    sum2[j] = static_cast<double>(lanes[0]) + lanes[1] + lanes[2] + lanes[3];
+    const F4 owner = select4(less4(best_r, load4(&ws.t[i])), best_j, none);
+    store4(&ws.owner[i], owner);
+    for (int j = 0; j < n_planes; ++j)
+    {
+      const F4 mine = splat4(static_cast<float>(j));
+      counts[j] += count4(bits4(and4(less4(owner, mine + splat4(0.5f)), less4(mine - splat4(0.5f), owner))));
+    }
   }
-  for (int j = 0; j < n_planes; ++j)
+}
+
+/// The inliers of plane j among the points it owns (any point when it is the only plane), as organized
+/// indices in gathered order, 4 lanes at a time and written branch-free (every lane is stored, the count
+/// advances only for inliers). Returns the sum of their squared residuals.
+double collectInliers(const Workspace& ws, const detail::F4 (&coeff)[4], int j, int n_planes, std::vector<int>& out)
+{
+  using namespace detail;
+  const F4 lo = splat4(j - 0.5f), hi = splat4(j + 0.5f);
+  out.resize(static_cast<std::size_t>(ws.padded));
+  int* dst = out.data();
+  int count = 0;
+  F4 r2sum = splat4(0.0f);
+  for (int i = 0; i < ws.padded; i += 4)
+  {
+    const F4 r = ws.absResidual4(coeff, i);
+    F4 in = less4(r, load4(&ws.t[i]));
+    if (n_planes > 1)
+    {
+      const F4 owner = load4(&ws.owner[i]);
+      in = and4(in, and4(less4(lo, owner), less4(owner, hi)));
+    }
+    r2sum = r2sum + select4(in, r * r, splat4(0.0f));
+    const int bits = bits4(in);
+    dst[count] = ws.organized[i];
+    count += bits & 1;
+    dst[count] = ws.organized[i + 1];
+    count += (bits >> 1) & 1;
+    dst[count] = ws.organized[i + 2];
+    count += (bits >> 2) & 1;
+    dst[count] = ws.organized[i + 3];
+    count += (bits >> 3) & 1;
+  }
+  out.resize(static_cast<std::size_t>(count));
+  float lanes[4];
+  store4(lanes, r2sum);
+  return static_cast<double>(lanes[0]) + lanes[1] + lanes[2] + lanes[3];
+}
+
+/// The faces in camera coordinates, into result.faces; a later face with too few inliers is dropped, the
+/// dominant one failing that fails the segment.
+PlaneSegmentationResult finishFaces(PlaneSegmentationResult result, std::vector<PlaneFace>& faces,
+                                    const std::vector<Plane>& planes, const double (&sum2)[3], const Workspace& ws,
+                                    bool ascending, const PlaneSegmentationConfig& config)
+{
+  const int n = ws.n;
+  for (int j = 0; j < static_cast<int>(planes.size()); ++j)
   {
     PlaneFace& face = faces[j];
     if (face.inliers.size() < static_cast<std::size_t>(config.min_inliers))
@@ -739,6 +738,71 @@ PlaneSegmentationResult segmentPlanes(const CloudView& cloud, const std::vector<
     result.faces.push_back(std::move(face));
   }
   return result;
+}
+}  // namespace
+
+PlaneSegmentationResult segmentPlanes(const CloudView& cloud, const std::vector<int>& indices,
+                                      const PlaneSegmentationConfig& config)
+{
+  const std::string config_problem = config.validate();
+  if (!config_problem.empty()) throw ConfigError("plane_segmentation", config_problem);
+  PlaneSegmentationResult result;
+  const std::string cloud_problem = cloud.validate();
+  if (!cloud_problem.empty()) return failure(result, FitStatus::kInvalidInput, "cloud: " + cloud_problem);
+
+  // Gather the valid points once; every later pass reads this compact buffer. Per-thread scratch: a
+  // frame's segments reuse it instead of allocating (and page-faulting) megabytes each.
+  Workspace& ws = detail::threadScratch<Workspace>();
+  // Room for the 4-lane passes to read (and ignore) up to 3 points past the end.
+  ws.reserve(indices.size() + 4);
+  ws.t0 = static_cast<float>(config.distance_threshold);
+  const float inv_range2 = config.threshold_grows_with_range
+                               ? static_cast<float>(1.0 / (config.threshold_range_m * config.threshold_range_m))
+                               : 0.0f;
+  bool ascending = true;
+  const int n = gatherPoints(cloud, indices, ws, ascending);
+  makeRelative(ws, n, inv_range2);
+  result.n_points = n;
+  if (n < config.min_inliers)
+  {
+    std::ostringstream msg;  // only on failure: a stream costs a locale lookup
+    msg << "segment has " << n << " valid points, fewer than min_inliers " << config.min_inliers;
+    return failure(result, n == 0 && !indices.empty() ? FitStatus::kAllInvalid : FitStatus::kTooFewPoints, msg.str());
+  }
+  for (int i = n; i < ws.padded; ++i) ws.x[i] = ws.y[i] = ws.z[i] = ws.t[i] = 0.0f;  // band 0: never an inlier
+  std::fill(ws.owner, ws.owner + ws.padded, -1.0f);
+
+  detail::FastRandom rng(config.seed);
+  RefitBuffers& refit_buffers = detail::threadScratch<RefitBuffers>();
+  std::vector<Plane> planes = findPlanes(ws, config, rng, refit_buffers, result.iterations);
+  if (planes.empty())
+  {
+    std::ostringstream msg;
+    msg << "no plane with at least " << config.min_inliers << " inliers among " << n << " points";
+    return failure(result, FitStatus::kNoPlane, msg.str());
+  }
+
+  const int n_planes = static_cast<int>(planes.size());
+  detail::F4 coeff[3][4];
+  for (int j = 0; j < n_planes; ++j) splatPlane(planes[j], coeff[j]);
+  if (n_planes > 1)
+  {
+    // Give every point to the plane it fits best and refit once, so no face keeps a strip of its neighbour.
+    int counts[3] = {0, 0, 0};
+    assignBestPlane(ws, coeff, n_planes, counts);
+    for (int j = 0; j < n_planes; ++j)
+    {
+      planes[j] = refitOwned(ws, static_cast<float>(j), counts[j], planes[j], 1, config, rng, refit_buffers);
+      planes[j].inliers = counts[j];
+    }
+    for (int j = 0; j < n_planes; ++j) splatPlane(planes[j], coeff[j]);
+  }
+
+  // Output pass: the inliers of each final plane, then the faces in camera coordinates.
+  std::vector<PlaneFace> faces(static_cast<std::size_t>(n_planes));
+  double sum2[3] = {0.0, 0.0, 0.0};
+  for (int j = 0; j < n_planes; ++j) sum2[j] = collectInliers(ws, coeff[j], j, n_planes, faces[j].inliers);
+  return finishFaces(std::move(result), faces, planes, sum2, ws, ascending, config);
 }
 
 }  // namespace core
