@@ -240,38 +240,16 @@ Rectangle2D randomAxisSearch(const std::vector<Eigen::Vector2f>& points, int ite
   return best;
 }
 
-FaceRectangle searchAxes(const CloudView& cloud, const PlaneFace& face, const AxisSearchConfig& config)
+namespace
 {
-  const std::string config_problem = config.validate();
-  if (!config_problem.empty()) throw ConfigError("axis_search", config_problem);
-  FaceRectangle out;
-  out.normal = face.normal;
-  out.n_inliers = static_cast<int>(face.inliers.size());
-  out.plane_rms = face.rms;
-  const std::string cloud_problem = cloud.validate();
-  if (!cloud_problem.empty())
-  {
-    out.status = FitStatus::kInvalidInput;
-    out.message = "cloud: " + cloud_problem;
-    return out;
-  }
-  if (face.inliers.size() < 3 || !(std::abs(face.normal.norm() - 1.0) < 1e-3))
-  {
-    out.status = FitStatus::kDegenerate;
-    out.message = "face has fewer than 3 inliers or no unit normal";
-    return out;
-  }
-
-  // Boundary pixels of the inlier mask: first and last inlier of every row and column.
-  const int w = cloud.width, h = cloud.height, n_cloud = cloud.size();
-  const detail::PointReader reader(cloud);
-  const detail::PixelOf& pixel = reader.pixelOf();
+/// The extremes of the inlier mask (PlaneSegmentation's inliers, organized indices): per visited row its
+/// first and last inlier (rows: v, u_first, u_last), per column its first and last row (col_lo, col_hi:
+/// INT_MAX / -1 where none). Returns the OR of the pixel offsets from the first inlier (the stride).
+int scanInlierMask(const detail::PixelOf& pixel, int w, int n_cloud, const std::vector<int>& inl,
+                   std::vector<int>& col_lo, std::vector<int>& col_hi, std::vector<int>& rows)
+{
   // Inliers are ascending (PlaneSegmentation sorts them), so each row's inliers are contiguous: the first
   // and last of a run are the row extremes; a column's first and last visit are its extremes.
-  std::vector<int> col_lo(static_cast<std::size_t>(w), INT_MAX), col_hi(static_cast<std::size_t>(w), -1);
-  std::vector<int> rows;  // per visited row: v, u_first, u_last
-  rows.reserve(3 * static_cast<std::size_t>(h));
-  const std::vector<int>& inl = face.inliers;
   const bool sorted = std::is_sorted(inl.begin(), inl.end());
   std::vector<int> sorted_copy;
   if (!sorted) sorted_copy.assign(inl.begin(), inl.end()), std::sort(sorted_copy.begin(), sorted_copy.end());
@@ -303,42 +281,70 @@ FaceRectangle searchAxes(const CloudView& cloud, const PlaneFace& face, const Ax
     rows.push_back(u0);
     rows.push_back(idx[i - 1] - row_start);
   }
-  std::vector<BoundaryPoint> boundary;
+  return offsets;
+}
+
+/// Adds pixel (u, v) to the boundary when its point is usable.
+inline void addBoundary(const detail::PointReader& reader, int u, int v, std::vector<BoundaryPoint>& boundary)
+{
+  const Eigen::Vector3f p = reader.pixel(u, v);
+  if (detail::usable(p)) boundary.push_back(BoundaryPoint{u, v, p, Eigen::Vector2d::Zero(), 0.0});
+}
+
+/// Boundary pixels of the inlier mask: first and last inlier of every row, then of every column. Returns
+/// how many of them are row extremes (they come first); `offsets`: see scanInlierMask.
+std::size_t boundaryPixels(const CloudView& cloud, const detail::PointReader& reader, const std::vector<int>& inl,
+                           std::vector<BoundaryPoint>& boundary, int& offsets)
+{
+  const int w = cloud.width, h = cloud.height, n_cloud = cloud.size();
+  std::vector<int> col_lo(static_cast<std::size_t>(w), INT_MAX), col_hi(static_cast<std::size_t>(w), -1);
+  std::vector<int> rows;  // per visited row: v, u_first, u_last
+  rows.reserve(3 * static_cast<std::size_t>(h));
+  offsets = scanInlierMask(reader.pixelOf(), w, n_cloud, inl, col_lo, col_hi, rows);
   boundary.reserve(rows.size() / 3 * 2 + 2 * static_cast<std::size_t>(w));
-  const auto add = [&](int u, int v)
-  {
-    const Eigen::Vector3f p = reader.pixel(u, v);
-    if (detail::usable(p)) boundary.push_back(BoundaryPoint{u, v, p, Eigen::Vector2d::Zero(), 0.0});
-  };
   for (std::size_t r = 0; r < rows.size(); r += 3)
   {
-    add(rows[r + 1], rows[r]);
-    if (rows[r + 2] != rows[r + 1]) add(rows[r + 2], rows[r]);
+    addBoundary(reader, rows[r + 1], rows[r], boundary);
+    if (rows[r + 2] != rows[r + 1]) addBoundary(reader, rows[r + 2], rows[r], boundary);
   }
   // The row extremes alone span the hull of the inlier pixels (every pixel lies between its row's
-  // extremes): the convex hull below needs only them, half the boundary.
+  // extremes): the convex hull needs only them, half the boundary.
   const std::size_t n_row_extremes = boundary.size();
   for (int u = 0; u < w; ++u)
   {
     if (col_hi[u] < 0) continue;
-    add(u, col_lo[u]);
-    if (col_hi[u] != col_lo[u]) add(u, col_hi[u]);
+    addBoundary(reader, u, col_lo[u], boundary);
+    if (col_hi[u] != col_lo[u]) addBoundary(reader, u, col_hi[u], boundary);
   }
+  return n_row_extremes;
+}
+
+/// The pixel stride of the inliers: the configured one, or (0) the largest power of two up to 8 that
+/// divides every pixel offset.
+int strideOf(const AxisSearchConfig& config, int offsets)
+{
   int stride = config.point_stride;
   if (stride == 0)
   {
     stride = 1;
     while (stride < 8 && (offsets & (2 * stride - 1)) == 0) stride *= 2;
   }
-  if (boundary.size() < 3)
-  {
-    out.status = FitStatus::kDegenerate;
-    out.message = "face has fewer than 3 valid boundary pixels";
-    return out;
-  }
+  return stride;
+}
 
-  // Intrinsics from the organized cloud itself (x / z = (u - cx) / fx holds exactly for every pixel).
+/// Pinhole intrinsics (pixels) read off the organized cloud.
+struct Intrinsics
+{
   double fx = 0, cx = 0, fy = 0, cy = 0;
+};
+
+/// Intrinsics from the boundary points (x / z = (u - cx) / fx holds exactly for every pixel); an axis the
+/// boundary cannot tell takes the other's focal length (or 525 for both) and its principal point from the
+/// mean pixel and ray.
+Intrinsics intrinsicsOf(const std::vector<BoundaryPoint>& boundary)
+{
+  Intrinsics k;
+  double &fx = k.fx, &cx = k.cx, &fy = k.fy, &cy = k.cy;
   const bool have_fx = fitFocal(boundary, true, fx, cx);
   const bool have_fy = fitFocal(boundary, false, fy, cy);
   if (!have_fx && !have_fy)
@@ -368,41 +374,60 @@ FaceRectangle searchAxes(const CloudView& cloud, const PlaneFace& face, const Ax
     if (!have_fx) cx = (su - fx * sa) / nb;
     if (!have_fy) cy = (sv - fy * sb) / nb;
   }
-  out.fx = fx;
-  out.fy = fy;
+  return k;
+}
 
-  // Plane coordinates: origin at the centroid, orthonormal e1, e2 with e1 x e2 = normal.
-  const Eigen::Vector3d n = face.normal;
-  int least = 0;
-  for (int k = 1; k < 3; ++k)
-    if (std::abs(n[k]) < std::abs(n[least])) least = k;
-  const Eigen::Vector3d e1 = n.cross(Eigen::Vector3d::Unit(least)).normalized();
-  const Eigen::Vector3d e2 = n.cross(e1);
-  const Eigen::Vector3d c0 = face.centroid;
-  const double f_mean = 0.5 * (fx + fy);
-  std::vector<cv::Point2f> projected(n_row_extremes);  // the hull's input
+/// Plane coordinates: origin c0 at the face's centroid, orthonormal e1, e2 with e1 x e2 = n.
+struct PlaneFrame
+{
+  Eigen::Vector3d n, e1, e2, c0;
+
+  PlaneFrame(const Eigen::Vector3d& normal, const Eigen::Vector3d& centroid) : n(normal), c0(centroid)
+  {
+    int least = 0;
+    for (int k = 1; k < 3; ++k)
+      if (std::abs(n[k]) < std::abs(n[least])) least = k;
+    e1 = n.cross(Eigen::Vector3d::Unit(least)).normalized();
+    e2 = n.cross(e1);
+  }
+  /// A plane direction in 3D.
+  Eigen::Vector3d to3(const Eigen::Vector2d& q) const { return e1 * q.x() + e2 * q.y(); }
+};
+
+/// Plane coordinates and edge band of every boundary point; returns the row extremes' plane coordinates
+/// (the hull's input).
+std::vector<cv::Point2f> projectBoundary(std::vector<BoundaryPoint>& boundary, std::size_t n_row_extremes,
+                                         const PlaneFrame& frame, double f_mean, int stride,
+                                         const AxisSearchConfig& config)
+{
+  const Eigen::Vector3d& n = frame.n;
+  std::vector<cv::Point2f> projected(n_row_extremes);
   for (std::size_t i = 0; i < boundary.size(); ++i)
   {
     BoundaryPoint& b = boundary[i];
-    const Eigen::Vector3d d = b.p.cast<double>() - c0;
-    b.q = Eigen::Vector2d(d.dot(e1), d.dot(e2));
+    const Eigen::Vector3d d = b.p.cast<double>() - frame.c0;
+    b.q = Eigen::Vector2d(d.dot(frame.e1), d.dot(frame.e2));
     if (i < n_row_extremes) projected[i] = cv::Point2f(static_cast<float>(b.q.x()), static_cast<float>(b.q.y()));
     // Footprint of a pixel on the plane, stretched by the slant (clamped at 70 deg).
     const double cos_incidence = std::max(0.35, std::abs(n.dot(b.p.cast<double>().normalized())));
     b.band = config.edge_band_px * stride * b.p.z() / f_mean / cos_incidence;
   }
+  return projected;
+}
+
+/// Convex hull of the projected points, as points.
+std::vector<cv::Point2f> hullOf(const std::vector<cv::Point2f>& projected)
+{
   std::vector<int> hull_index;
   cv::convexHull(projected, hull_index);
   std::vector<cv::Point2f> hull(hull_index.size());
   for (std::size_t i = 0; i < hull_index.size(); ++i) hull[i] = projected[hull_index[i]];
-  const Rectangle2D optimum = rectangleOf(cv::minAreaRect(hull));
-  if (!(optimum.extents.y() > 0.0))
-  {
-    out.status = FitStatus::kDegenerate;
-    out.message = "face inliers are collinear";
-    return out;
-  }
+  return hull;
+}
 
+/// The sides of the minimum-area rectangle.
+Sides sidesOf(const Rectangle2D& optimum)
+{
   Sides sides;
   sides.setAxis(optimum.axis_u);
   const double cu = optimum.center.dot(sides.a), cv_ = optimum.center.dot(sides.b);
@@ -410,42 +435,64 @@ FaceRectangle searchAxes(const CloudView& cloud, const PlaneFace& face, const Ax
   sides.s[1] = cu - 0.5 * optimum.extents.x();
   sides.s[2] = cv_ + 0.5 * optimum.extents.y();
   sides.s[3] = cv_ - 0.5 * optimum.extents.y();
-  if (config.refine_edges)
-  {
-    std::vector<signed char> side_of;
-    std::vector<double> coords;
-    for (int it = 0; it < 2; ++it) refineSides(boundary, sides, side_of, coords);  // the second rarely moves it
-  }
+  return sides;
+}
 
-  // Which boundary pixels support which side; cut (image border) / occluded ones; edge residual.
-  const Eigen::Vector2d outward2[4] = {sides.a, -sides.a, sides.b, -sides.b};
+/// Per side, at its midpoint: the image-space outward normal, how many pixels one metre outwards moves the
+/// side, and the pixel step of the probes (the normal rounded to an axis).
+struct SideImage
+{
   Eigen::Vector2d step[4];
   double px_per_m[4];
   Eigen::Vector2d image_normal[4];
-  const auto to3 = [&](const Eigen::Vector2d& q) -> Eigen::Vector3d { return e1 * q.x() + e2 * q.y(); };
+};
+
+SideImage sideImageOf(const Sides& sides, const PlaneFrame& frame, double fx, double fy)
+{
+  SideImage out;
+  const Eigen::Vector2d outward2[4] = {sides.a, -sides.a, sides.b, -sides.b};
   for (int k = 0; k < 4; ++k)
   {
     // Image-space normal of side k at its midpoint and how many pixels one metre outwards moves it.
     const double mid_other = k < 2 ? 0.5 * (sides.s[2] + sides.s[3]) : 0.5 * (sides.s[0] + sides.s[1]);
     const Eigen::Vector2d mid2 = k < 2 ? Eigen::Vector2d(sides.s[k] * sides.a + mid_other * sides.b)
                                        : Eigen::Vector2d(mid_other * sides.a + sides.s[k] * sides.b);
-    const Eigen::Vector3d p = c0 + to3(mid2);
+    const Eigen::Vector3d p = frame.c0 + frame.to3(mid2);
     Eigen::Matrix<double, 2, 3> jac;
     jac << fx / p.z(), 0.0, -fx * p.x() / (p.z() * p.z()), 0.0, fy / p.z(), -fy * p.y() / (p.z() * p.z());
-    const Eigen::Vector2d g_out = jac * to3(outward2[k]);
-    const Eigen::Vector2d g_along = jac * to3(k < 2 ? sides.b : sides.a);
+    const Eigen::Vector2d g_out = jac * frame.to3(outward2[k]);
+    const Eigen::Vector2d g_along = jac * frame.to3(k < 2 ? sides.b : sides.a);
     Eigen::Vector2d m(-g_along.y(), g_along.x());
     m = m.norm() > 0.0 ? Eigen::Vector2d(m.normalized()) : Eigen::Vector2d(g_out.normalized());
     if (m.dot(g_out) < 0.0) m = -m;
-    image_normal[k] = m;
-    px_per_m[k] = std::max(1e-6, m.dot(g_out));
-    step[k] = std::abs(m.x()) >= std::abs(m.y()) ? Eigen::Vector2d(m.x() > 0 ? 1 : -1, 0)
-                                                 : Eigen::Vector2d(0, m.y() > 0 ? 1 : -1);
+    out.image_normal[k] = m;
+    out.px_per_m[k] = std::max(1e-6, m.dot(g_out));
+    out.step[k] = std::abs(m.x()) >= std::abs(m.y()) ? Eigen::Vector2d(m.x() > 0 ? 1 : -1, 0)
+                                                     : Eigen::Vector2d(0, m.y() > 0 ? 1 : -1);
   }
-  // Per boundary pixel, a probe a few pixels outwards tells what lies beyond the side: the image border
-  // (cut), something closer (occluded: cut), a surface just behind the plane (a fold: the neighbouring face
-  // of the same box, where the mask was not eroded), or background (the mask's outer edge, eroded).
+  return out;
+}
+
+/// Per side, how many of its supporting boundary pixels lie at the image border, are occluded, or look
+/// onto a fold.
+struct SideEvidence
+{
   int border[4] = {0, 0, 0, 0}, occluded[4] = {0, 0, 0, 0}, fold[4] = {0, 0, 0, 0};
+};
+
+/// Which boundary pixels support which side (out.side_support, out.edge_rms), and per boundary pixel a
+/// probe a few pixels outwards tells what lies beyond the side: the image border (cut), something closer
+/// (occluded: cut), a surface just behind the plane (a fold: the neighbouring face of the same box, where
+/// the mask was not eroded), or background (the mask's outer edge, eroded).
+SideEvidence probeSides(const CloudView& cloud, const detail::PointReader& reader,
+                        const std::vector<BoundaryPoint>& boundary, const Sides& sides, const SideImage& image,
+                        const Eigen::Vector3d& n, double face_offset, double f_mean, int stride,
+                        const AxisSearchConfig& config, FaceRectangle& out)
+{
+  const int w = cloud.width, h = cloud.height;
+  SideEvidence ev;
+  int *const border = ev.border, *const occluded = ev.occluded, *const fold = ev.fold;
+  const Eigen::Vector2d* const step = image.step;
   double sum_d2 = 0.0;
   int n_support = 0;
   const int probe = config.mask_erode_px + config.occlusion_probe_px;
@@ -453,7 +500,7 @@ FaceRectangle searchAxes(const CloudView& cloud, const PlaneFace& face, const Ax
   // The outermost kept pixel of a strided segment can lie stride - 1 pixels short of the border.
   const int margin = config.border_margin_px + stride - 1;
   const Eigen::Vector3f nf = n.cast<float>();
-  const float offset = static_cast<float>(face.offset);
+  const float offset = static_cast<float>(face_offset);
   const auto inImage = [&](int u, int v) { return u >= 0 && v >= 0 && u < w && v < h; };
   for (const BoundaryPoint& b : boundary)
   {
@@ -490,21 +537,34 @@ FaceRectangle searchAxes(const CloudView& cloud, const PlaneFace& face, const Ax
     }
   }
   out.edge_rms = n_support > 0 ? std::sqrt(sum_d2 / n_support) : 0.0;
+  return ev;
+}
+
+/// Marks the cut sides (out.side_cut) and moves every side not at the image border outwards by the mask
+/// erosion (except at a fold) and the half-pixel discretisation, converted to metres along the plane.
+void restoreEdges(const SideEvidence& ev, const SideImage& image, int stride, const AxisSearchConfig& config,
+                  Sides& sides, FaceRectangle& out)
+{
   for (int k = 0; k < 4; ++k)
   {
     const int support = out.side_support[k];
-    out.side_cut[k] = support > 0 && border[k] + occluded[k] >= config.cut_fraction * support;
-    if (support > 0 && border[k] >= config.cut_fraction * support) continue;  // nothing to add at the border
+    out.side_cut[k] = support > 0 && ev.border[k] + ev.occluded[k] >= config.cut_fraction * support;
+    if (support > 0 && ev.border[k] >= config.cut_fraction * support) continue;  // nothing to add at the border
     // Add back the erosion (square kernel: r * (|m_x| + |m_y|) pixels along the image normal), except at a
     // fold, and the half-pixel discretisation, converted to metres along the plane.
-    const bool folded = support > 0 && 2 * fold[k] >= support;
-    const Eigen::Vector2d& m = image_normal[k];
+    const bool folded = support > 0 && 2 * ev.fold[k] >= support;
+    const Eigen::Vector2d& m = image.image_normal[k];
     const double shift_px = (folded ? 0.0 : config.mask_erode_px * (std::abs(m.x()) + std::abs(m.y()))) +
                             stride * config.pixel_bias_px * std::max(std::abs(m.x()), std::abs(m.y()));
-    sides.s[k] += (k % 2 == 0 ? 1.0 : -1.0) * shift_px / px_per_m[k];
+    sides.s[k] += (k % 2 == 0 ? 1.0 : -1.0) * shift_px / image.px_per_m[k];
   }
+}
 
-  // 3D rectangle; axis_u along the longer side.
+/// The 3D rectangle from the sides (axis_u along the longer side, side_cut and side_support reordered to
+/// match), its key points, corners and hull. Returns the shorter side's length.
+double writeRectangle(const Sides& sides, const PlaneFrame& frame, const std::vector<cv::Point2f>& hull, double f_mean,
+                      FaceRectangle& out)
+{
   double lu = sides.s[0] - sides.s[1], lv = sides.s[2] - sides.s[3];
   Eigen::Vector2d a2 = sides.a, b2 = sides.b;
   int map[4] = {0, 1, 2, 3};  // new side -> old side
@@ -527,19 +587,26 @@ FaceRectangle searchAxes(const CloudView& cloud, const PlaneFace& face, const Ax
     out.side_cut[k] = cut[map[k]];
     out.side_support[k] = support[map[k]];
   }
+  const Eigen::Vector3d& c0 = frame.c0;
   const Eigen::Vector2d center2 = 0.5 * (sides.s[0] + sides.s[1]) * sides.a + 0.5 * (sides.s[2] + sides.s[3]) * sides.b;
-  out.center = c0 + to3(center2);
-  out.axis_u = to3(a2).normalized();
-  out.axis_v = n.cross(out.axis_u).normalized();
+  out.center = c0 + frame.to3(center2);
+  out.axis_u = frame.to3(a2).normalized();
+  out.axis_v = frame.n.cross(out.axis_u).normalized();
   out.extents = Eigen::Vector2d(lu, lv);
   const Eigen::Vector3d hu = 0.5 * lu * out.axis_u, hv = 0.5 * lv * out.axis_v;
   out.key_points = {{out.center + hu, out.center - hu, out.center + hv, out.center - hv, out.center}};
   out.corners = {{out.center + hu + hv, out.center - hu + hv, out.center - hu - hv, out.center + hu - hv}};
   out.hull.resize(hull.size());
-  for (std::size_t i = 0; i < hull.size(); ++i) out.hull[i] = c0 + to3(Eigen::Vector2d(hull[i].x, hull[i].y));
+  for (std::size_t i = 0; i < hull.size(); ++i) out.hull[i] = c0 + frame.to3(Eigen::Vector2d(hull[i].x, hull[i].y));
   out.pixel_size_m = out.center.z() / f_mean;
-  // Fill: inliers per pixel of the rectangle's image (its corners projected with the intrinsics read
-  // off the cloud; shoelace area). 1 for a face whose every pixel is an inlier.
+  return lv;
+}
+
+/// Inliers per pixel of the rectangle's image (its corners projected with the intrinsics read off the
+/// cloud; shoelace area). 1 for a face whose every pixel is an inlier.
+double fillRatio(const FaceRectangle& out, const Intrinsics& intr, int stride, std::size_t n_inliers)
+{
+  const double fx = intr.fx, fy = intr.fy, cx = intr.cx, cy = intr.cy;
   double area_px = 0.0;
   for (int k = 0; k < 4; ++k)
   {
@@ -552,7 +619,71 @@ FaceRectangle searchAxes(const CloudView& cloud, const PlaneFace& face, const Ax
   }
   area_px = 0.5 * std::abs(area_px);
   const double per_inlier = static_cast<double>(stride) * stride;
-  out.fill_ratio = area_px > 0.0 ? per_inlier * face.inliers.size() / area_px : 0.0;
+  return area_px > 0.0 ? per_inlier * n_inliers / area_px : 0.0;
+}
+
+/// out with a failure status.
+FaceRectangle failed(FaceRectangle out, FitStatus status, const char* message)
+{
+  out.status = status;
+  out.message = message;
+  return out;
+}
+}  // namespace
+
+FaceRectangle searchAxes(const CloudView& cloud, const PlaneFace& face, const AxisSearchConfig& config)
+{
+  const std::string config_problem = config.validate();
+  if (!config_problem.empty()) throw ConfigError("axis_search", config_problem);
+  FaceRectangle out;
+  out.normal = face.normal;
+  out.n_inliers = static_cast<int>(face.inliers.size());
+  out.plane_rms = face.rms;
+  const std::string cloud_problem = cloud.validate();
+  if (!cloud_problem.empty())
+  {
+    out.status = FitStatus::kInvalidInput;
+    out.message = "cloud: " + cloud_problem;
+    return out;
+  }
+  if (face.inliers.size() < 3 || !(std::abs(face.normal.norm() - 1.0) < 1e-3))
+    return failed(out, FitStatus::kDegenerate, "face has fewer than 3 inliers or no unit normal");
+
+  const detail::PointReader reader(cloud);
+  std::vector<BoundaryPoint> boundary;
+  int offsets = 0;
+  const std::size_t n_row_extremes = boundaryPixels(cloud, reader, face.inliers, boundary, offsets);
+  const int stride = strideOf(config, offsets);
+  if (boundary.size() < 3) return failed(out, FitStatus::kDegenerate, "face has fewer than 3 valid boundary pixels");
+
+  const Intrinsics intr = intrinsicsOf(boundary);
+  out.fx = intr.fx;
+  out.fy = intr.fy;
+
+  // The minimum-area rectangle of the boundary's hull in plane coordinates, its sides refined to the edges.
+  const PlaneFrame frame(face.normal, face.centroid);
+  const double f_mean = 0.5 * (intr.fx + intr.fy);
+  const std::vector<cv::Point2f> hull =
+      hullOf(projectBoundary(boundary, n_row_extremes, frame, f_mean, stride, config));
+  const Rectangle2D optimum = rectangleOf(cv::minAreaRect(hull));
+  if (!(optimum.extents.y() > 0.0)) return failed(out, FitStatus::kDegenerate, "face inliers are collinear");
+  Sides sides = sidesOf(optimum);
+  if (config.refine_edges)
+  {
+    std::vector<signed char> side_of;
+    std::vector<double> coords;
+    for (int it = 0; it < 2; ++it) refineSides(boundary, sides, side_of, coords);  // the second rarely moves it
+  }
+
+  // Which boundary pixels support which side; cut (image border) / occluded ones; edge residual; then the
+  // sides moved out by what the mask erosion took.
+  const SideImage image = sideImageOf(sides, frame, intr.fx, intr.fy);
+  const SideEvidence evidence =
+      probeSides(cloud, reader, boundary, sides, image, frame.n, face.offset, f_mean, stride, config, out);
+  restoreEdges(evidence, image, stride, config, sides, out);
+
+  const double lv = writeRectangle(sides, frame, hull, f_mean, out);
+  out.fill_ratio = fillRatio(out, intr, stride, face.inliers.size());
   if (!(lv > 0.0) || !out.center.allFinite())
   {
     out.status = FitStatus::kDegenerate;
