@@ -361,48 +361,30 @@ void depthGate(const std::vector<float>& zs, double zmin, double zmax, const Mas
   lo = static_cast<float>(zmin + lo_bin * bin);
   hi = static_cast<float>(zmin + (hi_bin + 1) * bin);
 }
-}  // namespace
 
-MaskCropResult cropMask(const CloudView& cloud, const LabelView& labels, std::uint16_t id, const MaskCropConfig& config,
-                        const LabelRegion* region)
+/// What the input checks found: empty when the inputs are fine.
+std::string inputProblem(const CloudView& cloud, const LabelView& labels, std::uint16_t id, FitStatus& status)
 {
-  const std::string config_problem = config.validate();
-  if (!config_problem.empty()) throw ConfigError("mask_crop", config_problem);
-
-  MaskCropResult result;
+  status = FitStatus::kInvalidInput;
   const std::string cloud_problem = cloud.validate();
-  if (!cloud_problem.empty()) return failure(result, FitStatus::kInvalidInput, "cloud: " + cloud_problem);
+  if (!cloud_problem.empty()) return "cloud: " + cloud_problem;
   const std::string label_problem = labels.validate();
-  if (!label_problem.empty()) return failure(result, FitStatus::kInvalidInput, "label image: " + label_problem);
+  if (!label_problem.empty()) return "label image: " + label_problem;
   if (labels.width != cloud.width || labels.height != cloud.height)
   {
     std::ostringstream msg;  // only on failure: a stream costs a locale lookup
     msg << "label image is " << labels.width << "x" << labels.height << " but the cloud is " << cloud.width << "x"
         << cloud.height;
-    return failure(result, FitStatus::kSizeMismatch, msg.str());
+    status = FitStatus::kSizeMismatch;
+    return msg.str();
   }
-  if (id == 0) return failure(result, FitStatus::kInvalidInput, "id 0 is the background label");
+  if (id == 0) return "id 0 is the background label";
+  return std::string();
+}
 
-  // The window to search: the region hint, or the whole image. Pixels of the id outside it are ignored.
-  const int w = labels.width, h = labels.height;
-  const int wx0 = region ? std::max(0, region->x0) : 0, wy0 = region ? std::max(0, region->y0) : 0;
-  const int wx1 = region ? std::min(w - 1, region->x1) : w - 1;
-  const int wy1 = region ? std::min(h - 1, region->y1) : h - 1;
-  RowRuns& runs = detail::threadScratch<RowRuns>();
-  const LabelRegion r = runsOf(labels, id, wx0, wy0, wx1, wy1, runs);
-  result.mask_pixels = r.pixels;
-  if (r.pixels == 0)
-  {
-    std::ostringstream msg;
-    msg << "id " << id << " is not in the label image";
-    return failure(result, FitStatus::kIdMissing, msg.str());
-  }
-  if (r.pixels == w * h)
-  {
-    std::ostringstream msg;
-    msg << "mask of id " << id << " covers the whole image (" << r.pixels << " pixels)";
-    return failure(result, FitStatus::kFullMask, msg.str());
-  }
+/// The mask's bounding box and which image borders it touches, into the result.
+void setRoi(const LabelRegion& r, int w, int h, MaskCropResult& result)
+{
   result.roi_x = r.x0;
   result.roi_y = r.y0;
   result.roi_width = r.x1 - r.x0 + 1;
@@ -411,36 +393,44 @@ MaskCropResult cropMask(const CloudView& cloud, const LabelView& labels, std::ui
   result.touches_top = r.y0 == 0;
   result.touches_right = r.x1 == w - 1;
   result.touches_bottom = r.y1 == h - 1;
+}
 
-  const detail::PointReader reader(cloud);
-  // Depths of the kept points: per-thread scratch, so a frame's crops allocate nothing but their results.
-  struct Depths  // its own type: threadScratch keeps one instance per type
-  {
-    std::vector<float> z;
-    std::vector<Run> eroded, row_runs, both;
-  };
-  Depths& depths = detail::threadScratch<Depths>();
-  std::vector<float>& zs = depths.z;
-  // The stride doubles while the mask would still give stride_min_pixels points or more (up to
-  // config.stride): every segment keeps between ~stride_min_pixels / 4 and stride_min_pixels points.
+/// The stride doubles while the mask would still give stride_min_pixels points or more (up to
+/// config.stride): every segment keeps between ~stride_min_pixels / 4 and stride_min_pixels points.
+int strideFor(int pixels, const MaskCropConfig& config)
+{
   int stride = 1;
   while (2 * stride <= config.stride &&
-         static_cast<double>(r.pixels) / (static_cast<double>(stride) * stride) >= config.stride_min_pixels)
+         static_cast<double>(pixels) / (static_cast<double>(stride) * stride) >= config.stride_min_pixels)
     stride *= 2;
-  result.stride = stride;
-  // At most the mask pixels on the kept grid.
-  const std::size_t grid = static_cast<std::size_t>((result.roi_width + stride - 1) / stride + 1) *
-                           static_cast<std::size_t>((result.roi_height + stride - 1) / stride + 1);
-  const std::size_t capacity = std::min(grid, static_cast<std::size_t>(r.pixels));
-  if (zs.size() < capacity) zs.resize(capacity);
-  result.indices.resize(capacity);
+  return stride;
+}
+
+/// Depths of the kept points and the eroded rows' scratch: per-thread, so a frame's crops allocate nothing
+/// but their results.
+struct Depths  // its own type: threadScratch keeps one instance per type
+{
+  std::vector<float> z;
+  std::vector<Run> eroded, row_runs, both;
+};
+
+/// What the crop loop found besides the points themselves.
+struct KeptPoints
+{
+  int kept = 0, eroded_pixels = 0;
+  float zmin = std::numeric_limits<float>::infinity(), zmax = -std::numeric_limits<float>::infinity();
+};
+
+/// The crop loop: every stride-th pixel of every stride-th row of the eroded mask, its organized index into
+/// out_index and its depth into out_z when the point is usable.
+KeptPoints keepErodedPoints(const CloudView& cloud, const RowRuns& runs, const LabelRegion& r, int stride, int e, int h,
+                            int w, Depths& depths, int* const out_index, float* const out_z)
+{
+  const detail::PointReader reader(cloud);
   int kept = 0, eroded_pixels = 0;
   float zmin = std::numeric_limits<float>::infinity(), zmax = -zmin;
-  const int e = config.erode_px;
   const int first_v = (r.y0 + stride - 1) / stride * stride;
   // Locals: the int stores below would otherwise make the compiler reload the result's and cloud's fields.
-  int* const out_index = result.indices.data();
-  float* const out_z = zs.data();
   const std::size_t point_step = static_cast<std::size_t>(cloud.point_step);
   const int cloud_width = cloud.width;
   const std::size_t ahead = static_cast<std::size_t>(stride) * static_cast<std::size_t>(cloud.row_step);
@@ -469,24 +459,18 @@ MaskCropResult cropMask(const CloudView& cloud, const LabelView& labels, std::ui
       }
     }
   }
-  result.eroded_pixels = eroded_pixels;
-  result.indices.resize(static_cast<std::size_t>(kept));
-  zs.resize(static_cast<std::size_t>(kept));  // keeps its capacity for the next segment
-  result.valid_points = static_cast<int>(result.indices.size());
-  if (result.eroded_pixels == 0)
-  {
-    std::ostringstream msg;
-    msg << "all " << r.pixels << " mask pixels of id " << id << " eroded away (erode_px " << config.erode_px << ")";
-    return failure(result, FitStatus::kEmptyMask, msg.str());
-  }
-  if (result.valid_points == 0)
-  {
-    std::ostringstream msg;
-    msg << "all-invalid segment: " << result.eroded_pixels << " mask pixels of id " << id
-        << ", none with a finite point";
-    return failure(result, FitStatus::kAllInvalid, msg.str());
-  }
+  KeptPoints out;
+  out.kept = kept;
+  out.eroded_pixels = eroded_pixels;
+  out.zmin = zmin;
+  out.zmax = zmax;
+  return out;
+}
 
+/// Depth gating: keeps the points of the depth cluster around the histogram mode (when the segment is deep
+/// enough to have anything to gate) and sets the result's depth range and dominant depth.
+void gateByDepth(std::vector<float>& zs, float zmin, float zmax, const MaskCropConfig& config, MaskCropResult& result)
+{
   const double z_range = zmax - zmin;
   // A segment shallower than the smallest gap (and than the spread limit) has nothing to gate.
   const bool can_gate =
@@ -516,6 +500,73 @@ MaskCropResult cropMask(const CloudView& cloud, const LabelView& labels, std::ui
     std::nth_element(zs.begin(), zs.begin() + zs.size() / 2, zs.end());
     result.dominant_depth = zs[zs.size() / 2];  // nothing gated: the median stands for the dominant depth
   }
+}
+}  // namespace
+
+MaskCropResult cropMask(const CloudView& cloud, const LabelView& labels, std::uint16_t id, const MaskCropConfig& config,
+                        const LabelRegion* region)
+{
+  const std::string config_problem = config.validate();
+  if (!config_problem.empty()) throw ConfigError("mask_crop", config_problem);
+
+  MaskCropResult result;
+  FitStatus input_status;
+  const std::string input_problem = inputProblem(cloud, labels, id, input_status);
+  if (!input_problem.empty()) return failure(result, input_status, input_problem);
+
+  // The window to search: the region hint, or the whole image. Pixels of the id outside it are ignored.
+  const int w = labels.width, h = labels.height;
+  const int wx0 = region ? std::max(0, region->x0) : 0, wy0 = region ? std::max(0, region->y0) : 0;
+  const int wx1 = region ? std::min(w - 1, region->x1) : w - 1;
+  const int wy1 = region ? std::min(h - 1, region->y1) : h - 1;
+  RowRuns& runs = detail::threadScratch<RowRuns>();
+  const LabelRegion r = runsOf(labels, id, wx0, wy0, wx1, wy1, runs);
+  result.mask_pixels = r.pixels;
+  if (r.pixels == 0)
+  {
+    std::ostringstream msg;
+    msg << "id " << id << " is not in the label image";
+    return failure(result, FitStatus::kIdMissing, msg.str());
+  }
+  if (r.pixels == w * h)
+  {
+    std::ostringstream msg;
+    msg << "mask of id " << id << " covers the whole image (" << r.pixels << " pixels)";
+    return failure(result, FitStatus::kFullMask, msg.str());
+  }
+  setRoi(r, w, h, result);
+
+  // The points of the eroded mask on the stride grid, room for at most the mask pixels on that grid.
+  Depths& depths = detail::threadScratch<Depths>();
+  std::vector<float>& zs = depths.z;
+  const int stride = strideFor(r.pixels, config);
+  result.stride = stride;
+  const std::size_t grid = static_cast<std::size_t>((result.roi_width + stride - 1) / stride + 1) *
+                           static_cast<std::size_t>((result.roi_height + stride - 1) / stride + 1);
+  const std::size_t capacity = std::min(grid, static_cast<std::size_t>(r.pixels));
+  if (zs.size() < capacity) zs.resize(capacity);
+  result.indices.resize(capacity);
+  const KeptPoints k =
+      keepErodedPoints(cloud, runs, r, stride, config.erode_px, h, w, depths, result.indices.data(), zs.data());
+  result.eroded_pixels = k.eroded_pixels;
+  result.indices.resize(static_cast<std::size_t>(k.kept));
+  zs.resize(static_cast<std::size_t>(k.kept));  // keeps its capacity for the next segment
+  result.valid_points = static_cast<int>(result.indices.size());
+  if (result.eroded_pixels == 0)
+  {
+    std::ostringstream msg;
+    msg << "all " << r.pixels << " mask pixels of id " << id << " eroded away (erode_px " << config.erode_px << ")";
+    return failure(result, FitStatus::kEmptyMask, msg.str());
+  }
+  if (result.valid_points == 0)
+  {
+    std::ostringstream msg;
+    msg << "all-invalid segment: " << result.eroded_pixels << " mask pixels of id " << id
+        << ", none with a finite point";
+    return failure(result, FitStatus::kAllInvalid, msg.str());
+  }
+
+  gateByDepth(zs, k.zmin, k.zmax, config, result);
   result.gated_points = result.valid_points - static_cast<int>(result.indices.size());
   if (static_cast<int>(result.indices.size()) < config.min_points)
   {
