@@ -366,59 +366,60 @@ private:
     }
   }
 
+  /// A clutter item: exactly one of a box or a cylinder, unlabelled.
   void parseClutter(const YAML::Node& node, const std::string& path)
   {
     checkKeys(node, path, {"box", "cylinder"});
     SceneObject object;
     object.class_name = "clutter";
     if (node["box"] && !node["cylinder"])
-    {
-      const std::string p = child(path, "box");
-      const YAML::Node box = node["box"];
-      requireMap(box, p);
-      checkKeys(box, p, {"dimensions", "position", "yaw_deg", "color", "name"});
-      const std::vector<double> d = requiredList(box, "dimensions", p, {3}, "[x, y, z]");
-      for (int i = 0; i < 3; ++i)
-        if (d[i] <= 0.0) throw ConfigError(item(child(p, "dimensions"), i), "must be positive");
-      object.dimensions = Eigen::Vector3d(d[0], d[1], d[2]);
-      const std::vector<double> position = requiredList(box, "position", p, {2, 3}, "[x, y] or [x, y, z]");
-      object.T_map_object =
-          poseFromYaw(centreFrom(position, 0.5 * d[2], scene_.floor_height), optionalNumber(box, "yaw_deg", p, 0.0));
-      object.color = optionalColor(box, "color", p, kClutterColor);
-      object.name = uniqueName(optionalString(box, "name", p, "clutter_" + std::to_string(++clutter_count_)), p);
-    }
+      parseClutterBox(node["box"], child(path, "box"), object);
     else if (node["cylinder"] && !node["box"])
-    {
-      const std::string p = child(path, "cylinder");
-      const YAML::Node cyl = node["cylinder"];
-      requireMap(cyl, p);
-      checkKeys(cyl, p, {"radius", "height", "position", "axis", "color", "name"});
-      const double radius = positiveNumber(cyl, "radius", p);
-      const double height = positiveNumber(cyl, "height", p);
-      Eigen::Vector3d axis = Eigen::Vector3d::UnitZ();
-      if (cyl["axis"])
-      {
-        const std::vector<double> a = numberList(cyl["axis"], child(p, "axis"), {3}, "[x, y, z] (a direction)");
-        axis = Eigen::Vector3d(a[0], a[1], a[2]);
-        if (axis.norm() < 1e-9) throw ConfigError(child(p, "axis"), "must not be zero");
-        axis.normalize();
-      }
-      object.shape = ShapeType::kCylinder;
-      object.dimensions = Eigen::Vector3d(2.0 * radius, 2.0 * radius, height);
-      // Standing on the floor means the lowest point of the (possibly tilted) cylinder touches it.
-      const double half_z =
-          0.5 * height * std::abs(axis.z()) + radius * std::sqrt(std::max(0.0, 1.0 - axis.z() * axis.z()));
-      const std::vector<double> position = requiredList(cyl, "position", p, {2, 3}, "[x, y] or [x, y, z]");
-      object.T_map_object.translation() = centreFrom(position, half_z, scene_.floor_height);
-      object.T_map_object.linear() = rotationFromZ(axis);
-      object.color = optionalColor(cyl, "color", p, kClutterColor);
-      object.name = uniqueName(optionalString(cyl, "name", p, "clutter_" + std::to_string(++clutter_count_)), p);
-    }
+      parseClutterCylinder(node["cylinder"], child(path, "cylinder"), object);
     else
-    {
       throw ConfigError(path, "must hold exactly one of 'box' or 'cylinder'");
-    }
     scene_.objects.push_back(object);
+  }
+
+  void parseClutterBox(const YAML::Node& box, const std::string& p, SceneObject& object)
+  {
+    requireMap(box, p);
+    checkKeys(box, p, {"dimensions", "position", "yaw_deg", "color", "name"});
+    const std::vector<double> d = requiredList(box, "dimensions", p, {3}, "[x, y, z]");
+    for (int i = 0; i < 3; ++i)
+      if (d[i] <= 0.0) throw ConfigError(item(child(p, "dimensions"), i), "must be positive");
+    object.dimensions = Eigen::Vector3d(d[0], d[1], d[2]);
+    const std::vector<double> position = requiredList(box, "position", p, {2, 3}, "[x, y] or [x, y, z]");
+    object.T_map_object =
+        poseFromYaw(centreFrom(position, 0.5 * d[2], scene_.floor_height), optionalNumber(box, "yaw_deg", p, 0.0));
+    object.color = optionalColor(box, "color", p, kClutterColor);
+    object.name = uniqueName(optionalString(box, "name", p, "clutter_" + std::to_string(++clutter_count_)), p);
+  }
+
+  void parseClutterCylinder(const YAML::Node& cyl, const std::string& p, SceneObject& object)
+  {
+    requireMap(cyl, p);
+    checkKeys(cyl, p, {"radius", "height", "position", "axis", "color", "name"});
+    const double radius = positiveNumber(cyl, "radius", p);
+    const double height = positiveNumber(cyl, "height", p);
+    Eigen::Vector3d axis = Eigen::Vector3d::UnitZ();
+    if (cyl["axis"])
+    {
+      const std::vector<double> a = numberList(cyl["axis"], child(p, "axis"), {3}, "[x, y, z] (a direction)");
+      axis = Eigen::Vector3d(a[0], a[1], a[2]);
+      if (axis.norm() < 1e-9) throw ConfigError(child(p, "axis"), "must not be zero");
+      axis.normalize();
+    }
+    object.shape = ShapeType::kCylinder;
+    object.dimensions = Eigen::Vector3d(2.0 * radius, 2.0 * radius, height);
+    // Standing on the floor means the lowest point of the (possibly tilted) cylinder touches it.
+    const double half_z =
+        0.5 * height * std::abs(axis.z()) + radius * std::sqrt(std::max(0.0, 1.0 - axis.z() * axis.z()));
+    const std::vector<double> position = requiredList(cyl, "position", p, {2, 3}, "[x, y] or [x, y, z]");
+    object.T_map_object.translation() = centreFrom(position, half_z, scene_.floor_height);
+    object.T_map_object.linear() = rotationFromZ(axis);
+    object.color = optionalColor(cyl, "color", p, kClutterColor);
+    object.name = uniqueName(optionalString(cyl, "name", p, "clutter_" + std::to_string(++clutter_count_)), p);
   }
 
   /// Equipment for BoxDepth: a box or an upright cylinder with a class name, labelled after the enclosures.
