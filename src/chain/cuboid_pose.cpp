@@ -281,15 +281,14 @@ Assignment bestAssignment(const std::vector<const FaceRectangle*>& faces, const 
   return best;
 }
 
-CuboidEstimate fitKnown(const std::vector<const FaceRectangle*>& faces, const Eigen::Vector3d& dims,
-                        const CuboidPoseConfig& config, const Eigen::Matrix3d* reference, Assignment& assignment)
+/// Fit frame: the dominant face's own axes, or the orthogonalised normals of several faces (two orthogonal
+/// planes fix the whole rotation, far better than the edges of a face seen at a slant). normal_axis[f]: the
+/// frame axis along face f's normal.
+Eigen::Matrix3d fitFrame(const std::vector<const FaceRectangle*>& faces, int (&normal_axis)[3])
 {
   const int nf = static_cast<int>(faces.size());
   const FaceRectangle& main = *faces[0];
-  // Fit frame: the dominant face's own axes, or the orthogonalised normals of several faces (two
-  // orthogonal planes fix the whole rotation, far better than the edges of a face seen at a slant).
   Eigen::Matrix3d frame;
-  int normal_axis[3] = {2, 0, 0};
   if (nf == 1)
   {
     frame << main.axis_u, main.axis_v, main.normal;
@@ -303,76 +302,74 @@ CuboidEstimate fitKnown(const std::vector<const FaceRectangle*>& faces, const Ei
     frame = nearestOrthogonal(m);
     for (int f = 0; f < nf; ++f) normal_axis[f] = f;
   }
-  assignment = bestAssignment(faces, frame, normal_axis, dims);
-  const int* perm = assignment.perm;
+  return frame;
+}
 
-  CuboidEstimate out;
-  out.known_class = true;
-  out.faces_used = nf;
-  out.dimensions = dims;
-  out.dimension_mismatch = assignment.mismatch_abs;
-
-  // Box centre along each frame axis: behind a face's plane by half the depth, or from the real edges.
-  Eigen::Vector3d centre_coord, var_t, var_r;
-  for (int m = 0; m < 3; ++m)
+/// Box centre along frame axis m (catalog length d): behind a face's plane by half the depth, or from the
+/// real edges, whichever face gives the smallest variance (into best_var). Sets `partial` when a face
+/// shows less than the catalog length along m.
+double centreAlong(const std::vector<const FaceRectangle*>& faces, const Eigen::Matrix3d& frame, const int* normal_axis,
+                   int m, double d, const CuboidPoseConfig& config, bool& partial, double& best_var)
+{
+  const int nf = static_cast<int>(faces.size());
+  best_var = std::numeric_limits<double>::infinity();
+  double coord = 0.0;
+  for (int f = 0; f < nf; ++f)
   {
-    const double d = dims[perm[m]];
-    double best_var = std::numeric_limits<double>::infinity(), coord = 0.0;
-    for (int f = 0; f < nf; ++f)
+    const FaceRectangle& face = *faces[f];
+    if (m == normal_axis[f])
     {
-      const FaceRectangle& face = *faces[f];
-      if (m == normal_axis[f])
-      {
-        const double var = face.plane_rms * face.plane_rms / std::max(1, face.n_inliers);
-        if (var < best_var)
-        {
-          best_var = var;
-          coord = face.center.dot(frame.col(m)) - 0.5 * d;
-        }
-        continue;
-      }
-      const Extent e = foldedExtent(faces, frame, normal_axis, f, m);
-      const double var_lo = edgeVariance(face, e.lo_support), var_hi = edgeVariance(face, e.hi_support);
-      double c, var;
-      if (!e.lo_cut && !e.hi_cut)
-      {
-        c = 0.5 * (e.lo + e.hi);
-        var = 0.25 * (var_lo + var_hi);
-      }
-      else if (!e.lo_cut)
-      {
-        c = e.lo + 0.5 * d;  // anchored at the real edge, the catalog length beyond it
-        var = var_lo + 0.25 * config.catalog_sigma_m * config.catalog_sigma_m;
-      }
-      else if (!e.hi_cut)
-      {
-        c = e.hi - 0.5 * d;
-        var = var_hi + 0.25 * config.catalog_sigma_m * config.catalog_sigma_m;
-      }
-      else
-      {
-        c = 0.5 * (e.lo + e.hi);  // no real edge: the unseen part may lie on either side
-        const double unseen = std::max(0.0, d - e.length());
-        var = 0.25 * (var_lo + var_hi) + unseen * unseen / 12.0;
-      }
-      if (e.length() < (1.0 - config.partial_tolerance_rel) * d) out.partial = true;
+      const double var = face.plane_rms * face.plane_rms / std::max(1, face.n_inliers);
       if (var < best_var)
       {
         best_var = var;
-        coord = c;
+        coord = face.center.dot(frame.col(m)) - 0.5 * d;
       }
+      continue;
     }
-    centre_coord[m] = coord;
-    var_t[m] = best_var;
-    double best_rot = std::numeric_limits<double>::infinity();
-    for (int f = 0; f < nf; ++f) best_rot = std::min(best_rot, rotationVariance(*faces[f], frame, normal_axis[f], m));
-    var_r[m] = best_rot;
+    const Extent e = foldedExtent(faces, frame, normal_axis, f, m);
+    const double var_lo = edgeVariance(face, e.lo_support), var_hi = edgeVariance(face, e.hi_support);
+    double c, var;
+    if (!e.lo_cut && !e.hi_cut)
+    {
+      c = 0.5 * (e.lo + e.hi);
+      var = 0.25 * (var_lo + var_hi);
+    }
+    else if (!e.lo_cut)
+    {
+      c = e.lo + 0.5 * d;  // anchored at the real edge, the catalog length beyond it
+      var = var_lo + 0.25 * config.catalog_sigma_m * config.catalog_sigma_m;
+    }
+    else if (!e.hi_cut)
+    {
+      c = e.hi - 0.5 * d;
+      var = var_hi + 0.25 * config.catalog_sigma_m * config.catalog_sigma_m;
+    }
+    else
+    {
+      c = 0.5 * (e.lo + e.hi);  // no real edge: the unseen part may lie on either side
+      const double unseen = std::max(0.0, d - e.length());
+      var = 0.25 * (var_lo + var_hi) + unseen * unseen / 12.0;
+    }
+    if (e.length() < (1.0 - config.partial_tolerance_rel) * d) partial = true;
+    if (var < best_var)
+    {
+      best_var = var;
+      coord = c;
+    }
   }
+  return coord;
+}
 
-  // Key points of every face, camera <-> model: the face centre (anchored as above) and the four axis
-  // end points at the catalog half-lengths; one umeyama for all. The axes are the fit frame's: the single
-  // face's own rectangle axes, or for a corner view the orthogonalised normals (two planes of thousands of
-  // points fix the rotation much better than the edges of a face seen at a slant).
+/// Key points of every face, camera <-> model: the face centre (anchored at centre_coord) and the four axis
+/// end points at the catalog half-lengths; one umeyama for all. The axes are the fit frame's: the single
+/// face's own rectangle axes, or for a corner view the orthogonalised normals (two planes of thousands of
+/// points fix the rotation much better than the edges of a face seen at a slant).
+Eigen::Matrix4d keyPointPose(const std::vector<const FaceRectangle*>& faces, const Eigen::Matrix3d& frame,
+                             const int* normal_axis, const int* perm, const Eigen::Vector3d& dims,
+                             const Eigen::Vector3d& centre_coord)
+{
+  const int nf = static_cast<int>(faces.size());
   Eigen::Matrix3d axes_in_box = Eigen::Matrix3d::Zero();  // column m: box-frame direction of frame axis m
   for (int m = 0; m < 3; ++m) axes_in_box(perm[m], m) = 1.0;
   if ((frame * axes_in_box.transpose()).determinant() < 0.0) axes_in_box.col(2) *= -1.0;
@@ -399,7 +396,53 @@ CuboidEstimate fitKnown(const std::vector<const FaceRectangle*>& faces, const Ei
       }
     }
   }
-  const Eigen::Matrix4d t = Eigen::umeyama(model, camera, false);
+  return Eigen::umeyama(model, camera, false);
+}
+
+/// The faces' names in the box frame, their inlier count, RMS plane residual and the main face's fill.
+void summariseFaces(const std::vector<const FaceRectangle*>& faces, CuboidEstimate& out)
+{
+  std::string names;
+  double sum_rms2 = 0.0;
+  for (int f = 0; f < static_cast<int>(faces.size()); ++f)
+  {
+    names += (f > 0 ? "," : "") + faceName(out.rotation.transpose() * faces[f]->normal);
+    sum_rms2 += faces[f]->plane_rms * faces[f]->plane_rms * faces[f]->n_inliers;
+    out.n_inliers += faces[f]->n_inliers;
+  }
+  out.face = names;
+  out.rms_residual = std::sqrt(sum_rms2 / std::max(1, out.n_inliers));
+  out.fill_ratio = faces[0]->fill_ratio;
+}
+
+CuboidEstimate fitKnown(const std::vector<const FaceRectangle*>& faces, const Eigen::Vector3d& dims,
+                        const CuboidPoseConfig& config, const Eigen::Matrix3d* reference, Assignment& assignment)
+{
+  const int nf = static_cast<int>(faces.size());
+  int normal_axis[3] = {2, 0, 0};
+  const Eigen::Matrix3d frame = fitFrame(faces, normal_axis);
+  assignment = bestAssignment(faces, frame, normal_axis, dims);
+  const int* perm = assignment.perm;
+
+  CuboidEstimate out;
+  out.known_class = true;
+  out.faces_used = nf;
+  out.dimensions = dims;
+  out.dimension_mismatch = assignment.mismatch_abs;
+
+  // Box centre along each frame axis, with its translation and rotation variances.
+  Eigen::Vector3d centre_coord, var_t, var_r;
+  for (int m = 0; m < 3; ++m)
+  {
+    double best_var;
+    centre_coord[m] = centreAlong(faces, frame, normal_axis, m, dims[perm[m]], config, out.partial, best_var);
+    var_t[m] = best_var;
+    double best_rot = std::numeric_limits<double>::infinity();
+    for (int f = 0; f < nf; ++f) best_rot = std::min(best_rot, rotationVariance(*faces[f], frame, normal_axis[f], m));
+    var_r[m] = best_rot;
+  }
+
+  const Eigen::Matrix4d t = keyPointPose(faces, frame, normal_axis, perm, dims, centre_coord);
   out.rotation = canonicalRotation(t.topLeftCorner<3, 3>(), dims, config, reference);
   out.position = t.topRightCorner<3, 1>();
   if (!out.position.allFinite() || !out.rotation.allFinite())
@@ -408,18 +451,7 @@ CuboidEstimate fitKnown(const std::vector<const FaceRectangle*>& faces, const Ei
     out.message = "umeyama gave a non-finite pose";
     return out;
   }
-
-  std::string names;
-  double sum_rms2 = 0.0;
-  for (int f = 0; f < nf; ++f)
-  {
-    names += (f > 0 ? "," : "") + faceName(out.rotation.transpose() * faces[f]->normal);
-    sum_rms2 += faces[f]->plane_rms * faces[f]->plane_rms * faces[f]->n_inliers;
-    out.n_inliers += faces[f]->n_inliers;
-  }
-  out.face = names;
-  out.rms_residual = std::sqrt(sum_rms2 / std::max(1, out.n_inliers));
-  out.fill_ratio = main.fill_ratio;
+  summariseFaces(faces, out);
   fillCovariance(frame, var_t, var_r, config, out.covariance);
   return out;
 }
