@@ -363,24 +363,22 @@ int claimInliers(Workspace& ws, const Plane& plane, float mark)
   return count;
 }
 
-/// MSAC on a random subsample of the free points (owner -1). `others` are the planes already accepted:
-/// a hypothesis must be near-orthogonal to all of them. A plane worth keeping has at least `min_fraction`
-/// of the free points, which bounds the iterations needed to find it. Returns the inlier fraction of the
-/// best hypothesis on the sample, 0 when none was found.
-double ransac(const Workspace& ws, int n_free, double min_fraction, const std::vector<Plane>& others,
-              const PlaneSegmentationConfig& config, detail::FastRandom& rng, Plane& best, int& iterations)
+/// RANSAC's subsample of the free points, gathered as structure of arrays (padded with zeros to a multiple
+/// of 4) with the squared band of each point: per-thread scratch.
+struct RansacSample
 {
-  using namespace detail;
-  struct Buffers
-  {
-    std::vector<int> sample;
-    std::vector<float> sx, sy, sz, st2;
-  };
-  Buffers& buffers = detail::threadScratch<Buffers>();
+  std::vector<int> sample;
+  std::vector<float> sx, sy, sz, st2;
+};
+
+/// Draws and gathers RANSAC's sample; returns its size (below 3: nothing to fit).
+int gatherRansacSample(const Workspace& ws, int n_free, const PlaneSegmentationConfig& config, detail::FastRandom& rng,
+                       RansacSample& buffers)
+{
   std::vector<int>& sample = buffers.sample;
   subsample(ws, -1.0f, n_free, config.sample_size, rng, sample);
   const int s = static_cast<int>(sample.size());
-  if (s < 3) return 0.0;
+  if (s < 3) return s;
   const int padded = (s + 3) / 4 * 4;
   std::vector<float>&sx = buffers.sx, &sy = buffers.sy, &sz = buffers.sz, &st2 = buffers.st2;
   for (std::vector<float>* v : {&sx, &sy, &sz, &st2}) v->assign(static_cast<std::size_t>(padded), 0.0f);
@@ -392,18 +390,42 @@ double ransac(const Workspace& ws, int n_free, double min_fraction, const std::v
     sz[k] = ws.z[i];
     st2[k] = ws.t[i] * ws.t[i];
   }
-  const double max_dot = std::sin(config.orthogonality_tolerance_deg * M_PI / 180.0);
-  const double log_fail = std::log(1.0 - config.probability);
-  float best_cost = std::numeric_limits<float>::infinity();
-  int best_count = 0;
+  return s;
+}
+
+/// The iteration cap: config.max_iterations, lowered (not below min_iterations) when a plane worth keeping
+/// has at least min_fraction of the points: with inlier ratio >= w, log(1 - p) / log(1 - w^3) draws find an
+/// all-inlier sample with probability p.
+int iterationCap(const PlaneSegmentationConfig& config, double min_fraction, double log_fail)
+{
   int max_iterations = config.max_iterations;
   if (min_fraction > 0.0)
   {
-    // With inlier ratio >= w, log(1 - p) / log(1 - w^3) draws find an all-inlier sample with probability p.
     const double w3 = std::pow(std::min(1.0, min_fraction), 3.0);
     if (w3 < 1.0) max_iterations = std::min<double>(max_iterations, std::ceil(log_fail / std::log(1.0 - w3)));
     max_iterations = std::max(max_iterations, config.min_iterations);
   }
+  return max_iterations;
+}
+
+/// MSAC on a random subsample of the free points (owner -1). `others` are the planes already accepted:
+/// a hypothesis must be near-orthogonal to all of them. A plane worth keeping has at least `min_fraction`
+/// of the free points, which bounds the iterations needed to find it. Returns the inlier fraction of the
+/// best hypothesis on the sample, 0 when none was found.
+double ransac(const Workspace& ws, int n_free, double min_fraction, const std::vector<Plane>& others,
+              const PlaneSegmentationConfig& config, detail::FastRandom& rng, Plane& best, int& iterations)
+{
+  using namespace detail;
+  RansacSample& buffers = detail::threadScratch<RansacSample>();
+  const int s = gatherRansacSample(ws, n_free, config, rng, buffers);
+  if (s < 3) return 0.0;
+  const int padded = (s + 3) / 4 * 4;
+  const std::vector<float>&sx = buffers.sx, &sy = buffers.sy, &sz = buffers.sz, &st2 = buffers.st2;
+  const double max_dot = std::sin(config.orthogonality_tolerance_deg * M_PI / 180.0);
+  const double log_fail = std::log(1.0 - config.probability);
+  float best_cost = std::numeric_limits<float>::infinity();
+  int best_count = 0;
+  const int max_iterations = iterationCap(config, min_fraction, log_fail);
   int needed = max_iterations;
   int it = 0;
   for (; it < max_iterations && (it < needed || it < config.min_iterations); ++it)
