@@ -5,14 +5,13 @@
 #include "substation_perception/ros/chain_params.h"
 #include "substation_perception/ros/conversions.h"
 #include "substation_perception/ros/index_check.h"
-#include "substation_perception/ros/keyed_throttle.h"
+#include "substation_perception/ros/reconfigurable_config.h"
 #include "substation_perception/ros/synced_stage.h"
 
 #include <substation_perception/AxisSearchReconfigureConfig.h>
 #include <substation_perception/FaceArray.h>
 #include <substation_perception/RectangleArray.h>
 
-#include <dynamic_reconfigure/server.h>
 #include <pluginlib/class_list_macros.hpp>
 
 namespace substation_perception
@@ -23,37 +22,19 @@ private:
   void onInit() override
   {
     NodeletLazy::onInit();
-    try
-    {
-      config_ = readAxisSearchConfig(*pnh_);
-    }
-    catch (const std::exception& e)
-    {
-      NODELET_ERROR("AxisSearch not started: %s", e.what());
-      throw;
-    }
+    core::AxisSearchConfig config;
+    readParamsOrFail("AxisSearch", [&] { config = readAxisSearchConfig(*pnh_); });
     readSyncParams("faces");
     pub_ = advertise<RectangleArray>(*nh_, "rectangles", 1);
-    reconfigure_.reset(new dynamic_reconfigure::Server<AxisSearchReconfigureConfig>(reconfigure_mutex_, *pnh_));
-    reconfigure_->setCallback(
-        boost::bind(&AxisSearchNodelet::onReconfigure, this, boost::placeholders::_1, boost::placeholders::_2));
+    config_.start(*pnh_, config, &applyReconfigure, getName());
     onInitPostProcess();
   }
 
-  void onReconfigure(const AxisSearchReconfigureConfig& rc, uint32_t)
+  static void applyReconfigure(const AxisSearchReconfigureConfig& rc, core::AxisSearchConfig* c)
   {
-    core::AxisSearchConfig c = config_;
-    c.refine_edges = rc.refine_edges;
-    c.edge_band_px = rc.edge_band_px;
-    c.mask_erode_px = rc.erode_px;
-    const std::string problem = c.validate();
-    if (!problem.empty())
-    {
-      NODELET_ERROR("reconfigure rejected: %s", problem.c_str());
-      return;
-    }
-    boost::mutex::scoped_lock lock(config_mutex_);
-    config_ = c;
+    c->refine_edges = rc.refine_edges;
+    c->edge_band_px = rc.edge_band_px;
+    c->mask_erode_px = rc.erode_px;
   }
 
   void process(const CloudConstPtr& cloud, const UpstreamConstPtr& faces) override
@@ -66,16 +47,8 @@ private:
     out->cloud_height = cloud->height;
     core::CloudView view;
     const std::string problem = checkFrame(*cloud, faces->cloud_width, faces->cloud_height, "faces", &view);
-    if (!problem.empty())
-    {
-      if (throttle_.pass(problem)) NODELET_WARN("%s: result empty", problem.c_str());
-      return pub_.publish(out);
-    }
-    core::AxisSearchConfig config;
-    {
-      boost::mutex::scoped_lock lock(config_mutex_);
-      config = config_;
-    }
+    if (!problem.empty()) return publishEmpty(pub_, out, problem);
+    const core::AxisSearchConfig config = config_.get();
     for (const SegmentFaces& f : faces->objects)
     {
       ObjectRectangles obj;
@@ -103,11 +76,8 @@ private:
     pub_.publish(out);
   }
 
-  core::AxisSearchConfig config_;
+  ReconfigurableConfig<core::AxisSearchConfig, AxisSearchReconfigureConfig> config_;
   ros::Publisher pub_;
-  KeyedThrottle throttle_;
-  boost::recursive_mutex reconfigure_mutex_;
-  std::unique_ptr<dynamic_reconfigure::Server<AxisSearchReconfigureConfig>> reconfigure_;
 };
 
 }  // namespace substation_perception

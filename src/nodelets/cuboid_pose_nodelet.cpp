@@ -6,49 +6,49 @@
 #include "substation_perception/ros/chain_params.h"
 #include "substation_perception/ros/conversions.h"
 #include "substation_perception/ros/cuboid_markers.h"
-#include "substation_perception/ros/keyed_throttle.h"
+#include "substation_perception/ros/reconfigurable_config.h"
+#include "substation_perception/ros/stage_nodelet.h"
 
 #include <substation_perception/CuboidArray.h>
 #include <substation_perception/CuboidPoseReconfigureConfig.h>
 #include <substation_perception/RectangleArray.h>
 
-#include <dynamic_reconfigure/server.h>
-#include <nodelet_topic_tools/nodelet_lazy.h>
 #include <tf2_ros/transform_broadcaster.h>
 #include <pluginlib/class_list_macros.hpp>
-
-#include <boost/bind/bind.hpp>
 
 #include <map>
 
 namespace substation_perception
 {
-class CuboidPoseNodelet : public nodelet_topic_tools::NodeletLazy
+/// What ~reconfigure changes: the core config and whether tf frames are broadcast.
+struct CuboidPoseSettings
+{
+  core::CuboidPoseConfig pose;
+  bool publish_tf = true;
+  std::string validate() const { return pose.validate(); }
+};
+
+class CuboidPoseNodelet : public StageNodelet
 {
 private:
   void onInit() override
   {
     NodeletLazy::onInit();
-    try
-    {
-      config_ = readCuboidPoseConfig(*pnh_);
-      catalog_ = readCatalog(*pnh_, true);
-    }
-    catch (const std::exception& e)
-    {
-      NODELET_ERROR("CuboidPose not started: %s", e.what());
-      throw;
-    }
-    pnh_->param("publish_tf", publish_tf_, true);
+    CuboidPoseSettings settings;
+    readParamsOrFail("CuboidPose",
+                     [&]
+                     {
+                       settings.pose = readCuboidPoseConfig(*pnh_);
+                       catalog_ = readCatalog(*pnh_, true);
+                     });
+    pnh_->param("publish_tf", settings.publish_tf, true);
     pnh_->param<std::string>("tf_prefix", tf_prefix_, "cuboid_");
     pnh_->param("queue_size", queue_size_, 10);
     pnh_->param("track_timeout", track_timeout_, 1.0);
     cuboid_pub_ = advertise<CuboidArray>(*nh_, "cuboids", 1);
     marker_pub_ = advertise<visualization_msgs::MarkerArray>(*nh_, "cuboid_markers", 1);
     tf_.reset(new tf2_ros::TransformBroadcaster());
-    reconfigure_.reset(new dynamic_reconfigure::Server<CuboidPoseReconfigureConfig>(reconfigure_mutex_, *pnh_));
-    reconfigure_->setCallback(
-        boost::bind(&CuboidPoseNodelet::onReconfigure, this, boost::placeholders::_1, boost::placeholders::_2));
+    settings_.start(*pnh_, settings, &applyReconfigure, getName());
     NODELET_INFO("CuboidPose: %zu catalog classes", catalog_.classes().size());
     onInitPostProcess();
   }
@@ -56,24 +56,16 @@ private:
   void subscribe() override { sub_ = nh_->subscribe("rectangles", queue_size_, &CuboidPoseNodelet::process, this); }
   void unsubscribe() override { sub_.shutdown(); }
 
-  void onReconfigure(const CuboidPoseReconfigureConfig& rc, uint32_t)
+  static void applyReconfigure(const CuboidPoseReconfigureConfig& rc, CuboidPoseSettings* s)
   {
-    core::CuboidPoseConfig c = config_;
-    c.partial_tolerance_rel = rc.partial_tolerance;
-    const std::string problem = c.validate();
-    if (!problem.empty())
-    {
-      NODELET_ERROR("reconfigure rejected: %s", problem.c_str());
-      return;
-    }
-    boost::mutex::scoped_lock lock(mutex_);
-    config_ = c;
-    publish_tf_ = rc.publish_tf;
+    s->pose.partial_tolerance_rel = rc.partial_tolerance;
+    s->publish_tf = rc.publish_tf;
   }
 
   void process(const RectangleArrayConstPtr& rects)
   {
-    boost::mutex::scoped_lock lock(mutex_);  // the track map and the config; one frame at a time
+    boost::mutex::scoped_lock lock(mutex_);  // the track map and the stamp; one frame at a time
+    const CuboidPoseSettings settings = settings_.get();
     CuboidArrayPtr out = boost::make_shared<CuboidArray>();
     out->header = rects->header;
     if (!last_stamp_.isZero() && rects->header.stamp < last_stamp_)
@@ -100,7 +92,7 @@ private:
       // The canonical frame among a box's symmetric equivalents follows the same id's last pose.
       const Track* track = findTrack(obj.id, obj.class_name, rects->header.stamp);
       const core::CuboidEstimate e =
-          core::estimateCuboid(faces, dims, config_, track != nullptr ? &track->rotation : nullptr);
+          core::estimateCuboid(faces, dims, settings.pose, track != nullptr ? &track->rotation : nullptr);
       if (!e.ok())
       {
         if (throttle_.pass("rectangles: id " + std::to_string(obj.id) + core::toString(e.status)))
@@ -111,7 +103,7 @@ private:
       tracks_[obj.id] = Track{obj.class_name, e.rotation, rects->header.stamp};
     }
 
-    if (publish_tf_ && !out->cuboids.empty()) publishTf(*out);
+    if (settings.publish_tf && !out->cuboids.empty()) publishTf(*out);
     if (marker_pub_.getNumSubscribers() > 0) marker_pub_.publish(makeCuboidMarkers(*out, rects.get(), "fit"));
     cuboid_pub_.publish(out);
   }
@@ -148,9 +140,8 @@ private:
     tf_->sendTransform(transforms);
   }
 
-  core::CuboidPoseConfig config_;
-  core::Catalog catalog_;
-  bool publish_tf_ = true;
+  ReconfigurableConfig<CuboidPoseSettings, CuboidPoseReconfigureConfig> settings_;
+  core::Catalog catalog_;  // read once in onInit, then only read
   std::string tf_prefix_;
   int queue_size_ = 10;
   double track_timeout_ = 1.0;
@@ -159,10 +150,7 @@ private:
   boost::mutex mutex_;
   ros::Subscriber sub_;
   ros::Publisher cuboid_pub_, marker_pub_;
-  KeyedThrottle throttle_;
   std::unique_ptr<tf2_ros::TransformBroadcaster> tf_;
-  boost::recursive_mutex reconfigure_mutex_;
-  std::unique_ptr<dynamic_reconfigure::Server<CuboidPoseReconfigureConfig>> reconfigure_;
 };
 
 }  // namespace substation_perception

@@ -4,14 +4,13 @@
 #include "substation_perception/ros/chain_conversions.h"
 #include "substation_perception/ros/chain_params.h"
 #include "substation_perception/ros/conversions.h"
-#include "substation_perception/ros/keyed_throttle.h"
+#include "substation_perception/ros/reconfigurable_config.h"
 #include "substation_perception/ros/synced_stage.h"
 
 #include <substation_perception/InstanceSegmentation.h>
 #include <substation_perception/MaskCropReconfigureConfig.h>
 #include <substation_perception/SegmentArray.h>
 
-#include <dynamic_reconfigure/server.h>
 #include <pluginlib/class_list_macros.hpp>
 
 namespace substation_perception
@@ -22,41 +21,27 @@ private:
   void onInit() override
   {
     NodeletLazy::onInit();
-    try
-    {
-      config_ = readMaskCropConfig(*pnh_);
-      options_ = readFrameCropOptions(*pnh_);
-      catalog_ = readCatalog(*pnh_, false);
-    }
-    catch (const std::exception& e)
-    {
-      NODELET_ERROR("MaskCrop not started: %s", e.what());
-      throw;
-    }
+    core::MaskCropConfig config;
+    readParamsOrFail("MaskCrop",
+                     [&]
+                     {
+                       config = readMaskCropConfig(*pnh_);
+                       options_ = readFrameCropOptions(*pnh_);
+                       catalog_ = readCatalog(*pnh_, false);
+                     });
     readSyncParams("segmentation");
     pub_ = advertise<SegmentArray>(*nh_, "segments", 1);
-    reconfigure_.reset(new dynamic_reconfigure::Server<MaskCropReconfigureConfig>(reconfigure_mutex_, *pnh_));
-    reconfigure_->setCallback(
-        boost::bind(&MaskCropNodelet::onReconfigure, this, boost::placeholders::_1, boost::placeholders::_2));
+    config_.start(*pnh_, config, &applyReconfigure, getName());
     onInitPostProcess();
   }
 
-  void onReconfigure(const MaskCropReconfigureConfig& rc, uint32_t)
+  static void applyReconfigure(const MaskCropReconfigureConfig& rc, core::MaskCropConfig* c)
   {
-    core::MaskCropConfig c = config_;
-    c.erode_px = rc.erode_px;
-    c.min_points = rc.min_points;
-    c.depth_gating = rc.depth_gating;
-    c.depth_gap_m = rc.depth_gap;
-    c.depth_gap_rel = rc.depth_gap_rel;
-    const std::string problem = c.validate();
-    if (!problem.empty())
-    {
-      NODELET_ERROR("reconfigure rejected: %s", problem.c_str());
-      return;
-    }
-    boost::mutex::scoped_lock lock(config_mutex_);
-    config_ = c;
+    c->erode_px = rc.erode_px;
+    c->min_points = rc.min_points;
+    c->depth_gating = rc.depth_gating;
+    c->depth_gap_m = rc.depth_gap;
+    c->depth_gap_rel = rc.depth_gap_rel;
   }
 
   void process(const CloudConstPtr& cloud, const UpstreamConstPtr& seg) override
@@ -68,11 +53,7 @@ private:
     out->cloud_width = cloud->width;
     out->cloud_height = cloud->height;
     const std::string frame_problem = check(*cloud, *seg);
-    if (!frame_problem.empty())
-    {
-      if (throttle_.pass(frame_problem)) NODELET_WARN("%s: result empty", frame_problem.c_str());
-      return pub_.publish(out);
-    }
+    if (!frame_problem.empty()) return publishEmpty(pub_, out, frame_problem);
     core::CloudView cloud_view;
     core::LabelView label_view;
     makeCloudView(*cloud, &cloud_view);
@@ -81,11 +62,7 @@ private:
     detections.reserve(seg->detections.size());
     for (const Detection& d : seg->detections) detections.push_back(fromDetectionMsg(d));
 
-    core::MaskCropConfig config;
-    {
-      boost::mutex::scoped_lock lock(config_mutex_);
-      config = config_;
-    }
+    const core::MaskCropConfig config = config_.get();
     const core::FrameCrop crop = core::cropFrame(cloud_view, label_view, detections, catalog_, config, options_);
     for (std::size_t i = 0; i < crop.segments.size(); ++i)
     {
@@ -114,13 +91,10 @@ private:
     return std::string();
   }
 
-  core::MaskCropConfig config_;
-  core::FrameCropOptions options_;
+  ReconfigurableConfig<core::MaskCropConfig, MaskCropReconfigureConfig> config_;
+  core::FrameCropOptions options_;  // read once in onInit, then only read
   core::Catalog catalog_;
   ros::Publisher pub_;
-  KeyedThrottle throttle_;
-  boost::recursive_mutex reconfigure_mutex_;
-  std::unique_ptr<dynamic_reconfigure::Server<MaskCropReconfigureConfig>> reconfigure_;
 };
 
 }  // namespace substation_perception

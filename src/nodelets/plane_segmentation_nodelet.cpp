@@ -5,15 +5,16 @@
 #include "substation_perception/ros/chain_params.h"
 #include "substation_perception/ros/conversions.h"
 #include "substation_perception/ros/index_check.h"
-#include "substation_perception/ros/keyed_throttle.h"
+#include "substation_perception/ros/reconfigurable_config.h"
 #include "substation_perception/ros/synced_stage.h"
 
 #include <substation_perception/FaceArray.h>
 #include <substation_perception/PlaneSegmentationReconfigureConfig.h>
 #include <substation_perception/SegmentArray.h>
 
-#include <dynamic_reconfigure/server.h>
 #include <pluginlib/class_list_macros.hpp>
+
+#include <algorithm>
 
 namespace substation_perception
 {
@@ -23,41 +24,23 @@ private:
   void onInit() override
   {
     NodeletLazy::onInit();
-    try
-    {
-      config_ = readPlaneSegmentationConfig(*pnh_);
-    }
-    catch (const std::exception& e)
-    {
-      NODELET_ERROR("PlaneSegmentation not started: %s", e.what());
-      throw;
-    }
+    core::PlaneSegmentationConfig config;
+    readParamsOrFail("PlaneSegmentation", [&] { config = readPlaneSegmentationConfig(*pnh_); });
     readSyncParams("segments");
     pub_ = advertise<FaceArray>(*nh_, "faces", 1);
-    reconfigure_.reset(new dynamic_reconfigure::Server<PlaneSegmentationReconfigureConfig>(reconfigure_mutex_, *pnh_));
-    reconfigure_->setCallback(
-        boost::bind(&PlaneSegmentationNodelet::onReconfigure, this, boost::placeholders::_1, boost::placeholders::_2));
+    config_.start(*pnh_, config, &applyReconfigure, getName());
     onInitPostProcess();
   }
 
-  void onReconfigure(const PlaneSegmentationReconfigureConfig& rc, uint32_t)
+  static void applyReconfigure(const PlaneSegmentationReconfigureConfig& rc, core::PlaneSegmentationConfig* c)
   {
-    core::PlaneSegmentationConfig c = config_;
-    c.distance_threshold = rc.distance_threshold;
-    c.threshold_grows_with_range = rc.threshold_grows_with_range;
-    c.max_iterations = rc.max_iterations;
-    c.min_iterations = std::min(c.min_iterations, c.max_iterations);
-    c.max_planes = rc.max_planes;
-    c.min_inliers = rc.min_inliers;
-    c.orthogonality_tolerance_deg = rc.orthogonality_tolerance_deg;
-    const std::string problem = c.validate();
-    if (!problem.empty())
-    {
-      NODELET_ERROR("reconfigure rejected: %s", problem.c_str());
-      return;
-    }
-    boost::mutex::scoped_lock lock(config_mutex_);
-    config_ = c;
+    c->distance_threshold = rc.distance_threshold;
+    c->threshold_grows_with_range = rc.threshold_grows_with_range;
+    c->max_iterations = rc.max_iterations;
+    c->min_iterations = std::min(c->min_iterations, c->max_iterations);
+    c->max_planes = rc.max_planes;
+    c->min_inliers = rc.min_inliers;
+    c->orthogonality_tolerance_deg = rc.orthogonality_tolerance_deg;
   }
 
   void process(const CloudConstPtr& cloud, const UpstreamConstPtr& segments) override
@@ -70,16 +53,8 @@ private:
     out->cloud_height = cloud->height;
     core::CloudView view;
     const std::string problem = checkFrame(*cloud, segments->cloud_width, segments->cloud_height, "segments", &view);
-    if (!problem.empty())
-    {
-      if (throttle_.pass(problem)) NODELET_WARN("%s: result empty", problem.c_str());
-      return pub_.publish(out);
-    }
-    core::PlaneSegmentationConfig config;
-    {
-      boost::mutex::scoped_lock lock(config_mutex_);
-      config = config_;
-    }
+    if (!problem.empty()) return publishEmpty(pub_, out, problem);
+    const core::PlaneSegmentationConfig config = config_.get();
     for (const Segment& s : segments->segments)
     {
       SegmentFaces faces;
@@ -103,11 +78,8 @@ private:
     pub_.publish(out);
   }
 
-  core::PlaneSegmentationConfig config_;
+  ReconfigurableConfig<core::PlaneSegmentationConfig, PlaneSegmentationReconfigureConfig> config_;
   ros::Publisher pub_;
-  KeyedThrottle throttle_;
-  boost::recursive_mutex reconfigure_mutex_;
-  std::unique_ptr<dynamic_reconfigure::Server<PlaneSegmentationReconfigureConfig>> reconfigure_;
 };
 
 }  // namespace substation_perception

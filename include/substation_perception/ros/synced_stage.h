@@ -5,11 +5,12 @@
 ///
 /// Threading: NodeletLazy runs callbacks on the multi-threaded queue by default; the synchronizer
 /// calls process() for one pair at a time per stage only if callbacks are serialised, so subclasses
-/// guard their mutable state (e.g. reconfigurable config) with config_mutex_.
+/// keep their mutable state guarded (the reconfigurable config in a ReconfigurableConfig).
 #pragma once
 
 #include "substation_perception/ros/conversions.h"
 #include "substation_perception/ros/index_check.h"
+#include "substation_perception/ros/stage_nodelet.h"
 
 #include <message_filters/subscriber.h>
 #include <message_filters/sync_policies/approximate_time.h>
@@ -27,7 +28,7 @@
 namespace substation_perception
 {
 template <class Upstream>
-class SyncedCloudStage : public nodelet_topic_tools::NodeletLazy
+class SyncedCloudStage : public StageNodelet
 {
 protected:
   using CloudConstPtr = sensor_msgs::PointCloud2ConstPtr;
@@ -108,7 +109,6 @@ protected:
 
   bool approximate_sync_ = false;
   int queue_size_ = 10;
-  boost::mutex config_mutex_;
 
 private:
   void onPair(const CloudConstPtr& cloud, const UpstreamConstPtr& upstream) { process(cloud, upstream); }

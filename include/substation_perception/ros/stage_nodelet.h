@@ -1,0 +1,50 @@
+/// \file
+/// \brief What every stage nodelet of the chain shares: lazy subscription (NodeletLazy), an onInit step that
+/// fails loudly, problems throttled per kind, and the rule that a frame-level problem still publishes an empty
+/// result with the input's header (downstream sees one output per input).
+///
+/// Threading: KeyedThrottle is thread-safe; the helpers hold no other state.
+#pragma once
+
+#include "substation_perception/ros/keyed_throttle.h"
+
+#include <nodelet_topic_tools/nodelet_lazy.h>
+#include <ros/publisher.h>
+
+#include <exception>
+#include <string>
+
+namespace substation_perception
+{
+class StageNodelet : public nodelet_topic_tools::NodeletLazy
+{
+protected:
+  /// \brief Runs read() (parameter reading that throws, e.g. core::ConfigError naming the parameter); on a
+  /// throw logs "<stage> not started: <why>" and rethrows, so that nodelet::Loader refuses the nodelet.
+  template <class Read>
+  void readParamsOrFail(const char* stage, Read&& read)
+  {
+    try
+    {
+      read();
+    }
+    catch (const std::exception& e)
+    {
+      NODELET_ERROR("%s not started: %s", stage, e.what());
+      throw;
+    }
+  }
+
+  /// \brief A problem with the whole frame: warned as "<problem>: result empty" once per kind and period, and
+  /// `out` (the empty result, already carrying the input's header) published.
+  template <class MsgPtr>
+  void publishEmpty(const ros::Publisher& pub, const MsgPtr& out, const std::string& problem)
+  {
+    if (throttle_.pass(problem)) NODELET_WARN("%s: result empty", problem.c_str());
+    pub.publish(out);
+  }
+
+  KeyedThrottle throttle_;
+};
+
+}  // namespace substation_perception
