@@ -116,27 +116,27 @@ add_custom_target(${PROJECT_NAME}_layout_check
   COMMAND ${CMAKE_COMMAND} -DSP_ROOT=${PROJECT_SOURCE_DIR} -P ${PROJECT_SOURCE_DIR}/cmake/check_layout.cmake
   COMMENT "Checking the subsystems' dependency rule")
 
-# sp_library(<subsystem> [USES <subsystems>...] [LIBS <libraries>...] [PCL] [OCTOMAP])
-function(sp_library subsystem)
-  cmake_parse_arguments(ARG "PCL;OCTOMAP" "" "USES;LIBS" ${ARGN})
-  set(target ${PROJECT_NAME}_${subsystem})
-  file(GLOB sources CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/${subsystem}/*.cpp)
-  add_library(${target} ${sources})
-  target_compile_options(${target} PRIVATE ${SP_WARNINGS})
-  set_property(TARGET ${target} APPEND_STRING PROPERTY LINK_FLAGS " -Wl,--no-undefined")
-  foreach(used ${ARG_USES})
-    target_link_libraries(${target} ${PROJECT_NAME}_${used})
+# sp_library(<subsystem> [USES <subsystems>...] [LIBS <libraries>...] [PCL] [OCTOMAP]): a macro, not a function,
+# so that catkin_lint sees the targets it defines.
+macro(sp_library subsystem)
+  cmake_parse_arguments(SP_LIB "PCL;OCTOMAP" "" "USES;LIBS" ${ARGN})
+  file(GLOB SP_LIB_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/${subsystem}/*.cpp)
+  add_library(${PROJECT_NAME}_${subsystem} ${SP_LIB_SOURCES})
+  target_compile_options(${PROJECT_NAME}_${subsystem} PRIVATE ${SP_WARNINGS})
+  set_property(TARGET ${PROJECT_NAME}_${subsystem} APPEND_STRING PROPERTY LINK_FLAGS " -Wl,--no-undefined")
+  foreach(SP_LIB_USED ${SP_LIB_USES})
+    target_link_libraries(${PROJECT_NAME}_${subsystem} ${PROJECT_NAME}_${SP_LIB_USED})
   endforeach()
-  target_link_libraries(${target} ${ARG_LIBS})
-  if(ARG_PCL)  # PCL only where a source includes it: its headers cost 30-60 s a translation unit
-    target_include_directories(${target} SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
-    target_compile_definitions(${target} PRIVATE ${PCL_DEFINITIONS})
+  target_link_libraries(${PROJECT_NAME}_${subsystem} ${SP_LIB_LIBS})
+  if(SP_LIB_PCL)  # PCL only where a source includes it: its headers cost far more to compile than the rest
+    target_include_directories(${PROJECT_NAME}_${subsystem} SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
+    target_compile_definitions(${PROJECT_NAME}_${subsystem} PRIVATE ${PCL_DEFINITIONS})
   endif()
-  if(ARG_OCTOMAP)
-    target_include_directories(${target} SYSTEM PRIVATE ${OCTOMAP_INCLUDE_DIRS})
+  if(SP_LIB_OCTOMAP)
+    target_include_directories(${PROJECT_NAME}_${subsystem} SYSTEM PRIVATE ${OCTOMAP_INCLUDE_DIRS})
   endif()
-  add_dependencies(${target} ${PROJECT_NAME}_layout_check)
-endfunction()
+  add_dependencies(${PROJECT_NAME}_${subsystem} ${PROJECT_NAME}_layout_check)
+endmacro()
 
 sp_library(common)
 sp_library(io USES common LIBS ${OpenCV_LIBS} ${PCL_COMMON_LIBRARIES} ${PCL_IO_LIBRARIES} yaml-cpp PCL)
@@ -148,7 +148,7 @@ set(SP_CORE_LIBRARIES ${PROJECT_NAME}_common ${PROJECT_NAME}_io ${PROJECT_NAME}_
   ${PROJECT_NAME}_map ${PROJECT_NAME}_sim)
 
 # ---------------------------------------------------------------- ROS glue shared by the nodelets, and the nodelets
-file(GLOB SP_ROS_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/ros/*.cpp)
+file(GLOB_RECURSE SP_ROS_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/ros/*.cpp)
 add_library(${PROJECT_NAME}_ros ${SP_ROS_SOURCES})
 target_compile_options(${PROJECT_NAME}_ros PRIVATE ${SP_WARNINGS})
 target_link_libraries(${PROJECT_NAME}_ros ${SP_CORE_LIBRARIES} ${catkin_LIBRARIES})

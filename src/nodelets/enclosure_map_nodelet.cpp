@@ -9,10 +9,10 @@
 // onInit.
 #include "substation_perception/ros/conversions.h"
 #include "substation_perception/ros/keyed_throttle.h"
-#include "substation_perception/ros/map_messages.h"
-#include "substation_perception/ros/map_params.h"
-#include "substation_perception/ros/map_publishers.h"
-#include "substation_perception/ros/map_services.h"
+#include "substation_perception/ros/map/messages.h"
+#include "substation_perception/ros/map/params.h"
+#include "substation_perception/ros/map/publishers.h"
+#include "substation_perception/ros/map/services.h"
 #include "substation_perception/ros/tf_filtered_subscriber.h"
 
 #include <substation_perception/CuboidArray.h>

@@ -1,8 +1,8 @@
 // EnclosureMap's rviz views built from core objects: height colours, voxels inside confirmed enclosures left out
 // of the marker view (not of the cloud), CUBE_LIST per depth, enclosure boxes a voxel larger with their sightings,
 // the inspection path line, and cuboids observed from a rotated sensor.
-#include "substation_perception/ros/map_markers.h"
-#include "substation_perception/ros/map_messages.h"
+#include "substation_perception/ros/map/markers.h"
+#include "substation_perception/ros/map/messages.h"
 
 #include <sensor_msgs/point_cloud2_iterator.h>
 

@@ -2,7 +2,7 @@
 // rejected with the reason, a failed load leaves the map unchanged, an unreadable map blocks the autosave until
 // a save, clear_bbx removes voxels and enclosures, list filters tentative ones, reset, get_inspection_path.
 #include "substation_perception/map/map_store.h"
-#include "substation_perception/ros/map_services.h"
+#include "substation_perception/ros/map/services.h"
 
 #include <gtest/gtest.h>
 

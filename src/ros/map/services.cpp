@@ -1,8 +1,8 @@
-#include "substation_perception/ros/map_services.h"
+#include "substation_perception/ros/map/services.h"
 
 #include "substation_perception/common/config_error.h"
 #include "substation_perception/map/map_store.h"
-#include "substation_perception/ros/map_messages.h"
+#include "substation_perception/ros/map/messages.h"
 
 #include <ros/console.h>
 

@@ -5,7 +5,7 @@
 
 #include "substation_perception/map/enclosure_registry.h"
 #include "substation_perception/map/occupancy_map.h"
-#include "substation_perception/ros/map_services.h"
+#include "substation_perception/ros/map/services.h"
 
 #include <ros/node_handle.h>
 

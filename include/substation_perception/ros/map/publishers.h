@@ -7,8 +7,8 @@
 #pragma once
 
 #include "substation_perception/ros/keyed_throttle.h"
-#include "substation_perception/ros/map_params.h"
-#include "substation_perception/ros/map_services.h"
+#include "substation_perception/ros/map/params.h"
+#include "substation_perception/ros/map/services.h"
 
 #include <ros/node_handle.h>
 #include <ros/publisher.h>

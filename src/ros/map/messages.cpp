@@ -1,4 +1,4 @@
-#include "substation_perception/ros/map_messages.h"
+#include "substation_perception/ros/map/messages.h"
 
 #include "substation_perception/ros/conversions.h"
 

@@ -1,7 +1,7 @@
-#include "substation_perception/ros/map_publishers.h"
+#include "substation_perception/ros/map/publishers.h"
 
-#include "substation_perception/ros/map_markers.h"
-#include "substation_perception/ros/map_messages.h"
+#include "substation_perception/ros/map/markers.h"
+#include "substation_perception/ros/map/messages.h"
 
 #include <ros/console.h>
 

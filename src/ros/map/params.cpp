@@ -1,4 +1,4 @@
-#include "substation_perception/ros/map_params.h"
+#include "substation_perception/ros/map/params.h"
 
 #include "substation_perception/common/config_error.h"
 #include "substation_perception/map/map_store.h"

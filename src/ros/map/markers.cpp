@@ -1,4 +1,4 @@
-#include "substation_perception/ros/map_markers.h"
+#include "substation_perception/ros/map/markers.h"
 
 #include "substation_perception/ros/cuboid_markers.h"
 
