@@ -4,8 +4,8 @@
 
 #include "random.h"
 #include "raycast.h"
-#include "visibility.h"
 #include "substation_perception/common/config_error.h"
+#include "visibility.h"
 
 #include <algorithm>
 #include <cmath>
@@ -79,6 +79,129 @@ struct SurfaceInFrame
 std::uint64_t probabilityThreshold(double p)
 {
   return static_cast<std::uint64_t>(std::llround(std::min(1.0, std::max(0.0, p)) * 16777216.0));
+}
+
+using SurfaceList = std::vector<SurfaceInFrame, Eigen::aligned_allocator<SurfaceInFrame>>;
+
+/// Shading data of the floor (entry 0, so that entry hit + 1 serves every hit) and of each solid, in the camera
+/// frame; color_ramp holds kRampLevels colours per object, the floor's last.
+SurfaceList surfacesInFrame(const Scene& scene, const std::uint32_t* color_ramp, const Eigen::Isometry3d& T_map_cam,
+                            const Eigen::Isometry3d& T_cam_map, const Eigen::Vector3d& sun)
+{
+  SurfaceList surfaces(scene.objects.size() + 1);
+  for (std::size_t k = 0; k < scene.objects.size(); ++k)
+  {
+    const SceneObject& o = scene.objects[k];
+    SurfaceInFrame& s = surfaces[k + 1];
+    s.ramp = &color_ramp[k * kRampLevels];
+    s.label = o.instance_id;
+    s.is_box = o.shape == ShapeType::kBox;
+    const Eigen::Isometry3d T_cam_obj = T_cam_map * o.T_map_object;
+    s.R_cam_obj = T_cam_obj.linear().cast<float>();
+    s.R_obj_cam = s.R_cam_obj.transpose();
+    s.origin = (T_cam_obj.inverse().translation()).cast<float>();
+    for (int face = 0; face < 6; ++face)
+    {
+      const Eigen::Vector3d n = T_cam_obj.linear() * raycast::boxFaceNormal(face);
+      s.normal[face] = n.cast<float>();
+      s.sun[face] = static_cast<float>(std::max(0.0, n.dot(sun)));
+    }
+  }
+  SurfaceInFrame& floor = surfaces.front();
+  floor.ramp = &color_ramp[scene.objects.size() * kRampLevels];
+  const bool above_floor = T_map_cam.translation().z() >= scene.floor_height;
+  const Eigen::Vector3d floor_normal = T_cam_map.linear() * Eigen::Vector3d(0.0, 0.0, above_floor ? 1.0 : -1.0);
+  floor.normal[0] = floor_normal.cast<float>();
+  floor.sun[0] = static_cast<float>(std::max(0.0, floor_normal.dot(sun)));
+  return surfaces;
+}
+
+/// The depth noise model of one frame in the form the pixel loop reads it.
+struct FrameNoise
+{
+  bool noisy;
+  float cos_max_incidence;
+  std::uint64_t key;  // of the frame's per-pixel hashes
+  float min_z, max_z, edge_jump, sigma_per_z2;
+  std::uint64_t dropout_below, flying_below;  // thresholds on 24 random bits
+  bool flying;
+};
+
+FrameNoise frameNoise(const DepthNoiseModel& noise, double fx, std::uint64_t seed, std::uint64_t frame_index)
+{
+  FrameNoise f;
+  f.noisy = noise.enabled;
+  f.cos_max_incidence = static_cast<float>(std::cos(noise.max_incidence_deg * M_PI / 180.0));
+  f.key = sim_random::frameKey(seed, frame_index, kNoiseStream);
+  f.min_z = static_cast<float>(noise.min_range_m);
+  f.max_z = static_cast<float>(noise.max_range_m);
+  f.edge_jump = static_cast<float>(noise.edge_jump_m);
+  f.sigma_per_z2 = static_cast<float>(noise.disparity_sigma_px / (fx * noise.baseline_m));
+  f.dropout_below = probabilityThreshold(noise.dropout_probability);
+  f.flying_below = probabilityThreshold(noise.flying_pixel_probability);
+  f.flying = f.flying_below > 0;
+  return f;
+}
+
+/// The camera-frame normal at a hit of s (face code face, depth z_true along ray) and its sun light.
+inline void surfaceNormal(const SurfaceInFrame& s, int face, float z_true, const Eigen::Vector3f& ray,
+                          const Eigen::Vector3f& sun_f, Eigen::Vector3f* normal, float* sun_light)
+{
+  if (s.is_box)  // planar faces (the floor counts as one)
+  {
+    *normal = s.normal[face];
+    *sun_light = s.sun[face];
+    return;
+  }
+  const Eigen::Vector3f local = s.origin + z_true * (s.R_obj_cam * ray);
+  *normal = s.R_cam_obj * raycast::cylinderNormal(local.cast<double>(), face).cast<float>();
+  *sun_light = std::max(0.0f, normal->dot(sun_f));
+}
+
+/// The depth of a pixel next to another surface: at a depth discontinuity (a 4-neighbour on another surface,
+/// more than edge_jump away in depth) it becomes, with the flying-pixel probability, a random mix of its own
+/// depth and that neighbour's; else z_true.
+inline float flyingPixelDepth(const std::int32_t* hits, const float* depth, std::int32_t hit, float z_true,
+                              std::size_t left, std::size_t right, std::size_t up, std::size_t down, std::uint64_t bits,
+                              const FrameNoise& noise)
+{
+  float jump = 0.0f;
+  float other = z_true;
+  for (const std::size_t j : {left, right, up, down})
+  {
+    const std::int32_t hit_j = hits[j];
+    const float dz = std::abs(depth[j] - z_true);
+    if (hit_j != hit && hit_j != visibility::kHitNone && dz > jump)
+    {
+      jump = dz;
+      other = depth[j];
+    }
+  }
+  if (!(jump > noise.edge_jump && (bits >> 40) < noise.flying_below)) return z_true;
+  const float w = static_cast<float>(sim_random::mix64(bits) >> 40) * (1.0f / 16777216.0f);
+  return z_true + w * (other - z_true);
+}
+
+/// Pixel i into the buffers the caller asked for (null: not wanted).
+inline void storePixel(float* points, std::uint8_t* rgb, std::uint16_t* labels, std::size_t i, float z,
+                       const Eigen::Vector3f& ray, std::uint32_t color, std::uint16_t label)
+{
+  if (points != nullptr)
+  {
+    float* p = points + 4 * i;
+    p[0] = z * ray.x();
+    p[1] = z * ray.y();
+    p[2] = z;
+    std::memcpy(p + 3, &color, sizeof(float));  // PCL's packed rgb: the colour's bits in a float
+  }
+  if (rgb != nullptr)
+  {
+    std::uint8_t* c = rgb + 3 * i;
+    c[0] = static_cast<std::uint8_t>(color >> 16);
+    c[1] = static_cast<std::uint8_t>(color >> 8);
+    c[2] = static_cast<std::uint8_t>(color);
+  }
+  if (labels != nullptr) labels[i] = label;
 }
 
 /// Splits "field: problem" as DepthNoiseModel::validate() words it.
@@ -211,35 +334,9 @@ void SceneRenderer::render(const Eigen::Isometry3d& T_map_cam, std::uint64_t fra
   const int W = K.width;
   const int H = K.height;
   visibility::castPixelRays(scene_, K, T_map_cam, {depth_.data(), hit_object_.data(), hit_face_.data()});
-
-  // Shading data of the floor (entry 0, so that entry hit + 1 serves every hit) and of each solid.
   const Eigen::Isometry3d T_cam_map = T_map_cam.inverse();
   const Eigen::Vector3d sun = T_cam_map.linear() * kSunInMap;
-  std::vector<SurfaceInFrame, Eigen::aligned_allocator<SurfaceInFrame>> surfaces(scene_.objects.size() + 1);
-  for (std::size_t k = 0; k < scene_.objects.size(); ++k)
-  {
-    const SceneObject& o = scene_.objects[k];
-    SurfaceInFrame& s = surfaces[k + 1];
-    s.ramp = &color_ramp_[k * kRampLevels];
-    s.label = o.instance_id;
-    s.is_box = o.shape == ShapeType::kBox;
-    const Eigen::Isometry3d T_cam_obj = T_cam_map * o.T_map_object;
-    s.R_cam_obj = T_cam_obj.linear().cast<float>();
-    s.R_obj_cam = s.R_cam_obj.transpose();
-    s.origin = (T_cam_obj.inverse().translation()).cast<float>();
-    for (int face = 0; face < 6; ++face)
-    {
-      const Eigen::Vector3d n = T_cam_obj.linear() * raycast::boxFaceNormal(face);
-      s.normal[face] = n.cast<float>();
-      s.sun[face] = static_cast<float>(std::max(0.0, n.dot(sun)));
-    }
-  }
-  SurfaceInFrame& floor = surfaces.front();
-  floor.ramp = &color_ramp_[scene_.objects.size() * kRampLevels];
-  const bool above_floor = T_map_cam.translation().z() >= scene_.floor_height;
-  const Eigen::Vector3d floor_normal = T_cam_map.linear() * Eigen::Vector3d(0.0, 0.0, above_floor ? 1.0 : -1.0);
-  floor.normal[0] = floor_normal.cast<float>();
-  floor.sun[0] = static_cast<float>(std::max(0.0, floor_normal.dot(sun)));
+  const SurfaceList surfaces = surfacesInFrame(scene_, color_ramp_.data(), T_map_cam, T_cam_map, sun);
   const Eigen::Vector3f sun_f = sun.cast<float>();
 
   const SrgbTable& srgb = srgbTable();
@@ -255,18 +352,8 @@ void SceneRenderer::render(const Eigen::Isometry3d& T_map_cam, std::uint64_t fra
   float* const points = out.points;
   std::uint8_t* const rgb = out.rgb;
   std::uint16_t* const labels = out.labels;
-  const bool noisy = noise_.enabled;
   const float nan = std::numeric_limits<float>::quiet_NaN();
-  const float cos_max_incidence = static_cast<float>(std::cos(noise_.max_incidence_deg * M_PI / 180.0));
-  const std::uint64_t key = sim_random::frameKey(seed_, frame_index, kNoiseStream);
-  const float min_z = static_cast<float>(noise_.min_range_m);
-  const float max_z = static_cast<float>(noise_.max_range_m);
-  const float edge_jump = static_cast<float>(noise_.edge_jump_m);
-  const float sigma_per_z2 = static_cast<float>(noise_.disparity_sigma_px / (K.fx * noise_.baseline_m));
-  // One 64-bit hash per pixel feeds every draw: bits 0-15 the normal, 16-39 dropout, 40-63 flying pixel.
-  const std::uint64_t dropout_below = probabilityThreshold(noise_.dropout_probability);
-  const std::uint64_t flying_below = probabilityThreshold(noise_.flying_pixel_probability);
-  const bool flying = flying_below > 0;
+  const FrameNoise noise = frameNoise(noise_, K.fx, seed_, frame_index);
   const std::uint32_t background = packRgb(srgb(kBackground.x()), srgb(kBackground.y()), srgb(kBackground.z()));
   const float level_scale = 0.5f * (kRampLevels - 1);
 
@@ -289,78 +376,34 @@ void SceneRenderer::render(const Eigen::Isometry3d& T_map_cam, std::uint64_t fra
       {
         const float z_true = depth[i];
         const SurfaceInFrame& s = surface[hit + 1];
-        const int face = faces[i];
         Eigen::Vector3f normal;
         float sun_light;
-        if (s.is_box)  // planar faces (the floor counts as one)
-        {
-          normal = s.normal[face];
-          sun_light = s.sun[face];
-        }
-        else
-        {
-          const Eigen::Vector3f local = s.origin + z_true * (s.R_obj_cam * ray);
-          normal = s.R_cam_obj * raycast::cylinderNormal(local.cast<double>(), face).cast<float>();
-          sun_light = std::max(0.0f, normal.dot(sun_f));
-        }
+        surfaceNormal(s, faces[i], z_true, ray, sun_f, &normal, &sun_light);
         label = s.label;
         const float cos_incidence = std::abs(normal.dot(ray)) * ray_inv_norm[i];
         // Lambert: half head-light (the viewing angle), half the fixed sun; both in [0, 1].
         color = s.ramp[std::min(kRampLevels - 1, static_cast<int>(level_scale * (cos_incidence + sun_light) + 0.5f))];
 
-        bool valid = z_true >= min_z && z_true <= max_z && cos_incidence >= cos_max_incidence;
+        bool valid = z_true >= noise.min_z && z_true <= noise.max_z && cos_incidence >= noise.cos_max_incidence;
         z = z_true;
-        if (valid && noisy)
+        if (valid && noise.noisy)
         {
-          const std::uint64_t bits = sim_random::mix64(key ^ (i * 0xD1B54A32D192ED03ULL));
-          valid = ((bits >> 16) & 0xFFFFFFu) >= dropout_below;
-          if (flying && valid)
+          // One 64-bit hash per pixel feeds every draw: bits 0-15 the normal, 16-39 dropout, 40-63 flying pixel.
+          const std::uint64_t bits = sim_random::mix64(noise.key ^ (i * 0xD1B54A32D192ED03ULL));
+          valid = ((bits >> 16) & 0xFFFFFFu) >= noise.dropout_below;
+          // Neighbours on the same surface are checked first because that cheap test settles most pixels.
+          const std::size_t up = i - up_step, down = i + down_step;
+          if (noise.flying && valid &&
+              ((left_hit != hit) | (right_hit != hit) | (hits[up] != hit) | (hits[down] != hit)))
           {
-            // A depth discontinuity: a 4-neighbour on another surface, more than edge_jump_m away in depth.
-            // Neighbours on the same surface are checked first because that cheap test settles most pixels.
-            const std::size_t up = i - up_step, down = i + down_step;
-            if ((left_hit != hit) | (right_hit != hit) | (hits[up] != hit) | (hits[down] != hit))
-            {
-              const std::size_t left = u > 0 ? i - 1 : i, right = u + 1 < W ? i + 1 : i;
-              float jump = 0.0f;
-              float other = z_true;
-              for (const std::size_t j : {left, right, up, down})
-              {
-                const std::int32_t hit_j = hits[j];
-                const float dz = std::abs(depth[j] - z_true);
-                if (hit_j != hit && hit_j != visibility::kHitNone && dz > jump)
-                {
-                  jump = dz;
-                  other = depth[j];
-                }
-              }
-              if (jump > edge_jump && (bits >> 40) < flying_below)
-              {
-                const float w = static_cast<float>(sim_random::mix64(bits) >> 40) * (1.0f / 16777216.0f);
-                z = z_true + w * (other - z_true);
-              }
-            }
+            const std::size_t left = u > 0 ? i - 1 : i, right = u + 1 < W ? i + 1 : i;
+            z = flyingPixelDepth(hits, depth, hit, z_true, left, right, up, down, bits, noise);
           }
-          if (valid) z += sigma_per_z2 * z * z * normal_table[bits & 0xFFFFu];
+          if (valid) z += noise.sigma_per_z2 * z * z * normal_table[bits & 0xFFFFu];
         }
         if (!valid) z = nan;
       }
-      if (points != nullptr)
-      {
-        float* p = points + 4 * i;
-        p[0] = z * ray.x();
-        p[1] = z * ray.y();
-        p[2] = z;
-        std::memcpy(p + 3, &color, sizeof(float));  // PCL's packed rgb: the colour's bits in a float
-      }
-      if (rgb != nullptr)
-      {
-        std::uint8_t* c = rgb + 3 * i;
-        c[0] = static_cast<std::uint8_t>(color >> 16);
-        c[1] = static_cast<std::uint8_t>(color >> 8);
-        c[2] = static_cast<std::uint8_t>(color);
-      }
-      if (labels != nullptr) labels[i] = label;
+      storePixel(points, rgb, labels, i, z, ray, color, label);
       left_hit = hit;
     }
   }
