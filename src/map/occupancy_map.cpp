@@ -157,17 +157,25 @@ private:
 };
 }  // namespace
 
+namespace
+{
+/// Dense stamp grid, a cube of +-half voxels around the camera's voxel: grid[i] == 2 * stamp marks a free cell of
+/// this frame, 2 * stamp + 1 an endpoint; older values are stale. uint8 stamps (1..127) keep it at ~9 MB at
+/// 5 cm / 5 m; it is zeroed when the stamp wraps.
+struct StampGrid
+{
+  std::vector<std::uint8_t> grid;
+  int half = 0, side = 0;
+  unsigned stamp = 0;
+};
+}  // namespace
+
 struct OccupancyMap::Impl
 {
   explicit Impl(double resolution) : tree(resolution) {}
   Tree tree;
   // Scratch reused from frame to frame (no allocation per point once warm).
-  // Dense stamp grid, a cube of +-half voxels around the camera's voxel: grid[i] == 2 * stamp marks a free cell of
-  // this frame, 2 * stamp + 1 an endpoint; older values are stale. uint8 stamps (1..127) keep it at ~9 MB at
-  // 5 cm / 5 m; it is zeroed when the stamp wraps.
-  std::vector<std::uint8_t> grid;
-  int half = 0, side = 0;
-  unsigned stamp = 0;
+  StampGrid stamps;
   std::vector<octomap::OcTreeKey> endpoints, clipped, ray_ends;
   std::vector<std::uint64_t> entries, sort_tmp;
   // Fallback without max_range (unbounded rays): hash sets as octomap's computeUpdate.
@@ -242,6 +250,152 @@ void castRay(const octomap::OcTree& tree, const octomap::point3d& origin, const 
     visit(k, index);
   }
 }
+/// The endpoint keys of every cloud_decimation-th point of every cloud_decimation-th row with finite coordinates,
+/// in map. A point beyond max_range (> 0) is clipped to it: its ray clears free space, its clipped end voxel
+/// included, but marks no endpoint (as octomap's insertPointCloud does); its key goes to clipped. Returns the number
+/// of finite points.
+int endpointKeys(const octomap::OcTree& tree, const CloudView& cloud, const Eigen::Matrix3f& r,
+                 const Eigen::Vector3f& t, float max_range, int step, std::vector<octomap::OcTreeKey>* endpoints,
+                 std::vector<octomap::OcTreeKey>* clipped)
+{
+  int valid_points = 0;
+  for (int v = 0; v < cloud.height; v += step)
+  {
+    const std::uint8_t* row = cloud.data + static_cast<std::size_t>(v) * cloud.row_step;
+    for (int u = 0; u < cloud.width; u += step)
+    {
+      const std::uint8_t* p = row + static_cast<std::size_t>(u) * cloud.point_step;
+      float xyz[3];
+      std::memcpy(&xyz[0], p + cloud.x_offset, 4);
+      std::memcpy(&xyz[1], p + cloud.y_offset, 4);
+      std::memcpy(&xyz[2], p + cloud.z_offset, 4);
+      if (!std::isfinite(xyz[0]) || !std::isfinite(xyz[1]) || !std::isfinite(xyz[2])) continue;
+      ++valid_points;
+      const Eigen::Vector3f cam(xyz[0], xyz[1], xyz[2]);
+      const float range = cam.norm();
+      Eigen::Vector3f m;
+      bool clip = false;
+      if (max_range > 0.0f && range > max_range)
+      {
+        m = r * (cam * (max_range / range)) + t;
+        clip = true;
+      }
+      else
+        m = r * cam + t;
+      octomap::OcTreeKey key;
+      if (!tree.coordToKeyChecked(octomap::point3d(m.x(), m.y(), m.z()), key)) continue;
+      (clip ? clipped : endpoints)->push_back(key);
+    }
+  }
+  return valid_points;
+}
+
+/// Readies the grid for a frame at +-half voxels: resized (and zeroed) when half changed, a new stamp, the grid
+/// zeroed when the stamp wraps.
+void beginFrame(StampGrid* g, int half)
+{
+  if (half != g->half)
+  {
+    g->half = half;
+    g->side = 2 * half + 1;
+    g->grid.assign(static_cast<std::size_t>(g->side) * g->side * g->side, 0);
+    g->stamp = 0;
+  }
+  if (++g->stamp > 127)
+  {
+    std::fill(g->grid.begin(), g->grid.end(), 0);
+    g->stamp = 1;
+  }
+}
+
+/// A key's index in the stamp grid centred on the camera's voxel.
+struct GridIndex
+{
+  GridIndex(const octomap::OcTreeKey& origin, int half_side, int side)
+    : origin_key(origin), half(half_side), stride{static_cast<long>(side) * side, side, 1}
+  {
+  }
+  /// False (i untouched) for a key outside the grid: cannot happen within max_range.
+  bool operator()(const octomap::OcTreeKey& k, long& i) const
+  {
+    long d[3];
+    for (int a = 0; a < 3; ++a)
+    {
+      d[a] = static_cast<long>(k[a]) - origin_key[a];
+      if (d[a] < -(half - 3) || d[a] > half - 3) return false;
+    }
+    i = (d[0] + half) * stride[0] + (d[1] + half) * stride[1] + (d[2] + half);
+    return true;
+  }
+  octomap::OcTreeKey origin_key;
+  int half;
+  long stride[3];
+};
+
+/// The frame's distinct endpoint voxels (occupied entries) and then its distinct clipped ends that are no endpoint
+/// (free entries), marked in the grid and listed in ray_ends: the ends of the frame's rays.
+void markRayEnds(const std::vector<octomap::OcTreeKey>& endpoints, const std::vector<octomap::OcTreeKey>& clipped,
+                 const GridIndex& index, std::uint8_t* grid, std::uint8_t free_mark, std::uint8_t end_mark,
+                 std::vector<octomap::OcTreeKey>* ray_ends, std::vector<std::uint64_t>* entries)
+{
+  long i = 0;
+  for (const octomap::OcTreeKey& k : endpoints)
+    if (index(k, i) && grid[i] != end_mark)
+    {
+      grid[i] = end_mark;
+      ray_ends->push_back(k);
+      entries->push_back((morton(k) << 1) | 1u);
+    }
+  for (const octomap::OcTreeKey& k : clipped)
+    if (index(k, i) && grid[i] != end_mark && grid[i] != free_mark)
+    {
+      grid[i] = free_mark;
+      ray_ends->push_back(k);
+      entries->push_back(morton(k) << 1);
+    }
+}
+
+/// One ray from the origin to the centre of each ray end: every cell it passes that is not marked yet this
+/// frame becomes a free entry.
+void castFreeRays(const octomap::OcTree& tree, const octomap::point3d& origin, const octomap::OcTreeKey& origin_key,
+                  const std::vector<octomap::OcTreeKey>& ray_ends, const GridIndex& index, std::uint8_t* grid,
+                  std::uint8_t free_mark, std::uint8_t end_mark, std::vector<std::uint64_t>* free_entries)
+{
+  std::vector<std::uint64_t>& entries = *free_entries;
+  long origin_index = 0;
+  index(origin_key, origin_index);
+  const auto visit = [&](const octomap::OcTreeKey& k, long j)
+  {
+    if (grid[j] == free_mark || grid[j] == end_mark) return;
+    grid[j] = free_mark;
+    entries.push_back(morton(k) << 1);
+  };
+  for (const octomap::OcTreeKey& k : ray_ends)
+  {
+    const octomap::point3d end = tree.keyToCoord(k);
+    octomap::OcTreeKey key_end;
+    long end_index = 0;
+    if (!tree.coordToKeyChecked(end, key_end) || !index(key_end, end_index)) continue;
+    castRay(tree, origin, origin_key, end, key_end, origin_index, end_index, index.stride, visit);
+  }
+}
+
+/// Without a range limit: unbounded rays and hash sets, as octomap's computeUpdate. Free entries first, then the
+/// occupied ones; returns the number of distinct endpoints.
+int unboundedUpdate(const octomap::OcTree& tree, const octomap::point3d& origin,
+                    const std::vector<octomap::OcTreeKey>& endpoints, octomap::KeySet* endpoint_set,
+                    octomap::KeySet* free_set, octomap::KeyRay* ray, std::vector<std::uint64_t>* entries)
+{
+  endpoint_set->clear();
+  free_set->clear();
+  endpoint_set->insert(endpoints.begin(), endpoints.end());
+  for (const octomap::OcTreeKey& k : *endpoint_set)
+    if (tree.computeRayKeys(origin, tree.keyToCoord(k), *ray)) free_set->insert(ray->begin(), ray->end());
+  for (const octomap::OcTreeKey& k : *free_set)
+    if (endpoint_set->find(k) == endpoint_set->end()) entries->push_back(morton(k) << 1);
+  for (const octomap::OcTreeKey& k : *endpoint_set) entries->push_back((morton(k) << 1) | 1u);
+  return static_cast<int>(endpoint_set->size());
+}
 }  // namespace
 
 OccupancyMap::OccupancyMap(const OccupancyMapConfig& config) : config_(config)
@@ -270,39 +424,10 @@ InsertStats OccupancyMap::insertCloud(const CloudView& cloud, const Eigen::Isome
   if (!tree.coordToKeyChecked(origin, origin_key)) return stats;
   const float max_range = config_.max_range > 0.0 ? static_cast<float>(config_.max_range) : 0.0f;
 
-  // 1. Endpoint keys. A point beyond max_range is clipped to it: its ray clears free space, its clipped end voxel
-  //    included, but marks no endpoint (as octomap's insertPointCloud does).
+  // 1. Endpoint keys, and the ends of rays clipped to max_range.
   im.endpoints.clear();
   im.clipped.clear();
-  const int step = config_.cloud_decimation;
-  for (int v = 0; v < cloud.height; v += step)
-  {
-    const std::uint8_t* row = cloud.data + static_cast<std::size_t>(v) * cloud.row_step;
-    for (int u = 0; u < cloud.width; u += step)
-    {
-      const std::uint8_t* p = row + static_cast<std::size_t>(u) * cloud.point_step;
-      float xyz[3];
-      std::memcpy(&xyz[0], p + cloud.x_offset, 4);
-      std::memcpy(&xyz[1], p + cloud.y_offset, 4);
-      std::memcpy(&xyz[2], p + cloud.z_offset, 4);
-      if (!std::isfinite(xyz[0]) || !std::isfinite(xyz[1]) || !std::isfinite(xyz[2])) continue;
-      ++stats.valid_points;
-      const Eigen::Vector3f cam(xyz[0], xyz[1], xyz[2]);
-      const float range = cam.norm();
-      Eigen::Vector3f m;
-      bool clip = false;
-      if (max_range > 0.0f && range > max_range)
-      {
-        m = r * (cam * (max_range / range)) + t;
-        clip = true;
-      }
-      else
-        m = r * cam + t;
-      octomap::OcTreeKey key;
-      if (!tree.coordToKeyChecked(octomap::point3d(m.x(), m.y(), m.z()), key)) continue;
-      (clip ? im.clipped : im.endpoints).push_back(key);
-    }
-  }
+  stats.valid_points = endpointKeys(tree, cloud, r, t, max_range, config_.cloud_decimation, &im.endpoints, &im.clipped);
 
   // 2. Distinct endpoint voxels (occupied), distinct clipped ends and the cells of the rays to them (free, unless
   //    an endpoint: a voxel that is some ray's endpoint stays occupied when another ray passes through it). One
@@ -313,77 +438,16 @@ InsertStats OccupancyMap::insertCloud(const CloudView& cloud, const Eigen::Isome
   if (max_range > 0.0f)
   {
     const int half = static_cast<int>(std::ceil(max_range / tree.getResolution())) + 4;
-    if (half != im.half)
-    {
-      im.half = half;
-      im.side = 2 * half + 1;
-      im.grid.assign(static_cast<std::size_t>(im.side) * im.side * im.side, 0);
-      im.stamp = 0;
-    }
-    if (++im.stamp > 127)
-    {
-      std::fill(im.grid.begin(), im.grid.end(), 0);
-      im.stamp = 1;
-    }
-    const std::uint8_t free_mark = static_cast<std::uint8_t>(2 * im.stamp), end_mark = free_mark + 1;
-    std::uint8_t* grid = im.grid.data();
-    const long stride[3] = {static_cast<long>(im.side) * im.side, im.side, 1};
-    const auto index = [&](const octomap::OcTreeKey& k, long& i)
-    {
-      long d[3];
-      for (int a = 0; a < 3; ++a)
-      {
-        d[a] = static_cast<long>(k[a]) - origin_key[a];
-        if (d[a] < -(half - 3) || d[a] > half - 3) return false;  // cannot happen within max_range
-      }
-      i = (d[0] + half) * stride[0] + (d[1] + half) * stride[1] + (d[2] + half);
-      return true;
-    };
-    long i = 0;
-    for (const octomap::OcTreeKey& k : im.endpoints)
-      if (index(k, i) && grid[i] != end_mark)
-      {
-        grid[i] = end_mark;
-        im.ray_ends.push_back(k);
-        entries.push_back((morton(k) << 1) | 1u);
-      }
-    for (const octomap::OcTreeKey& k : im.clipped)
-      if (index(k, i) && grid[i] != end_mark && grid[i] != free_mark)
-      {
-        grid[i] = free_mark;
-        im.ray_ends.push_back(k);
-        entries.push_back(morton(k) << 1);
-      }
+    beginFrame(&im.stamps, half);
+    const std::uint8_t free_mark = static_cast<std::uint8_t>(2 * im.stamps.stamp), end_mark = free_mark + 1;
+    std::uint8_t* grid = im.stamps.grid.data();
+    const GridIndex index(origin_key, half, im.stamps.side);
+    markRayEnds(im.endpoints, im.clipped, index, grid, free_mark, end_mark, &im.ray_ends, &entries);
     stats.endpoints = static_cast<int>(im.ray_ends.size());
-    long origin_index = 0;
-    index(origin_key, origin_index);
-    const auto visit = [&](const octomap::OcTreeKey& k, long j)
-    {
-      if (grid[j] == free_mark || grid[j] == end_mark) return;
-      grid[j] = free_mark;
-      entries.push_back(morton(k) << 1);
-    };
-    for (const octomap::OcTreeKey& k : im.ray_ends)
-    {
-      const octomap::point3d end = tree.keyToCoord(k);
-      octomap::OcTreeKey key_end;
-      long end_index = 0;
-      if (!tree.coordToKeyChecked(end, key_end) || !index(key_end, end_index)) continue;
-      castRay(tree, origin, origin_key, end, key_end, origin_index, end_index, stride, visit);
-    }
+    castFreeRays(tree, origin, origin_key, im.ray_ends, index, grid, free_mark, end_mark, &entries);
   }
   else  // no range limit: unbounded rays, hash sets
-  {
-    im.endpoint_set.clear();
-    im.free_set.clear();
-    im.endpoint_set.insert(im.endpoints.begin(), im.endpoints.end());
-    stats.endpoints = static_cast<int>(im.endpoint_set.size());
-    for (const octomap::OcTreeKey& k : im.endpoint_set)
-      if (tree.computeRayKeys(origin, tree.keyToCoord(k), im.ray)) im.free_set.insert(im.ray.begin(), im.ray.end());
-    for (const octomap::OcTreeKey& k : im.free_set)
-      if (im.endpoint_set.find(k) == im.endpoint_set.end()) entries.push_back(morton(k) << 1);
-    for (const octomap::OcTreeKey& k : im.endpoint_set) entries.push_back((morton(k) << 1) | 1u);
-  }
+    stats.endpoints = unboundedUpdate(tree, origin, im.endpoints, &im.endpoint_set, &im.free_set, &im.ray, &entries);
 
   // 3. Apply: all keys sorted in tree order, one shared descent (see Tree).
   radixSort(entries, im.sort_tmp);
