@@ -1,8 +1,8 @@
 // The enclosure registry: association gates, covariance-weighted fusion, confirmation and expiry.
 #include "substation_perception/map/enclosure_registry.h"
 
-#include "substation_perception/common/config_error.h"
 #include "substation_perception/chain/cuboid_pose.h"
+#include "substation_perception/common/config_error.h"
 
 #include <Eigen/Dense>
 
@@ -165,6 +165,124 @@ void countFace(const std::string& faces, const Eigen::Matrix3d& symmetry, Enclos
     if (std::abs(m[k]) > std::abs(m[axis])) axis = k;
   ++e->face_counts[2 * axis + (m[axis] > 0.0 ? 0 : 1)];
 }
+/// Why an observation cannot be used, empty when it can.
+std::string observationProblem(const EnclosureObservation& o)
+{
+  if (o.class_name.empty()) return "empty class name";
+  if (!finite(o.position) || !o.rotation.allFinite()) return "non-finite pose";
+  if (!finite(o.dimensions) || o.dimensions.minCoeff() <= 0.0) return "dimensions must be > 0";
+  if (!std::all_of(o.covariance.begin(), o.covariance.end(), [](double v) { return std::isfinite(v); }))
+    return "non-finite covariance";
+  if (!std::isfinite(o.stamp)) return "non-finite stamp";
+  if (std::abs(o.rotation.determinant() - 1.0) > 1e-3 ||
+      !(o.rotation.transpose() * o.rotation).isApprox(Eigen::Matrix3d::Identity(), 1e-3))
+    return "rotation is not orthonormal";
+  return std::string();
+}
+
+using Enclosures = std::vector<Enclosure, Eigen::aligned_allocator<Enclosure>>;
+
+/// The enclosure the observation (rotation r_obs, pose t_obs) is of, null for none. Gate: same class, centre close
+/// relative to the smallest side, volumes overlapping, rotation close modulo the symmetries. Among the candidates
+/// the nearest centre wins; *symmetry is the symmetry that aligns the observation to it (untouched for none).
+Enclosure* associate(Enclosures* enclosures, const EnclosureObservation& o, const Eigen::Matrix3d& r_obs,
+                     const Eigen::Isometry3d& t_obs, const EnclosureRegistryConfig& config, Eigen::Matrix3d* symmetry)
+{
+  Enclosure* best = nullptr;
+  double best_d = std::numeric_limits<double>::infinity();
+  for (Enclosure& e : *enclosures)
+  {
+    if (e.class_name != o.class_name) continue;
+    const double d = (e.position - o.position).norm();
+    if (d > config.max_centre_distance_rel * std::min(e.dimensions.minCoeff(), o.dimensions.minCoeff())) continue;
+    if (d >= best_d) continue;
+    Eigen::Matrix3d s = Eigen::Matrix3d::Identity();
+    double angle = 0.0;
+    closestEquivalent(r_obs, e.rotation, o.dimensions, config.symmetry_tolerance_rel, &s, &angle);
+    if (angle * 180.0 / M_PI > config.max_rotation_deg) continue;
+    if (boxIoU(t_obs, o.dimensions, e.pose(), e.dimensions) < config.min_iou) continue;
+    best = &e;
+    best_d = d;
+    *symmetry = s;
+  }
+  return best;
+}
+
+/// The first confirmed enclosure that an unassociated observation overlaps by more than max_overlap (of the
+/// smaller volume), null for none: the observation then conflicts with it instead of starting a new one.
+const Enclosure* confirmedRival(const Enclosures& enclosures, const EnclosureObservation& o,
+                                const Eigen::Isometry3d& t_obs, double max_overlap)
+{
+  for (const Enclosure& e : enclosures)
+    if (e.confirmed && (e.position - o.position).norm() < 0.5 * (e.dimensions.norm() + o.dimensions.norm()) &&
+        overlapOfSmaller(t_obs, o.dimensions, e.pose(), e.dimensions) > max_overlap)
+      return &e;
+  return nullptr;
+}
+
+/// A tentative enclosure (confirmed at once when one sighting suffices) from its first observation; p_obs and
+/// r_cov_obs are the observation's regularised position and rotation covariances.
+Enclosure newEnclosure(std::uint32_t id, const EnclosureObservation& o, const Eigen::Matrix3d& r_obs,
+                       const Eigen::Matrix3d& p_obs, const Eigen::Matrix3d& r_cov_obs,
+                       const EnclosureRegistryConfig& config)
+{
+  Enclosure e;
+  e.id = id;
+  e.class_name = o.class_name;
+  e.dimensions = o.dimensions;
+  e.position = o.position;
+  // Of the equivalent frames the one whose z axis points most up and x most along map +x: the same
+  // canonical choice as the chain's, in map.
+  CuboidPoseConfig canon;
+  canon.up = Eigen::Vector3d::UnitZ();
+  canon.right = Eigen::Vector3d::UnitX();
+  canon.symmetry_tolerance_rel = config.symmetry_tolerance_rel;
+  e.rotation = canonicalRotation(r_obs, o.dimensions, canon);
+  setBlock(&e.covariance, 0, p_obs);
+  setBlock(&e.covariance, 3, r_cov_obs);
+  e.times_seen = 1;
+  e.first_seen = e.last_seen = o.stamp;
+  e.confirmed = config.confirm_sightings <= 1;
+  countFace(o.face, r_obs.transpose() * e.rotation, &e);
+  return e;
+}
+
+/// Fuses the observation's position and rotation (r_aligned: aligned to the enclosure by its symmetry) into the
+/// enclosure's, with their covariances; p_obs and r_cov_obs as in newEnclosure.
+void fuse(const EnclosureObservation& o, const Eigen::Matrix3d& r_aligned, const Eigen::Matrix3d& p_obs,
+          const Eigen::Matrix3d& r_cov_obs, const EnclosureRegistryConfig& config, Enclosure* enclosure)
+{
+  Enclosure& e = *enclosure;
+  // Position: information-form fusion x = (P1^-1 + P2^-1)^-1 (P1^-1 x1 + P2^-1 x2).
+  const Eigen::Matrix3d p_e = regularised(block(e.covariance, 0), config.min_sigma_m);
+  const Eigen::Matrix3d i_e = p_e.inverse(), i_o = p_obs.inverse();
+  const Eigen::Matrix3d p_new = (i_e + i_o).inverse();
+  e.position = p_new * (i_e * e.position + i_o * o.position);
+  // Rotation: the same on the tangent space about the fixed map axes (the covariance's convention):
+  // R_obs = exp(w) R_e, the update is the information-weighted share of w.
+  const Eigen::Matrix3d q_e = regularised(block(e.covariance, 3), config.min_sigma_rad);
+  const Eigen::Matrix3d j_e = q_e.inverse(), j_o = r_cov_obs.inverse();
+  const Eigen::Matrix3d q_new = (j_e + j_o).inverse();
+  const Eigen::Vector3d w = logMap(r_aligned * e.rotation.transpose());
+  e.rotation = expMap(q_new * j_o * w) * e.rotation;
+  const Eigen::JacobiSVD<Eigen::Matrix3d> svd(e.rotation, Eigen::ComputeFullU | Eigen::ComputeFullV);
+  e.rotation = svd.matrixU() * svd.matrixV().transpose();  // stays orthonormal over thousands of updates
+  setBlock(&e.covariance, 0, regularised(p_new, config.min_sigma_m));
+  setBlock(&e.covariance, 3, regularised(q_new, config.min_sigma_rad));
+}
+
+/// Removes the tentative enclosures that the newly confirmed winner overlaps by more than max_overlap.
+void dropTentativeRivals(const Enclosure& winner, double max_overlap, Enclosures* enclosures)
+{
+  enclosures->erase(std::remove_if(enclosures->begin(), enclosures->end(),
+                                   [&](const Enclosure& r)
+                                   {
+                                     return !r.confirmed && r.id != winner.id &&
+                                            overlapOfSmaller(r.pose(), r.dimensions, winner.pose(), winner.dimensions) >
+                                                max_overlap;
+                                   }),
+                    enclosures->end());
+}
 }  // namespace
 
 EnclosureRegistry::EnclosureRegistry(const EnclosureRegistryConfig& config) : config_(config)
@@ -176,19 +294,7 @@ EnclosureRegistry::EnclosureRegistry(const EnclosureRegistryConfig& config) : co
 ObserveResult EnclosureRegistry::observe(const EnclosureObservation& o)
 {
   ObserveResult result;
-  if (o.class_name.empty())
-    result.problem = "empty class name";
-  else if (!finite(o.position) || !o.rotation.allFinite())
-    result.problem = "non-finite pose";
-  else if (!finite(o.dimensions) || o.dimensions.minCoeff() <= 0.0)
-    result.problem = "dimensions must be > 0";
-  else if (!std::all_of(o.covariance.begin(), o.covariance.end(), [](double v) { return std::isfinite(v); }))
-    result.problem = "non-finite covariance";
-  else if (!std::isfinite(o.stamp))
-    result.problem = "non-finite stamp";
-  else if (std::abs(o.rotation.determinant() - 1.0) > 1e-3 ||
-           !(o.rotation.transpose() * o.rotation).isApprox(Eigen::Matrix3d::Identity(), 1e-3))
-    result.problem = "rotation is not orthonormal";
+  result.problem = observationProblem(o);
   if (!result.problem.empty()) return result;
   result.accepted = true;
 
@@ -196,58 +302,21 @@ ObserveResult EnclosureRegistry::observe(const EnclosureObservation& o)
   Eigen::Isometry3d t_obs = Eigen::Isometry3d::Identity();
   t_obs.linear() = r_obs;
   t_obs.translation() = o.position;
-
-  // Gate: same class, centre close relative to the smallest side, volumes overlapping, rotation close modulo
-  // the symmetries. Among the candidates the nearest centre wins.
-  Enclosure* best = nullptr;
-  double best_d = std::numeric_limits<double>::infinity();
   Eigen::Matrix3d best_symmetry = Eigen::Matrix3d::Identity();
-  for (Enclosure& e : enclosures_)
-  {
-    if (e.class_name != o.class_name) continue;
-    const double d = (e.position - o.position).norm();
-    if (d > config_.max_centre_distance_rel * std::min(e.dimensions.minCoeff(), o.dimensions.minCoeff())) continue;
-    if (d >= best_d) continue;
-    Eigen::Matrix3d s = Eigen::Matrix3d::Identity();
-    double angle = 0.0;
-    closestEquivalent(r_obs, e.rotation, o.dimensions, config_.symmetry_tolerance_rel, &s, &angle);
-    if (angle * 180.0 / M_PI > config_.max_rotation_deg) continue;
-    if (boxIoU(t_obs, o.dimensions, e.pose(), e.dimensions) < config_.min_iou) continue;
-    best = &e;
-    best_d = d;
-    best_symmetry = s;
-  }
+  Enclosure* best = associate(&enclosures_, o, r_obs, t_obs, config_, &best_symmetry);
 
   const Eigen::Matrix3d p_obs = regularised(block(o.covariance, 0), config_.min_sigma_m);
   const Eigen::Matrix3d r_cov_obs = regularised(block(o.covariance, 3), config_.min_sigma_rad);
   if (best == nullptr)
   {
-    for (const Enclosure& e : enclosures_)
-      if (e.confirmed && (e.position - o.position).norm() < 0.5 * (e.dimensions.norm() + o.dimensions.norm()) &&
-          overlapOfSmaller(t_obs, o.dimensions, e.pose(), e.dimensions) > config_.max_rival_overlap)
-      {
-        result.conflicting = true;
-        result.id = e.id;
-        return result;
-      }
-    Enclosure e;
-    e.id = next_id_++;
-    e.class_name = o.class_name;
-    e.dimensions = o.dimensions;
-    e.position = o.position;
-    // Of the equivalent frames the one whose z axis points most up and x most along map +x: the same
-    // canonical choice as the chain's, in map.
-    CuboidPoseConfig canon;
-    canon.up = Eigen::Vector3d::UnitZ();
-    canon.right = Eigen::Vector3d::UnitX();
-    canon.symmetry_tolerance_rel = config_.symmetry_tolerance_rel;
-    e.rotation = canonicalRotation(r_obs, o.dimensions, canon);
-    setBlock(&e.covariance, 0, p_obs);
-    setBlock(&e.covariance, 3, r_cov_obs);
-    e.times_seen = 1;
-    e.first_seen = e.last_seen = o.stamp;
-    e.confirmed = config_.confirm_sightings <= 1;
-    countFace(o.face, r_obs.transpose() * e.rotation, &e);
+    const Enclosure* rival = confirmedRival(enclosures_, o, t_obs, config_.max_rival_overlap);
+    if (rival != nullptr)
+    {
+      result.conflicting = true;
+      result.id = rival->id;
+      return result;
+    }
+    const Enclosure e = newEnclosure(next_id_++, o, r_obs, p_obs, r_cov_obs, config_);
     result.id = e.id;
     result.created = true;
     result.newly_confirmed = e.confirmed;
@@ -256,23 +325,7 @@ ObserveResult EnclosureRegistry::observe(const EnclosureObservation& o)
   }
 
   Enclosure& e = *best;
-  const Eigen::Matrix3d r_aligned = r_obs * best_symmetry;
-  // Position: information-form fusion x = (P1^-1 + P2^-1)^-1 (P1^-1 x1 + P2^-1 x2).
-  const Eigen::Matrix3d p_e = regularised(block(e.covariance, 0), config_.min_sigma_m);
-  const Eigen::Matrix3d i_e = p_e.inverse(), i_o = p_obs.inverse();
-  const Eigen::Matrix3d p_new = (i_e + i_o).inverse();
-  e.position = p_new * (i_e * e.position + i_o * o.position);
-  // Rotation: the same on the tangent space about the fixed map axes (the covariance's convention):
-  // R_obs = exp(w) R_e, the update is the information-weighted share of w.
-  const Eigen::Matrix3d q_e = regularised(block(e.covariance, 3), config_.min_sigma_rad);
-  const Eigen::Matrix3d j_e = q_e.inverse(), j_o = r_cov_obs.inverse();
-  const Eigen::Matrix3d q_new = (j_e + j_o).inverse();
-  const Eigen::Vector3d w = logMap(r_aligned * e.rotation.transpose());
-  e.rotation = expMap(q_new * j_o * w) * e.rotation;
-  const Eigen::JacobiSVD<Eigen::Matrix3d> svd(e.rotation, Eigen::ComputeFullU | Eigen::ComputeFullV);
-  e.rotation = svd.matrixU() * svd.matrixV().transpose();  // stays orthonormal over thousands of updates
-  setBlock(&e.covariance, 0, regularised(p_new, config_.min_sigma_m));
-  setBlock(&e.covariance, 3, regularised(q_new, config_.min_sigma_rad));
+  fuse(o, r_obs * best_symmetry, p_obs, r_cov_obs, config_, &e);
   ++e.times_seen;
   e.first_seen = std::min(e.first_seen, o.stamp);
   e.last_seen = std::max(e.last_seen, o.stamp);
@@ -283,14 +336,7 @@ ObserveResult EnclosureRegistry::observe(const EnclosureObservation& o)
     e.confirmed = true;
     result.newly_confirmed = true;
     const Enclosure winner = e;  // erasing below invalidates the reference
-    enclosures_.erase(std::remove_if(enclosures_.begin(), enclosures_.end(),
-                                     [&](const Enclosure& r)
-                                     {
-                                       return !r.confirmed && r.id != winner.id &&
-                                              overlapOfSmaller(r.pose(), r.dimensions, winner.pose(),
-                                                               winner.dimensions) > config_.max_rival_overlap;
-                                     }),
-                      enclosures_.end());
+    dropTentativeRivals(winner, config_.max_rival_overlap, &enclosures_);
   }
   return result;
 }
