@@ -4,10 +4,10 @@
 /// Order: drop detections, erode, dilate (into background only), shift, add false-positive blobs (on
 /// background only), then report one Detection2D per id left in the image. Every random choice is a
 /// counter-based draw of (seed, frame_index, id), so a frame's segmentation is reproducible.
+#include "substation_perception/sim/segmentation.h"
 #include "random.h"
 #include "substation_perception/common/config_error.h"
 #include "substation_perception/sim/renderer.h"
-#include "substation_perception/sim/segmentation.h"
 
 #include <opencv2/core.hpp>
 #include <opencv2/imgproc.hpp>
@@ -119,6 +119,108 @@ void shiftAll(cv::Mat& labels, int du, int dv)
   before(cv::Rect(target.x - du, target.y - dv, target.width, target.height)).copyTo(labels(target));
 }
 
+/// Removes each mask of the image with probability p (a draw of (key, id)).
+void dropMasks(cv::Mat& image, std::uint64_t key, double p)
+{
+  const std::vector<IdBox> boxes = boxesOf(image);
+  std::vector<std::uint8_t> dropped(boxes.size(), 0);
+  for (std::size_t id = 1; id < boxes.size(); ++id)
+    dropped[id] = boxes[id].count > 0 && sim_random::CounterRng(key, id).uniform() < p;
+  for (int v = 0; v < image.rows; ++v)
+  {
+    std::uint16_t* row = image.ptr<std::uint16_t>(v);
+    for (int u = 0; u < image.cols; ++u)
+      if (row[u] != 0 && dropped[row[u]]) row[u] = 0;
+  }
+}
+
+/// Paints one false-positive blob of id on background: an ellipse of random centre, axes in [smallest, largest)
+/// and angle; one that would land mostly on real masks is moved (a few tries), so it shows as a detection.
+/// Returns whether it was painted.
+bool paintBlob(cv::Mat& image, sim_random::CounterRng& rng, int id, int smallest, int largest)
+{
+  const int width = image.cols, height = image.rows;
+  for (int attempt = 0; attempt < 8; ++attempt)
+  {
+    const cv::Point centre(static_cast<int>(rng.uniform() * width), static_cast<int>(rng.uniform() * height));
+    const cv::Size axes(smallest + static_cast<int>(rng.uniform() * (largest - smallest)),
+                        smallest + static_cast<int>(rng.uniform() * (largest - smallest)));
+    const double angle = 180.0 * rng.uniform();
+    const int reach = std::max(axes.width, axes.height) + 1;
+    const cv::Rect r =
+        cv::Rect(centre.x - reach, centre.y - reach, 2 * reach + 1, 2 * reach + 1) & cv::Rect(0, 0, width, height);
+    cv::Mat blob = cv::Mat::zeros(r.size(), CV_8UC1);
+    cv::ellipse(blob, centre - r.tl(), axes, angle, 0.0, 360.0, cv::Scalar(255), cv::FILLED);
+    cv::Mat roi = image(r);
+    const cv::Mat free_part = blob & (roi == 0);
+    const int free_pixels = cv::countNonZero(free_part);
+    if (free_pixels == 0 || (4 * free_pixels < cv::countNonZero(blob) && attempt + 1 < 8)) continue;
+    roi.setTo(id, free_part);
+    return true;
+  }
+  return false;
+}
+
+/// False positives: up to count ellipses of a random catalog class (draws of (key, k)), ids above every true id
+/// (max_id) and every id in the image, painted on background. Returns the class and score of each one painted.
+std::map<std::uint16_t, std::pair<std::string, float>> addFalsePositives(cv::Mat& image, const Catalog& catalog,
+                                                                         int count, std::uint64_t key, int max_id)
+{
+  std::map<std::uint16_t, std::pair<std::string, float>> false_positives;
+  const std::vector<IdBox> present = boxesOf(image);
+  for (std::size_t id = 1; id < present.size(); ++id)
+    if (present[id].count > 0) max_id = std::max(max_id, static_cast<int>(id));
+  std::vector<std::string> classes;
+  for (const auto& c : catalog.classes()) classes.push_back(c.first);
+  const int width = image.cols, height = image.rows;
+  const int smallest = std::max(2, std::min(width, height) / 40);
+  const int largest = std::max(smallest + 1, std::min(width, height) / 6);
+  for (int k = 0; k < count && max_id + 1 + k <= 65535; ++k)
+  {
+    sim_random::CounterRng rng(key, static_cast<std::uint64_t>(k));
+    const int id = max_id + 1 + k;
+    const std::string& class_name =
+        classes[std::min(classes.size() - 1, static_cast<std::size_t>(rng.uniform() * classes.size()))];
+    const float score = static_cast<float>(0.5 + 0.4 * rng.uniform());
+    if (paintBlob(image, rng, id, smallest, largest))
+      false_positives[static_cast<std::uint16_t>(id)] = std::make_pair(class_name, score);
+  }
+  return false_positives;
+}
+
+/// One Detection2D per id left in the image: its bounding box, and the class and score of the false positive or of
+/// the ground truth ("unknown", score 1, for an id of neither).
+std::vector<Detection2D> detectionsIn(const cv::Mat& image, const std::map<std::uint16_t, std::string>& class_of,
+                                      const std::map<std::uint16_t, std::pair<std::string, float>>& false_positives)
+{
+  std::vector<Detection2D> detections;
+  const std::vector<IdBox> boxes = boxesOf(image);
+  for (std::size_t id = 1; id < boxes.size(); ++id)
+  {
+    if (boxes[id].count == 0) continue;
+    Detection2D d;
+    d.id = static_cast<std::uint16_t>(id);
+    const auto fp = false_positives.find(d.id);
+    if (fp != false_positives.end())
+    {
+      d.class_name = fp->second.first;
+      d.score = fp->second.second;
+    }
+    else
+    {
+      const auto known = class_of.find(d.id);
+      d.class_name = known != class_of.end() ? known->second : "unknown";
+      d.score = 1.0f;
+    }
+    d.roi_x = boxes[id].u0;
+    d.roi_y = boxes[id].v0;
+    d.roi_width = boxes[id].u1 - boxes[id].u0 + 1;
+    d.roi_height = boxes[id].v1 - boxes[id].v0 + 1;
+    detections.push_back(d);
+  }
+  return detections;
+}
+
 /// Splits "field: problem" as SegmentationDegradation::validate() words it.
 ConfigError segmentationError(const std::string& message)
 {
@@ -157,91 +259,15 @@ std::vector<Detection2D> makeSegmentation(
   }
 
   if (degradation.drop_probability > 0.0)
-  {
-    const std::uint64_t key = sim_random::frameKey(seed, frame_index, kDropStream);
-    const std::vector<IdBox> boxes = boxesOf(image);
-    std::vector<std::uint8_t> dropped(boxes.size(), 0);
-    for (std::size_t id = 1; id < boxes.size(); ++id)
-      dropped[id] = boxes[id].count > 0 && sim_random::CounterRng(key, id).uniform() < degradation.drop_probability;
-    for (int v = 0; v < height; ++v)
-    {
-      std::uint16_t* row = image.ptr<std::uint16_t>(v);
-      for (int u = 0; u < width; ++u)
-        if (row[u] != 0 && dropped[row[u]]) row[u] = 0;
-    }
-  }
+    dropMasks(image, sim_random::frameKey(seed, frame_index, kDropStream), degradation.drop_probability);
   if (degradation.erode_px > 0) erodeAll(image, degradation.erode_px);
   if (degradation.dilate_px > 0) dilateAll(image, degradation.dilate_px);
   shiftAll(image, degradation.shift_u_px, degradation.shift_v_px);
-
-  // False positives: ellipses of a random catalog class, ids above every true id, painted on background.
   std::map<std::uint16_t, std::pair<std::string, float>> false_positives;
   if (degradation.false_positives > 0 && !catalog.empty())
-  {
-    const std::vector<IdBox> present = boxesOf(image);
-    for (std::size_t id = 1; id < present.size(); ++id)
-      if (present[id].count > 0) max_id = std::max(max_id, static_cast<int>(id));
-    std::vector<std::string> classes;
-    for (const auto& c : catalog.classes()) classes.push_back(c.first);
-    const std::uint64_t key = sim_random::frameKey(seed, frame_index, kFalsePositiveStream);
-    const int smallest = std::max(2, std::min(width, height) / 40);
-    const int largest = std::max(smallest + 1, std::min(width, height) / 6);
-    for (int k = 0; k < degradation.false_positives && max_id + 1 + k <= 65535; ++k)
-    {
-      sim_random::CounterRng rng(key, static_cast<std::uint64_t>(k));
-      const int id = max_id + 1 + k;
-      const std::string& class_name =
-          classes[std::min(classes.size() - 1, static_cast<std::size_t>(rng.uniform() * classes.size()))];
-      const float score = static_cast<float>(0.5 + 0.4 * rng.uniform());
-      // A blob that would land mostly on real masks is moved (a few tries), so it shows as a detection.
-      for (int attempt = 0; attempt < 8; ++attempt)
-      {
-        const cv::Point centre(static_cast<int>(rng.uniform() * width), static_cast<int>(rng.uniform() * height));
-        const cv::Size axes(smallest + static_cast<int>(rng.uniform() * (largest - smallest)),
-                            smallest + static_cast<int>(rng.uniform() * (largest - smallest)));
-        const double angle = 180.0 * rng.uniform();
-        const int reach = std::max(axes.width, axes.height) + 1;
-        const cv::Rect r =
-            cv::Rect(centre.x - reach, centre.y - reach, 2 * reach + 1, 2 * reach + 1) & cv::Rect(0, 0, width, height);
-        cv::Mat blob = cv::Mat::zeros(r.size(), CV_8UC1);
-        cv::ellipse(blob, centre - r.tl(), axes, angle, 0.0, 360.0, cv::Scalar(255), cv::FILLED);
-        cv::Mat roi = image(r);
-        const cv::Mat free_part = blob & (roi == 0);
-        const int free_pixels = cv::countNonZero(free_part);
-        if (free_pixels == 0 || (4 * free_pixels < cv::countNonZero(blob) && attempt + 1 < 8)) continue;
-        roi.setTo(id, free_part);
-        false_positives[static_cast<std::uint16_t>(id)] = std::make_pair(class_name, score);
-        break;
-      }
-    }
-  }
-
-  std::vector<Detection2D> detections;
-  const std::vector<IdBox> boxes = boxesOf(image);
-  for (std::size_t id = 1; id < boxes.size(); ++id)
-  {
-    if (boxes[id].count == 0) continue;
-    Detection2D d;
-    d.id = static_cast<std::uint16_t>(id);
-    const auto fp = false_positives.find(d.id);
-    if (fp != false_positives.end())
-    {
-      d.class_name = fp->second.first;
-      d.score = fp->second.second;
-    }
-    else
-    {
-      const auto known = class_of.find(d.id);
-      d.class_name = known != class_of.end() ? known->second : "unknown";
-      d.score = 1.0f;
-    }
-    d.roi_x = boxes[id].u0;
-    d.roi_y = boxes[id].v0;
-    d.roi_width = boxes[id].u1 - boxes[id].u0 + 1;
-    d.roi_height = boxes[id].v1 - boxes[id].v0 + 1;
-    detections.push_back(d);
-  }
-  return detections;
+    false_positives = addFalsePositives(image, catalog, degradation.false_positives,
+                                        sim_random::frameKey(seed, frame_index, kFalsePositiveStream), max_id);
+  return detectionsIn(image, class_of, false_positives);
 }
 
 }  // namespace core
