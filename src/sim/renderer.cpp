@@ -143,16 +143,10 @@ FrameNoise frameNoise(const DepthNoiseModel& noise, double fx, std::uint64_t see
   return f;
 }
 
-/// The camera-frame normal at a hit of s (face code face, depth z_true along ray) and its sun light.
-inline void surfaceNormal(const SurfaceInFrame& s, int face, float z_true, const Eigen::Vector3f& ray,
-                          const Eigen::Vector3f& sun_f, Eigen::Vector3f* normal, float* sun_light)
+/// The camera-frame normal at a hit of cylinder s (face code face, depth z_true along ray) and its sun light.
+inline void cylinderNormal(const SurfaceInFrame& s, int face, float z_true, const Eigen::Vector3f& ray,
+                           const Eigen::Vector3f& sun_f, Eigen::Vector3f* normal, float* sun_light)
 {
-  if (s.is_box)  // planar faces (the floor counts as one)
-  {
-    *normal = s.normal[face];
-    *sun_light = s.sun[face];
-    return;
-  }
   const Eigen::Vector3f local = s.origin + z_true * (s.R_obj_cam * ray);
   *normal = s.R_cam_obj * raycast::cylinderNormal(local.cast<double>(), face).cast<float>();
   *sun_light = std::max(0.0f, normal->dot(sun_f));
@@ -163,7 +157,7 @@ inline void surfaceNormal(const SurfaceInFrame& s, int face, float z_true, const
 /// depth and that neighbour's; else z_true.
 inline float flyingPixelDepth(const std::int32_t* hits, const float* depth, std::int32_t hit, float z_true,
                               std::size_t left, std::size_t right, std::size_t up, std::size_t down, std::uint64_t bits,
-                              const FrameNoise& noise)
+                              float edge_jump, std::uint64_t flying_below)
 {
   float jump = 0.0f;
   float other = z_true;
@@ -177,7 +171,7 @@ inline float flyingPixelDepth(const std::int32_t* hits, const float* depth, std:
       other = depth[j];
     }
   }
-  if (!(jump > noise.edge_jump && (bits >> 40) < noise.flying_below)) return z_true;
+  if (!(jump > edge_jump && (bits >> 40) < flying_below)) return z_true;
   const float w = static_cast<float>(sim_random::mix64(bits) >> 40) * (1.0f / 16777216.0f);
   return z_true + w * (other - z_true);
 }
@@ -376,9 +370,16 @@ void SceneRenderer::render(const Eigen::Isometry3d& T_map_cam, std::uint64_t fra
       {
         const float z_true = depth[i];
         const SurfaceInFrame& s = surface[hit + 1];
+        const int face = faces[i];
         Eigen::Vector3f normal;
         float sun_light;
-        surfaceNormal(s, faces[i], z_true, ray, sun_f, &normal, &sun_light);
+        if (s.is_box)  // planar faces (the floor counts as one)
+        {
+          normal = s.normal[face];
+          sun_light = s.sun[face];
+        }
+        else
+          cylinderNormal(s, face, z_true, ray, sun_f, &normal, &sun_light);
         label = s.label;
         const float cos_incidence = std::abs(normal.dot(ray)) * ray_inv_norm[i];
         // Lambert: half head-light (the viewing angle), half the fixed sun; both in [0, 1].
@@ -391,13 +392,16 @@ void SceneRenderer::render(const Eigen::Isometry3d& T_map_cam, std::uint64_t fra
           // One 64-bit hash per pixel feeds every draw: bits 0-15 the normal, 16-39 dropout, 40-63 flying pixel.
           const std::uint64_t bits = sim_random::mix64(noise.key ^ (i * 0xD1B54A32D192ED03ULL));
           valid = ((bits >> 16) & 0xFFFFFFu) >= noise.dropout_below;
-          // Neighbours on the same surface are checked first because that cheap test settles most pixels.
-          const std::size_t up = i - up_step, down = i + down_step;
-          if (noise.flying && valid &&
-              ((left_hit != hit) | (right_hit != hit) | (hits[up] != hit) | (hits[down] != hit)))
+          if (noise.flying && valid)
           {
-            const std::size_t left = u > 0 ? i - 1 : i, right = u + 1 < W ? i + 1 : i;
-            z = flyingPixelDepth(hits, depth, hit, z_true, left, right, up, down, bits, noise);
+            // Neighbours on the same surface are checked first because that cheap test settles most pixels.
+            const std::size_t up = i - up_step, down = i + down_step;
+            if ((left_hit != hit) | (right_hit != hit) | (hits[up] != hit) | (hits[down] != hit))
+            {
+              const std::size_t left = u > 0 ? i - 1 : i, right = u + 1 < W ? i + 1 : i;
+              z = flyingPixelDepth(hits, depth, hit, z_true, left, right, up, down, bits, noise.edge_jump,
+                                   noise.flying_below);
+            }
           }
           if (valid) z += noise.sigma_per_z2 * z * z * normal_table[bits & 0xFFFFu];
         }
