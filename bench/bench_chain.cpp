@@ -9,8 +9,8 @@
 #include "substation_perception/chain/cuboid_pipeline.h"
 #include "substation_perception/io/scene_folder.h"
 #include "substation_perception/sim/renderer.h"
-#include "substation_perception/sim/segmentation.h"
 #include "substation_perception/sim/scene.h"
+#include "substation_perception/sim/segmentation.h"
 
 #include <pcl/ModelCoefficients.h>
 #include <pcl/point_types.h>

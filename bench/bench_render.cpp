@@ -6,8 +6,8 @@
 /// spent on other processes), and of groundTruth() plus a perfect makeSegmentation() separately.
 #include "substation_perception/common/config_error.h"
 #include "substation_perception/sim/renderer.h"
-#include "substation_perception/sim/segmentation.h"
 #include "substation_perception/sim/scene.h"
+#include "substation_perception/sim/segmentation.h"
 
 #include <algorithm>
 #include <chrono>

@@ -2,8 +2,8 @@
 // cuboid-fitting paper). Same parameters as the stage nodelets; see doc/cuboid_fitting.md.
 //
 // Threading: service calls may arrive on several threads; the configs and catalog are read-only.
-#include "substation_perception/common/config_error.h"
 #include "substation_perception/chain/cuboid_pipeline.h"
+#include "substation_perception/common/config_error.h"
 #include "substation_perception/ros/chain_conversions.h"
 #include "substation_perception/ros/chain_params.h"
 #include "substation_perception/ros/conversions.h"

@@ -7,9 +7,9 @@
 // A class without catalog dimensions gets the face pose and its measured sides (dims [long, short, 0],
 // face "measured"). An instance the chain could not fit gets pose and dims null plus "error". Errors
 // reading a scene go to stderr naming the file; the exit code is 0 only when every scene was read.
-#include "substation_perception/io/catalog.h"
-#include "substation_perception/common/config_error.h"
 #include "substation_perception/chain/cuboid_pipeline.h"
+#include "substation_perception/common/config_error.h"
+#include "substation_perception/io/catalog.h"
 #include "substation_perception/io/scene_folder.h"
 
 #include <cmath>

@@ -3,9 +3,9 @@
 /// optimum via cv::convexHull + cv::minAreaRect), its axes, extents, key points and corners.
 #pragma once
 
-#include "substation_perception/common/cloud_view.h"
 #include "substation_perception/chain/fit_status.h"
 #include "substation_perception/chain/plane_segmentation.h"
+#include "substation_perception/common/cloud_view.h"
 
 #include <Eigen/Core>
 

@@ -5,14 +5,14 @@
 #pragma once
 
 #include "substation_perception/chain/axis_search.h"
-#include "substation_perception/io/catalog.h"
-#include "substation_perception/common/cloud_view.h"
 #include "substation_perception/chain/cuboid_pose.h"
 #include "substation_perception/chain/fit_status.h"
 #include "substation_perception/chain/frame_crop.h"
 #include "substation_perception/chain/mask_crop.h"
 #include "substation_perception/chain/plane_segmentation.h"
+#include "substation_perception/common/cloud_view.h"
 #include "substation_perception/common/detection.h"
+#include "substation_perception/io/catalog.h"
 
 #include <cstdint>
 #include <string>

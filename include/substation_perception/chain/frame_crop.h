@@ -4,11 +4,11 @@
 /// The MaskCrop nodelet and fitCuboids() share it.
 #pragma once
 
-#include "substation_perception/io/catalog.h"
-#include "substation_perception/common/cloud_view.h"
 #include "substation_perception/chain/fit_status.h"
 #include "substation_perception/chain/mask_crop.h"
+#include "substation_perception/common/cloud_view.h"
 #include "substation_perception/common/detection.h"
+#include "substation_perception/io/catalog.h"
 
 #include <string>
 #include <vector>

@@ -3,8 +3,8 @@
 /// organized cloud (read in place), after mask erosion and depth gating.
 #pragma once
 
-#include "substation_perception/common/cloud_view.h"
 #include "substation_perception/chain/fit_status.h"
+#include "substation_perception/common/cloud_view.h"
 
 #include <cstdint>
 #include <string>

@@ -3,8 +3,8 @@
 /// refit), up to three mutually near-orthogonal planes for a box seen on its corner.
 #pragma once
 
-#include "substation_perception/common/cloud_view.h"
 #include "substation_perception/chain/fit_status.h"
+#include "substation_perception/common/cloud_view.h"
 
 #include <Eigen/Core>
 

@@ -5,11 +5,11 @@
 #pragma once
 
 #include "substation_perception/chain/axis_search.h"
-#include "substation_perception/io/catalog.h"
 #include "substation_perception/chain/cuboid_pose.h"
 #include "substation_perception/chain/frame_crop.h"
 #include "substation_perception/chain/mask_crop.h"
 #include "substation_perception/chain/plane_segmentation.h"
+#include "substation_perception/io/catalog.h"
 
 #include <ros/node_handle.h>
 

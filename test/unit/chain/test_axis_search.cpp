@@ -1,9 +1,9 @@
 // AxisSearch: exact minimum-area rectangle (vs the paper's random axis search), face rectangles of
 // synthetic faces, cut sides, bad input.
 #include "substation_perception/chain/axis_search.h"
-#include "substation_perception/common/config_error.h"
 #include "substation_perception/chain/mask_crop.h"
 #include "substation_perception/chain/plane_segmentation.h"
+#include "substation_perception/common/config_error.h"
 #include "synthetic_frame.h"
 
 #include <gtest/gtest.h>

@@ -1,6 +1,6 @@
 // cuboid_pipeline: the whole chain for a frame, and every bad input of the issue.
-#include "substation_perception/common/config_error.h"
 #include "substation_perception/chain/cuboid_pipeline.h"
+#include "substation_perception/common/config_error.h"
 #include "synthetic_frame.h"
 
 #include <gtest/gtest.h>

@@ -1,7 +1,7 @@
 // CuboidPose: face identification, umeyama pose, canonical frame, partial faces, corner views,
 // unknown classes, covariance, bad input. Rectangles are built from known box poses.
-#include "substation_perception/common/config_error.h"
 #include "substation_perception/chain/cuboid_pose.h"
+#include "substation_perception/common/config_error.h"
 #include "synthetic_frame.h"
 
 #include <gtest/gtest.h>

@@ -1,6 +1,6 @@
 // MaskCrop: label image + id -> valid point indices (erosion, depth gating, bad input).
-#include "substation_perception/common/config_error.h"
 #include "substation_perception/chain/mask_crop.h"
+#include "substation_perception/common/config_error.h"
 #include "synthetic_frame.h"
 
 #include <gtest/gtest.h>

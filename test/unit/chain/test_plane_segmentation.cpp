@@ -1,7 +1,7 @@
 // PlaneSegmentation: own RANSAC + robust refit, up to three orthogonal faces, bad input.
-#include "substation_perception/common/config_error.h"
 #include "substation_perception/chain/mask_crop.h"
 #include "substation_perception/chain/plane_segmentation.h"
+#include "substation_perception/common/config_error.h"
 #include "synthetic_frame.h"
 
 #include <gtest/gtest.h>

@@ -1,7 +1,7 @@
 // BoxDepthEstimator and ProximityMonitor on synthetic organized clouds: both methods, the bad inputs
 // (boxes outside or cut by the image, zero-size, NaN only, masks of another size), and the alert hysteresis.
-#include "substation_perception/depth/box_depth.h"
 #include "substation_perception/common/config_error.h"
+#include "substation_perception/depth/box_depth.h"
 
 #include <gtest/gtest.h>
 

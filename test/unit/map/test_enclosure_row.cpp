@@ -5,8 +5,8 @@
 #include "substation_perception/chain/cuboid_pipeline.h"
 #include "substation_perception/map/enclosure_registry.h"
 #include "substation_perception/sim/renderer.h"
-#include "substation_perception/sim/segmentation.h"
 #include "substation_perception/sim/scene.h"
+#include "substation_perception/sim/segmentation.h"
 
 #include <gtest/gtest.h>
 

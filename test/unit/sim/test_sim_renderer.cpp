@@ -1,8 +1,8 @@
 // Ray casting, rendering, ground truth and segmentation of the simulated camera (noise off unless stated).
 #include "substation_perception/common/config_error.h"
 #include "substation_perception/sim/renderer.h"
-#include "substation_perception/sim/segmentation.h"
 #include "substation_perception/sim/scene.h"
+#include "substation_perception/sim/segmentation.h"
 
 #include <gtest/gtest.h>
 
