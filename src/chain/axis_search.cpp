@@ -3,6 +3,7 @@
 #include "cloud_access.h"
 #include "fast_random.h"
 #include "substation_perception/common/config_error.h"
+#include "thread_scratch.h"
 
 #include <Eigen/Geometry>
 #include <opencv2/imgproc.hpp>
@@ -242,6 +243,21 @@ Rectangle2D randomAxisSearch(const std::vector<Eigen::Vector2f>& points, int ite
 
 namespace
 {
+/// searchAxes' per-call buffers, kept per thread from call to call. Allocated per call, the boundary
+/// (48 bytes per point, ~60-80 KB for a 640-wide cloud) and the refinement's coordinates (~50 KB) sit at
+/// the top of the heap, so freeing them let glibc trim the heap and the next call page-fault it back in:
+/// AxisSearch in bench_chain took 0.40 ms or 0.53-0.62 ms per frame depending only on malloc's layout
+/// (GLIBC_TUNABLES top_pad / mmap_threshold), with 0 vs ~40-55 extra minor faults per frame (time -f %R)
+/// and the whole difference in the boundary fill (rdtsc sections); instruction counts were identical.
+struct AxisScratch
+{
+  std::vector<int> col_lo, col_hi, rows;
+  std::vector<BoundaryPoint> boundary;
+  std::vector<cv::Point2f> projected;
+  std::vector<signed char> side_of;
+  std::vector<double> coords;
+};
+
 /// The extremes of the inlier mask (PlaneSegmentation's inliers, organized indices): per visited row its
 /// first and last inlier (rows: v, u_first, u_last), per column its first and last row (col_lo, col_hi:
 /// INT_MAX / -1 where none). Returns the OR of the pixel offsets from the first inlier (the stride).
@@ -294,12 +310,18 @@ inline void addBoundary(const detail::PointReader& reader, int u, int v, std::ve
 /// Boundary pixels of the inlier mask: first and last inlier of every row, then of every column. Returns
 /// how many of them are row extremes (they come first); `offsets`: see scanInlierMask.
 std::size_t boundaryPixels(const CloudView& cloud, const detail::PointReader& reader, const std::vector<int>& inl,
-                           std::vector<BoundaryPoint>& boundary, int& offsets)
+                           AxisScratch& scratch, int& offsets)
 {
   const int w = cloud.width, h = cloud.height, n_cloud = cloud.size();
-  std::vector<int> col_lo(static_cast<std::size_t>(w), INT_MAX), col_hi(static_cast<std::size_t>(w), -1);
-  std::vector<int> rows;  // per visited row: v, u_first, u_last
+  std::vector<int>& col_lo = scratch.col_lo;
+  std::vector<int>& col_hi = scratch.col_hi;
+  std::vector<int>& rows = scratch.rows;  // per visited row: v, u_first, u_last
+  std::vector<BoundaryPoint>& boundary = scratch.boundary;
+  col_lo.assign(static_cast<std::size_t>(w), INT_MAX);
+  col_hi.assign(static_cast<std::size_t>(w), -1);
+  rows.clear();
   rows.reserve(3 * static_cast<std::size_t>(h));
+  boundary.clear();
   offsets = scanInlierMask(reader.pixelOf(), w, n_cloud, inl, col_lo, col_hi, rows);
   boundary.reserve(rows.size() / 3 * 2 + 2 * static_cast<std::size_t>(w));
   for (std::size_t r = 0; r < rows.size(); r += 3)
@@ -394,14 +416,13 @@ struct PlaneFrame
   Eigen::Vector3d to3(const Eigen::Vector2d& q) const { return e1 * q.x() + e2 * q.y(); }
 };
 
-/// Plane coordinates and edge band of every boundary point; returns the row extremes' plane coordinates
-/// (the hull's input).
-std::vector<cv::Point2f> projectBoundary(std::vector<BoundaryPoint>& boundary, std::size_t n_row_extremes,
-                                         const PlaneFrame& frame, double f_mean, int stride,
-                                         const AxisSearchConfig& config)
+/// Plane coordinates and edge band of every boundary point; `projected`: the row extremes' plane
+/// coordinates (the hull's input).
+void projectBoundary(std::vector<BoundaryPoint>& boundary, std::size_t n_row_extremes, const PlaneFrame& frame,
+                     double f_mean, int stride, const AxisSearchConfig& config, std::vector<cv::Point2f>& projected)
 {
   const Eigen::Vector3d& n = frame.n;
-  std::vector<cv::Point2f> projected(n_row_extremes);
+  projected.resize(n_row_extremes);
   for (std::size_t i = 0; i < boundary.size(); ++i)
   {
     BoundaryPoint& b = boundary[i];
@@ -412,7 +433,6 @@ std::vector<cv::Point2f> projectBoundary(std::vector<BoundaryPoint>& boundary, s
     const double cos_incidence = std::max(0.35, std::abs(n.dot(b.p.cast<double>().normalized())));
     b.band = config.edge_band_px * stride * b.p.z() / f_mean / cos_incidence;
   }
-  return projected;
 }
 
 /// Convex hull of the projected points, as points.
@@ -650,9 +670,10 @@ FaceRectangle searchAxes(const CloudView& cloud, const PlaneFace& face, const Ax
     return failed(out, FitStatus::kDegenerate, "face has fewer than 3 inliers or no unit normal");
 
   const detail::PointReader reader(cloud);
-  std::vector<BoundaryPoint> boundary;
+  AxisScratch& scratch = detail::threadScratch<AxisScratch>();
+  const std::vector<BoundaryPoint>& boundary = scratch.boundary;
   int offsets = 0;
-  const std::size_t n_row_extremes = boundaryPixels(cloud, reader, face.inliers, boundary, offsets);
+  const std::size_t n_row_extremes = boundaryPixels(cloud, reader, face.inliers, scratch, offsets);
   const int stride = strideOf(config, offsets);
   if (boundary.size() < 3) return failed(out, FitStatus::kDegenerate, "face has fewer than 3 valid boundary pixels");
 
@@ -663,17 +684,14 @@ FaceRectangle searchAxes(const CloudView& cloud, const PlaneFace& face, const Ax
   // The minimum-area rectangle of the boundary's hull in plane coordinates, its sides refined to the edges.
   const PlaneFrame frame(face.normal, face.centroid);
   const double f_mean = 0.5 * (intr.fx + intr.fy);
-  const std::vector<cv::Point2f> hull =
-      hullOf(projectBoundary(boundary, n_row_extremes, frame, f_mean, stride, config));
+  projectBoundary(scratch.boundary, n_row_extremes, frame, f_mean, stride, config, scratch.projected);
+  const std::vector<cv::Point2f> hull = hullOf(scratch.projected);
   const Rectangle2D optimum = rectangleOf(cv::minAreaRect(hull));
   if (!(optimum.extents.y() > 0.0)) return failed(out, FitStatus::kDegenerate, "face inliers are collinear");
   Sides sides = sidesOf(optimum);
   if (config.refine_edges)
-  {
-    std::vector<signed char> side_of;
-    std::vector<double> coords;
-    for (int it = 0; it < 2; ++it) refineSides(boundary, sides, side_of, coords);  // the second rarely moves it
-  }
+    for (int it = 0; it < 2; ++it)
+      refineSides(boundary, sides, scratch.side_of, scratch.coords);  // the second rarely moves it
 
   // Which boundary pixels support which side; cut (image border) / occluded ones; edge residual; then the
   // sides moved out by what the mask erosion took.
