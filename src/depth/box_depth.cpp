@@ -284,85 +284,6 @@ inline double hsum(__m128d v)
 }
 #endif
 
-#if SP_BOX_DEPTH_SSE2
-/// layerRow's vector part for a packed row of nu >= 4 samples at p: the AVX2 pass when avx2, then SSE2 up to
-/// 4 * floor(nu / 4); sets *sx .. *srr (x, y, z, r, r^2 relative to ref, as layerRow) and adds to *count.
-/// Returns the first sample left to the scalar loop.
-template <bool kFineHist>
-inline int layerRowSimd(const std::uint8_t* p, const float* r, int nu, float lo, float hi, const float* ref,
-                        std::uint32_t* fine, float fine_scale, std::ptrdiff_t ahead, std::ptrdiff_t r_ahead, bool avx2,
-                        double* sx, double* sy, double* sz, double* sr, double* srr, int* count)
-{
-  int j = 0;
-  if (avx2)
-  {
-    double sums[5] = {0.0, 0.0, 0.0, 0.0, 0.0};
-    j = box_depth_avx2::layer(p, r, nu, lo, hi, ref, sums, count, kFineHist ? fine : nullptr, kFine, fine_scale, ahead,
-                              r_ahead);
-    *sx = sums[0];
-    *sy = sums[1];
-    *sz = sums[2];
-    *sr = sums[3];
-    *srr = sums[4];
-  }
-  constexpr int kBlock = 32;  // samples per float block: 8 per lane
-  constexpr std::size_t kStride = kFine + 1;
-  const __m128 lo4 = _mm_set1_ps(lo), hi4 = _mm_set1_ps(hi), fs4 = _mm_set1_ps(fine_scale);
-  const __m128 fmax4 = _mm_set1_ps(static_cast<float>(kFine - 1));
-  const __m128 x04 = _mm_set1_ps(ref[0]), y04 = _mm_set1_ps(ref[1]), z04 = _mm_set1_ps(ref[2]),
-               r04 = _mm_set1_ps(ref[3]);
-  alignas(16) std::uint32_t idx[4];  // unsigned: no sign extension for the addressing
-  __m128d dx = _mm_setzero_pd(), dy = dx, dz = dx, dr = dx, drr = dx;
-  __m128i cnt = _mm_setzero_si128();
-  const int end4 = nu & ~3;
-  while (j < end4)
-  {
-    const int end = std::min(end4, j + kBlock);
-    __m128 ax = _mm_setzero_ps(), ay = ax, az = ax, ar = ax, arr = ax;
-    for (; j < end; j += 4)
-    {
-      _mm_prefetch(reinterpret_cast<const char*>(p + 16 * j + ahead), _MM_HINT_T0);
-      _mm_prefetch(reinterpret_cast<const char*>(r + j + r_ahead), _MM_HINT_T0);
-      const __m128 rv = _mm_loadu_ps(r + j);
-      const __m128 in = _mm_and_ps(_mm_cmpge_ps(rv, lo4), _mm_cmple_ps(rv, hi4));
-      if (_mm_movemask_ps(in) == 0) continue;
-      const __m128i ini = _mm_castps_si128(in);
-      if (kFineHist)
-      {
-        const __m128 t = _mm_min_ps(_mm_mul_ps(_mm_sub_ps(rv, lo4), fs4), fmax4);
-        _mm_store_si128(reinterpret_cast<__m128i*>(idx), _mm_sub_epi32(_mm_and_si128(_mm_cvttps_epi32(t), ini), ini));
-        ++fine[idx[0]];
-        ++fine[kStride + idx[1]];
-        ++fine[2 * kStride + idx[2]];
-        ++fine[3 * kStride + idx[3]];
-      }
-      __m128 x, y, z;
-      load4(p + 16 * j, &x, &y, &z);
-      ax = _mm_add_ps(ax, _mm_and_ps(in, _mm_sub_ps(x, x04)));
-      ay = _mm_add_ps(ay, _mm_and_ps(in, _mm_sub_ps(y, y04)));
-      az = _mm_add_ps(az, _mm_and_ps(in, _mm_sub_ps(z, z04)));
-      const __m128 d = _mm_and_ps(in, _mm_sub_ps(rv, r04));
-      ar = _mm_add_ps(ar, d);
-      arr = _mm_add_ps(arr, _mm_mul_ps(d, d));
-      cnt = _mm_sub_epi32(cnt, ini);
-    }
-    flush(&dx, ax);
-    flush(&dy, ay);
-    flush(&dz, az);
-    flush(&dr, ar);
-    flush(&drr, arr);
-  }
-  *sx += hsum(dx);
-  *sy += hsum(dy);
-  *sz += hsum(dz);
-  *sr += hsum(dr);
-  *srr += hsum(drr);
-  _mm_store_si128(reinterpret_cast<__m128i*>(idx), cnt);
-  *count += static_cast<int>(idx[0] + idx[1] + idx[2] + idx[3]);
-  return j;
-}
-#endif
-
 /// Adds the points of one row of samples with lo <= r[j] <= hi to s, reading x, y, z from the cloud
 /// again, and (kFineHist) ++fine[c * (kFine + 1) + 1 + min(kFine - 1, (r - lo) * fine_scale)] for them (bin 0
 /// of each copy: the dump). The sums are relative to a reference point (x0, y0, z0) and range r0 (ref[0..3]), so that
@@ -380,8 +301,73 @@ void layerRow(const CloudView& c, const std::uint8_t* row, int u0, int nu, int d
   int j = 0;
 #if SP_BOX_DEPTH_SSE2
   if (kPacked && nu >= 4)
-    j = layerRowSimd<kFineHist>(p, r, nu, lo, hi, ref, fine, fine_scale, ahead, r_ahead, avx2, &sx, &sy, &sz, &sr, &srr,
-                                &count);
+  {
+    if (avx2)
+    {
+      double sums[5] = {0.0, 0.0, 0.0, 0.0, 0.0};
+      j = box_depth_avx2::layer(p, r, nu, lo, hi, ref, sums, &count, kFineHist ? fine : nullptr, kFine, fine_scale,
+                                ahead, r_ahead);
+      sx = sums[0];
+      sy = sums[1];
+      sz = sums[2];
+      sr = sums[3];
+      srr = sums[4];
+    }
+    constexpr int kBlock = 32;  // samples per float block: 8 per lane
+    constexpr std::size_t kStride = kFine + 1;
+    const __m128 lo4 = _mm_set1_ps(lo), hi4 = _mm_set1_ps(hi), fs4 = _mm_set1_ps(fine_scale);
+    const __m128 fmax4 = _mm_set1_ps(static_cast<float>(kFine - 1));
+    const __m128 x04 = _mm_set1_ps(ref[0]), y04 = _mm_set1_ps(ref[1]), z04 = _mm_set1_ps(ref[2]),
+                 r04 = _mm_set1_ps(ref[3]);
+    alignas(16) std::uint32_t idx[4];  // unsigned: no sign extension for the addressing
+    __m128d dx = _mm_setzero_pd(), dy = dx, dz = dx, dr = dx, drr = dx;
+    __m128i cnt = _mm_setzero_si128();
+    const int end4 = nu & ~3;
+    while (j < end4)
+    {
+      const int end = std::min(end4, j + kBlock);
+      __m128 ax = _mm_setzero_ps(), ay = ax, az = ax, ar = ax, arr = ax;
+      for (; j < end; j += 4)
+      {
+        _mm_prefetch(reinterpret_cast<const char*>(p + 16 * j + ahead), _MM_HINT_T0);
+        _mm_prefetch(reinterpret_cast<const char*>(r + j + r_ahead), _MM_HINT_T0);
+        const __m128 rv = _mm_loadu_ps(r + j);
+        const __m128 in = _mm_and_ps(_mm_cmpge_ps(rv, lo4), _mm_cmple_ps(rv, hi4));
+        if (_mm_movemask_ps(in) == 0) continue;
+        const __m128i ini = _mm_castps_si128(in);
+        if (kFineHist)
+        {
+          const __m128 t = _mm_min_ps(_mm_mul_ps(_mm_sub_ps(rv, lo4), fs4), fmax4);
+          _mm_store_si128(reinterpret_cast<__m128i*>(idx), _mm_sub_epi32(_mm_and_si128(_mm_cvttps_epi32(t), ini), ini));
+          ++fine[idx[0]];
+          ++fine[kStride + idx[1]];
+          ++fine[2 * kStride + idx[2]];
+          ++fine[3 * kStride + idx[3]];
+        }
+        __m128 x, y, z;
+        load4(p + 16 * j, &x, &y, &z);
+        ax = _mm_add_ps(ax, _mm_and_ps(in, _mm_sub_ps(x, x04)));
+        ay = _mm_add_ps(ay, _mm_and_ps(in, _mm_sub_ps(y, y04)));
+        az = _mm_add_ps(az, _mm_and_ps(in, _mm_sub_ps(z, z04)));
+        const __m128 d = _mm_and_ps(in, _mm_sub_ps(rv, r04));
+        ar = _mm_add_ps(ar, d);
+        arr = _mm_add_ps(arr, _mm_mul_ps(d, d));
+        cnt = _mm_sub_epi32(cnt, ini);
+      }
+      flush(&dx, ax);
+      flush(&dy, ay);
+      flush(&dz, az);
+      flush(&dr, ar);
+      flush(&drr, arr);
+    }
+    sx += hsum(dx);
+    sy += hsum(dy);
+    sz += hsum(dz);
+    sr += hsum(dr);
+    srr += hsum(drr);
+    _mm_store_si128(reinterpret_cast<__m128i*>(idx), cnt);
+    count += static_cast<int>(idx[0] + idx[1] + idx[2] + idx[3]);
+  }
 #else
   (void)ahead;
   (void)r_ahead;
@@ -453,212 +439,6 @@ void finish(const Sums& s, const float* ref, DepthResult* out)
   out->distance = static_cast<float>(ref[3] + mean);
   out->spread = static_cast<float>(std::sqrt(std::max(0.0, s.rr * inv - mean * mean)));
 }
-// ---------------------------------------------------------------- estimateOne's and robust()'s steps
-// SampleGrid is BoxDepthEstimator::Grid (sample (j, i) is pixel (u0 + j * ds, v0 + i * ds), nu x nv of them).
-
-/// The detection's box clipped to the image into *box: kZeroSize or kOutsideImage when nothing is left (box then
-/// unset or empty), else kClipped or kOk.
-DepthStatus clipBox(const Detection2D& d, int width, int height, Rect* box)
-{
-  if (d.roi_width <= 0 || d.roi_height <= 0) return DepthStatus::kZeroSize;
-  // 64-bit so a huge ROI cannot overflow before it is clipped.
-  const long long bu1 = static_cast<long long>(d.roi_x) + d.roi_width;
-  const long long bv1 = static_cast<long long>(d.roi_y) + d.roi_height;
-  box->u0 = std::max(0, d.roi_x);
-  box->v0 = std::max(0, d.roi_y);
-  box->u1 = static_cast<int>(std::min<long long>(width, bu1));
-  box->v1 = static_cast<int>(std::min<long long>(height, bv1));
-  if (box->width() <= 0 || box->height() <= 0) return DepthStatus::kOutsideImage;
-  const bool clipped = box->u0 != d.roi_x || box->v0 != d.roi_y || box->u1 != bu1 || box->v1 != bv1;
-  return clipped ? DepthStatus::kClipped : DepthStatus::kOk;
-}
-
-/// Whether a sample of the box (every ds-th pixel each way) carries the label id.
-bool maskInBox(const LabelView& labels, const Rect& box, int ds, std::uint16_t id)
-{
-  for (int v = box.v0; v < box.v1; v += ds)
-    for (int u = box.u0; u < box.u1; u += ds)
-      if (labels.at(u, v) == id) return true;
-  return false;
-}
-
-/// Sample columns [idx[0], idx[1]) and rows [idx[2], idx[3]) of the grid from pixel (u0, v0), every ds-th, that
-/// fall in r.
-void sampleSpan(const Rect& r, int u0, int v0, int ds, int* idx)
-{
-  auto firstSample = [&](int pixel, int origin) { return (std::max(0, pixel - origin) + ds - 1) / ds; };
-  idx[0] = firstSample(r.u0, u0);
-  idx[1] = firstSample(r.u1, u0);
-  idx[2] = firstSample(r.v0, v0);
-  idx[3] = firstSample(r.v1, v0);
-}
-
-/// rangesRow for one row, the variant for the cloud's layout and the label size (0: no mask).
-inline int rangesRowOf(bool packed, int label_bytes, const CloudView& c, const std::uint8_t* row,
-                       const std::uint8_t* label_row, std::uint16_t id, int u0, int nu, int ds, float* r,
-                       std::ptrdiff_t ahead, bool avx2)
-{
-  if (packed && label_bytes == 0) return rangesRow<true, 0>(c, row, label_row, id, u0, nu, ds, r, ahead, avx2);
-  if (packed && label_bytes == 1) return rangesRow<true, 1>(c, row, label_row, id, u0, nu, ds, r, ahead, avx2);
-  if (packed) return rangesRow<true, 2>(c, row, label_row, id, u0, nu, ds, r, ahead, avx2);
-  if (label_bytes == 0) return rangesRow<false, 0>(c, row, label_row, id, u0, nu, ds, r, ahead, avx2);
-  if (label_bytes == 1) return rangesRow<false, 1>(c, row, label_row, id, u0, nu, ds, r, ahead, avx2);
-  return rangesRow<false, 2>(c, row, label_row, id, u0, nu, ds, r, ahead, avx2);
-}
-
-/// The range of every sample of the grid into ranges, row by row (labels: null, or the mask whose label id the
-/// samples must carry). *lo, *hi take in the range limits of the samples of every row, or (center: sample indices
-/// as sampleSpan's) of the central region only. Returns the number of valid samples.
-template <class SampleGrid>
-int sampleRanges(const CloudView& cloud, const LabelView* labels, std::uint16_t id, const SampleGrid& g,
-                 const int* center, float* ranges, float* lo, float* hi)
-{
-  const bool packed = packedXyz16(cloud) && g.ds == 1;
-  const bool avx2 = packed && box_depth_avx2::available();
-  const int label_bytes = labels != nullptr ? labels->bytes_per_pixel : 0;
-  float a = *lo, b = *hi;
-  int n = 0;
-  for (int i = 0; i < g.nv; ++i)
-  {
-    const int v = g.v0 + i * g.ds;
-    const std::uint8_t* row = cloud.data + static_cast<std::size_t>(v) * cloud.row_step;
-    const std::uint8_t* label_row =
-        labels != nullptr ? labels->data + static_cast<std::size_t>(v) * labels->step : nullptr;
-    float* r = ranges + static_cast<std::size_t>(i) * g.nu;
-    // The next row's points, kPrefetchRows rows ahead (the row is one memory stream of its own).
-    const std::ptrdiff_t ahead =
-        i + kPrefetchRows < g.nv ? static_cast<std::ptrdiff_t>(cloud.row_step) * g.ds * kPrefetchRows : 0;
-    n += rangesRowOf(packed, label_bytes, cloud, row, label_row, id, g.u0, g.nu, g.ds, r, ahead, avx2);
-    if (center == nullptr)
-      minMax(r, g.nu, &a, &b);
-    else if (i >= center[2] && i < center[3])
-      minMax(r + center[0], center[1] - center[0], &a, &b);
-  }
-  *lo = a;
-  *hi = b;
-  return n;
-}
-
-/// robust(): bins of width from the nearest sample, kBins of them at most: farther samples (a reflection, a
-/// flying pixel) go to an overflow bin that no layer takes. (Bins widened to cover [lo, hi] let one such
-/// sample make them so wide that the object and the wall behind it shared one.) Each bin is split in sub
-/// sub-bins, binRow's indices 0..top at scale sub-bins per metre; stride: one copy of the counters.
-struct RangeBins
-{
-  float width = 0.0f;
-  int bins = 0, sub = 1, top = 0;
-  float scale = 0.0f;
-  std::size_t stride = 0;
-};
-
-RangeBins rangeBins(double bin_width, float lo, float hi, bool mask_layer, int n)
-{
-  RangeBins h;
-  h.width = static_cast<float>(bin_width);
-  const float inv_width = 1.0f / h.width;
-  const float span = (hi - lo) * inv_width;  // +Inf when hi is (the square of a huge coordinate)
-  const bool overflow = !(span < static_cast<float>(kBins));
-  h.bins = overflow ? kBins : static_cast<int>(span) + 1;
-  // With a mask the histogram counts every sample of the layer once, so its sub-bins give the median too
-  // (n / 8 of them, 256 to kMaskSubBins: they are cleared and added up per detection, which costs more than it
-  // gains for few samples); the box-only histogram is weighted and central, so the median needs its own.
-  h.sub = mask_layer ? std::max(1, std::min(kMaskSubBins, std::max(kMinMedianBins, n / 8)) / h.bins) : 1;
-  h.scale = inv_width * static_cast<float>(h.sub);
-  h.top = overflow ? kBins * h.sub : h.bins * h.sub - 1;  // binRow's largest index; kBins * sub: overflow
-  h.stride = static_cast<std::size_t>(h.top) + 2;         // + the dump of the NaNs
-  return h;
-}
-
-/// The weighted range histogram (integer weights: the sums are exact in any order) of the samples into counts (4
-/// copies of h.stride, added up into the first: sub-bin k at counts[1 + k]). center null (a mask): every sample
-/// once; else the central region's (sample indices as sampleSpan's), those of the inner half three times.
-template <class SampleGrid>
-void countRanges(const float* ranges, const SampleGrid& g, const int* center, const int* inner, float lo,
-                 const RangeBins& h, std::uint32_t* counts)
-{
-  const float scale = h.scale;
-  const int top = h.top;
-  const std::size_t stride = h.stride;
-  std::fill(counts, counts + 4 * stride, 0u);
-  for (int i = 0; i < g.nv; ++i)
-  {
-    const float* r = ranges + static_cast<std::size_t>(i) * g.nu;
-    if (center == nullptr)
-    {
-      binRow(r, g.nu, lo, scale, top, 1, counts, stride);
-      continue;
-    }
-    if (i < center[2] || i >= center[3]) continue;
-    const bool inner_row = i >= inner[2] && i < inner[3];
-    binRow(r + center[0], inner[0] - center[0], lo, scale, top, 1, counts, stride);
-    binRow(r + inner[0], inner[1] - inner[0], lo, scale, top, inner_row ? 3 : 1, counts, stride);
-    binRow(r + inner[1], center[1] - inner[1], lo, scale, top, 1, counts, stride);
-  }
-  std::uint32_t* f = counts + 1;
-  for (int k = 0; k <= top; ++k) f[k] += f[stride + k] + f[2 * stride + k] + f[3 * stride + k];
-}
-
-/// The layer around the mode of the histogram (bins of sub sub-bins f): bins [*b0, *b1] until the smoothed
-/// density drops below layer_fraction of the peak. With a mask (every pixel is the object's):
-/// keep its whole surface (a side face seen at a grazing angle spreads thinly over many bins) and drop only what an
-/// empty gap separates (flying pixels, bleed).
-void modeLayer(const std::uint32_t* f, int bins, int sub, bool mask_layer, double layer_fraction, int* b0, int* b1)
-{
-  float hist[kBins + 4];  // only the bins in use are cleared: kBins is 1024, most boxes span far fewer
-  std::fill(hist, hist + bins + 4, 0.0f);
-  float* h = hist + 2;  // two empty bins either side for the smoothing kernel
-  for (int b = 0; b < bins; ++b)
-  {
-    std::uint32_t sum = 0;
-    for (int k = b * sub; k < (b + 1) * sub; ++k) sum += f[k];
-    h[b] = static_cast<float>(sum);
-  }
-  // Up to the farthest sample in range (with an overflow the bins go on, empty, beyond it).
-  int used = bins;
-  while (used > 1 && h[used - 1] == 0.0f) --used;
-  float smooth[kBins];  // written for [0, used) before it is read
-  int peak = 0;
-  for (int b = 0; b < used; ++b)
-  {
-    smooth[b] = h[b - 2] + 2.0f * h[b - 1] + 3.0f * h[b] + 2.0f * h[b + 1] + h[b + 2];
-    if (smooth[b] > smooth[peak]) peak = b;
-  }
-  const float floor_value = mask_layer ? 0.5f : static_cast<float>(layer_fraction) * smooth[peak];
-  int lo = peak, hi = peak;
-  while (lo > 0 && smooth[lo - 1] >= floor_value) --lo;
-  while (hi + 1 < used && smooth[hi + 1] >= floor_value) ++hi;
-  *b0 = lo;
-  *b1 = hi;
-}
-
-/// layerRow over every row of the grid, the variant for the cloud's layout and for fine (null: no fine histogram).
-template <class SampleGrid>
-void sumLayer(const CloudView& cloud, const float* ranges, const SampleGrid& g, float layer_lo, float layer_hi,
-              const float* ref, std::uint32_t* fine, float fine_scale, Sums* s)
-{
-  const bool packed = packedXyz16(cloud) && g.ds == 1;
-  const bool avx2 = packed && box_depth_avx2::available();
-  for (int i = 0; i < g.nv; ++i)
-  {
-    const std::uint8_t* row = cloud.data + static_cast<std::size_t>(g.v0 + i * g.ds) * cloud.row_step;
-    const float* r = ranges + static_cast<std::size_t>(i) * g.nu;
-    const bool more = i + kPrefetchRows < g.nv;
-    const std::ptrdiff_t ahead = more ? static_cast<std::ptrdiff_t>(cloud.row_step) * g.ds * kPrefetchRows : 0;
-    const std::ptrdiff_t r_ahead = more ? static_cast<std::ptrdiff_t>(g.nu) * kPrefetchRows : 0;
-    if (packed && fine != nullptr)
-      layerRow<true, true>(cloud, row, g.u0, g.nu, g.ds, r, layer_lo, layer_hi, ref, s, fine, fine_scale, ahead,
-                           r_ahead, avx2);
-    else if (packed)
-      layerRow<true, false>(cloud, row, g.u0, g.nu, g.ds, r, layer_lo, layer_hi, ref, s, nullptr, 0.0f, ahead, r_ahead,
-                            avx2);
-    else if (fine != nullptr)
-      layerRow<false, true>(cloud, row, g.u0, g.nu, g.ds, r, layer_lo, layer_hi, ref, s, fine, fine_scale, ahead,
-                            r_ahead, avx2);
-    else
-      layerRow<false, false>(cloud, row, g.u0, g.nu, g.ds, r, layer_lo, layer_hi, ref, s, nullptr, 0.0f, ahead, r_ahead,
-                             avx2);
-  }
-}
 }  // namespace
 
 std::string BoxDepthConfig::validate() const
@@ -718,13 +498,27 @@ std::vector<DepthResult> BoxDepthEstimator::estimate(const CloudView& cloud, con
 DepthResult BoxDepthEstimator::estimateOne(const CloudView& cloud, const LabelView* labels, const Detection2D& d)
 {
   DepthResult out;
-  Rect box;
-  DepthStatus flag = clipBox(d, cloud.width, cloud.height, &box);
-  if (flag == DepthStatus::kZeroSize || flag == DepthStatus::kOutsideImage)
+  if (d.roi_width <= 0 || d.roi_height <= 0)
   {
-    out.status = flag;
+    out.status = DepthStatus::kZeroSize;
     return out;
   }
+  // 64-bit so a huge ROI cannot overflow before it is clipped.
+  const long long bu1 = static_cast<long long>(d.roi_x) + d.roi_width;
+  const long long bv1 = static_cast<long long>(d.roi_y) + d.roi_height;
+  Rect box;
+  box.u0 = std::max(0, d.roi_x);
+  box.v0 = std::max(0, d.roi_y);
+  box.u1 = static_cast<int>(std::min<long long>(cloud.width, bu1));
+  box.v1 = static_cast<int>(std::min<long long>(cloud.height, bv1));
+  if (box.width() <= 0 || box.height() <= 0)
+  {
+    out.status = DepthStatus::kOutsideImage;
+    return out;
+  }
+  const bool clipped = box.u0 != d.roi_x || box.v0 != d.roi_y || box.u1 != bu1 || box.v1 != bv1;
+  DepthStatus flag = clipped ? DepthStatus::kClipped : DepthStatus::kOk;
+
   const bool robust = config_.method == DepthMethod::kRobust;
   bool mask = false;
   if (robust && config_.use_masks && labels != nullptr && labels->data != nullptr)
@@ -735,7 +529,13 @@ DepthResult BoxDepthEstimator::estimateOne(const CloudView& cloud, const LabelVi
     }
     else
     {
-      mask = maskInBox(*labels, box, config_.downsample, d.id);
+      for (int v = box.v0; v < box.v1 && !mask; v += config_.downsample)
+        for (int u = box.u0; u < box.u1; u += config_.downsample)
+          if (labels->at(u, v) == d.id)
+          {
+            mask = true;
+            break;
+          }
       if (!mask) flag = DepthStatus::kMaskEmpty;
     }
   }
@@ -754,15 +554,45 @@ DepthResult BoxDepthEstimator::estimateOne(const CloudView& cloud, const LabelVi
   g.nu = (region.width() + g.ds - 1) / g.ds;
   g.nv = (region.height() + g.ds - 1) / g.ds;
   // Sample columns and rows [first, last) of the central region and its inner half (robust, box only).
-  int center_idx[4], inner_idx[4];
-  sampleSpan(center, g.u0, g.v0, g.ds, center_idx);
-  sampleSpan(inner, g.u0, g.v0, g.ds, inner_idx);
+  auto firstSample = [&](int pixel, int origin) { return (std::max(0, pixel - origin) + g.ds - 1) / g.ds; };
+  const int center_idx[4] = {firstSample(center.u0, g.u0), firstSample(center.u1, g.u0), firstSample(center.v0, g.v0),
+                             firstSample(center.v1, g.v0)};
+  const int inner_idx[4] = {firstSample(inner.u0, g.u0), firstSample(inner.u1, g.u0), firstSample(inner.v0, g.v0),
+                            firstSample(inner.v1, g.v0)};
   const std::size_t capacity = static_cast<std::size_t>(g.nu) * static_cast<std::size_t>(g.nv);
   if (ranges_.size() < capacity) ranges_.resize(capacity);  // grown, never shrunk
+  const bool packed = packedXyz16(cloud) && g.ds == 1;
+  const bool avx2 = packed && box_depth_avx2::available();
+  const int label_bytes = mask ? labels->bytes_per_pixel : 0;
   // lo, hi: range limits of the samples the robust histogram counts (all of them for the paper's method).
   float lo = std::numeric_limits<float>::max(), hi = 0.0f;
-  const int n = sampleRanges(cloud, mask ? labels : nullptr, d.id, g, (!robust || mask) ? nullptr : center_idx,
-                             ranges_.data(), &lo, &hi);
+  int n = 0;
+  for (int i = 0; i < g.nv; ++i)
+  {
+    const int v = g.v0 + i * g.ds;
+    const std::uint8_t* row = cloud.data + static_cast<std::size_t>(v) * cloud.row_step;
+    const std::uint8_t* label_row = mask ? labels->data + static_cast<std::size_t>(v) * labels->step : nullptr;
+    float* r = ranges_.data() + static_cast<std::size_t>(i) * g.nu;
+    // The next row's points, kPrefetchRows rows ahead (the row is one memory stream of its own).
+    const std::ptrdiff_t ahead =
+        i + kPrefetchRows < g.nv ? static_cast<std::ptrdiff_t>(cloud.row_step) * g.ds * kPrefetchRows : 0;
+    if (packed && label_bytes == 0)
+      n += rangesRow<true, 0>(cloud, row, label_row, d.id, g.u0, g.nu, g.ds, r, ahead, avx2);
+    else if (packed && label_bytes == 1)
+      n += rangesRow<true, 1>(cloud, row, label_row, d.id, g.u0, g.nu, g.ds, r, ahead, avx2);
+    else if (packed)
+      n += rangesRow<true, 2>(cloud, row, label_row, d.id, g.u0, g.nu, g.ds, r, ahead, avx2);
+    else if (label_bytes == 0)
+      n += rangesRow<false, 0>(cloud, row, label_row, d.id, g.u0, g.nu, g.ds, r, ahead, avx2);
+    else if (label_bytes == 1)
+      n += rangesRow<false, 1>(cloud, row, label_row, d.id, g.u0, g.nu, g.ds, r, ahead, avx2);
+    else
+      n += rangesRow<false, 2>(cloud, row, label_row, d.id, g.u0, g.nu, g.ds, r, ahead, avx2);
+    if (!robust || mask)
+      minMax(r, g.nu, &lo, &hi);
+    else if (i >= center_idx[2] && i < center_idx[3])
+      minMax(r + center_idx[0], center_idx[1] - center_idx[0], &lo, &hi);
+  }
   out.used_mask = mask;
   if (n < config_.min_points)
   {
@@ -858,38 +688,113 @@ void BoxDepthEstimator::robust(const CloudView& cloud, const Grid& g, const int*
                                float lo, float hi, DepthResult* out)
 {
   if (hi < lo) return;  // nothing in the central region: no estimate
-  const RangeBins h = rangeBins(config_.bin_width, lo, hi, mask_layer_, n);
+  // Bins of bin_width from the nearest sample, kBins of them at most: farther samples (a reflection, a
+  // flying pixel) go to an overflow bin that no layer takes. (Bins widened to cover [lo, hi] let one such
+  // sample make them so wide that the object and the wall behind it shared one.)
+  const float width = static_cast<float>(config_.bin_width);
+  const float inv_width = 1.0f / width;
+  const float span = (hi - lo) * inv_width;  // +Inf when hi is (the square of a huge coordinate)
+  const bool overflow = !(span < static_cast<float>(kBins));
+  const int bins = overflow ? kBins : static_cast<int>(span) + 1;
+  // With a mask the histogram counts every sample of the layer once, so its sub-bins give the median too
+  // (n / 8 of them, 256 to kMaskSubBins: they are cleared and added up per detection, which costs more than it
+  // gains for few samples); the box-only histogram is weighted and central, so the median needs its own.
+  const int sub = mask_layer_ ? std::max(1, std::min(kMaskSubBins, std::max(kMinMedianBins, n / 8)) / bins) : 1;
+  const float scale = inv_width * static_cast<float>(sub);
+  const int top = overflow ? kBins * sub : bins * sub - 1;       // binRow's largest index; kBins * sub: overflow
+  const std::size_t stride = static_cast<std::size_t>(top) + 2;  // + the dump of the NaNs
   const float* ranges = ranges_.data();
-  if (counts_.size() < 4 * h.stride) counts_.resize(4 * h.stride);
+  // Weighted range histogram (integer weights: the sums are exact in any order).
+  if (counts_.size() < 4 * stride) counts_.resize(4 * stride);
   std::uint32_t* counts = counts_.data();
-  countRanges(ranges, g, mask_layer_ ? nullptr : center, inner, lo, h, counts);
-  const std::uint32_t* f = counts + 1;  // the four copies added up, sub-bin k at f[k]
-  int b0 = 0, b1 = 0;
-  modeLayer(f, h.bins, h.sub, mask_layer_, config_.layer_fraction, &b0, &b1);
-  const float layer_lo = lo + b0 * h.width, layer_hi = lo + (b1 + 1) * h.width;
+  std::fill(counts, counts + 4 * stride, 0u);
+  for (int i = 0; i < g.nv; ++i)
+  {
+    const float* r = ranges + static_cast<std::size_t>(i) * g.nu;
+    if (mask_layer_)
+    {
+      binRow(r, g.nu, lo, scale, top, 1, counts, stride);
+      continue;
+    }
+    if (i < center[2] || i >= center[3]) continue;
+    const bool inner_row = i >= inner[2] && i < inner[3];
+    binRow(r + center[0], inner[0] - center[0], lo, scale, top, 1, counts, stride);
+    binRow(r + inner[0], inner[1] - inner[0], lo, scale, top, inner_row ? 3 : 1, counts, stride);
+    binRow(r + inner[1], center[1] - inner[1], lo, scale, top, 1, counts, stride);
+  }
+  std::uint32_t* f = counts + 1;  // the four copies added up, sub-bin k at f[k]
+  for (int k = 0; k <= top; ++k) f[k] += f[stride + k] + f[2 * stride + k] + f[3 * stride + k];
+  float hist[kBins + 4];  // only the bins in use are cleared: kBins is 1024, most boxes span far fewer
+  std::fill(hist, hist + bins + 4, 0.0f);
+  float* h = hist + 2;  // two empty bins either side for the smoothing kernel
+  for (int b = 0; b < bins; ++b)
+  {
+    std::uint32_t sum = 0;
+    for (int k = b * sub; k < (b + 1) * sub; ++k) sum += f[k];
+    h[b] = static_cast<float>(sum);
+  }
+  // Up to the farthest sample in range (with an overflow the bins go on, empty, beyond it).
+  int used = bins;
+  while (used > 1 && h[used - 1] == 0.0f) --used;
+  float smooth[kBins];  // written for [0, used) before it is read
+  int peak = 0;
+  for (int b = 0; b < used; ++b)
+  {
+    smooth[b] = h[b - 2] + 2.0f * h[b - 1] + 3.0f * h[b] + 2.0f * h[b + 1] + h[b + 2];
+    if (smooth[b] > smooth[peak]) peak = b;
+  }
+  // The layer around the mode: bins until the smoothed density drops below layer_fraction of the peak.
+  // With a mask every pixel is the object's: keep its whole surface (a side face seen at a grazing angle
+  // spreads thinly over many bins) and drop only what an empty gap separates (flying pixels, bleed).
+  const float floor_value = mask_layer_ ? 0.5f : static_cast<float>(config_.layer_fraction) * smooth[peak];
+  int b0 = peak, b1 = peak;
+  while (b0 > 0 && smooth[b0 - 1] >= floor_value) --b0;
+  while (b1 + 1 < used && smooth[b1 + 1] >= floor_value) ++b1;
+  const float layer_lo = lo + b0 * width, layer_hi = lo + (b1 + 1) * width;
 
   // Every sample of the box in the layer: centroid, mean and spread of the range (x, y, z read again from
   // the cloud), and (fine_pass) a fine histogram of the layer for the median (no sort). The sums are relative
   // to the middle of the layer and to a point of it, for float blocks.
+  const bool packed = packedXyz16(cloud) && g.ds == 1;
+  const bool avx2 = packed && box_depth_avx2::available();
   float ref[4] = {0.0f, 0.0f, 0.0f, 0.5f * (layer_lo + layer_hi)};
   referencePoint(cloud, ranges, g.u0, g.v0, g.ds, g.nu, g.nv, layer_lo, layer_hi, ref);
   Sums s;
   std::uint32_t fine[4][kFine + 1];
   // The median from the sub-bins where they split the layer finely enough, else from a fine histogram of
   // the layer (box only; and with a mask when the box spans many bins and the layer few of them).
-  const bool fine_pass = !mask_layer_ || (b1 + 1 - b0) * h.sub < kMinMedianBins;
+  const bool fine_pass = !mask_layer_ || (b1 + 1 - b0) * sub < kMinMedianBins;
   if (fine_pass) std::fill(&fine[0][0], &fine[0][0] + 4 * (kFine + 1), 0u);
   const float fine_scale = layer_hi > layer_lo ? kFine / (layer_hi - layer_lo) : 0.0f;
-  sumLayer(cloud, ranges, g, layer_lo, layer_hi, ref, fine_pass ? &fine[0][0] : nullptr, fine_scale, &s);
+  for (int i = 0; i < g.nv; ++i)
+  {
+    const std::uint8_t* row = cloud.data + static_cast<std::size_t>(g.v0 + i * g.ds) * cloud.row_step;
+    const float* r = ranges + static_cast<std::size_t>(i) * g.nu;
+    const bool more = i + kPrefetchRows < g.nv;
+    const std::ptrdiff_t ahead = more ? static_cast<std::ptrdiff_t>(cloud.row_step) * g.ds * kPrefetchRows : 0;
+    const std::ptrdiff_t r_ahead = more ? static_cast<std::ptrdiff_t>(g.nu) * kPrefetchRows : 0;
+    if (packed && fine_pass)
+      layerRow<true, true>(cloud, row, g.u0, g.nu, g.ds, r, layer_lo, layer_hi, ref, &s, &fine[0][0], fine_scale, ahead,
+                           r_ahead, avx2);
+    else if (packed)
+      layerRow<true, false>(cloud, row, g.u0, g.nu, g.ds, r, layer_lo, layer_hi, ref, &s, nullptr, 0.0f, ahead, r_ahead,
+                            avx2);
+    else if (fine_pass)
+      layerRow<false, true>(cloud, row, g.u0, g.nu, g.ds, r, layer_lo, layer_hi, ref, &s, &fine[0][0], fine_scale,
+                            ahead, r_ahead, avx2);
+    else
+      layerRow<false, false>(cloud, row, g.u0, g.nu, g.ds, r, layer_lo, layer_hi, ref, &s, nullptr, 0.0f, ahead,
+                             r_ahead, avx2);
+  }
   finish(s, ref, out);
   if (s.count == 0) return;
   if (!fine_pass)
   {
     // The median of the layer's sub-bins, interpolated inside the one that holds the middle sample.
-    const int k0 = b0 * h.sub, k1 = (b1 + 1) * h.sub;
+    const int k0 = b0 * sub, k1 = (b1 + 1) * sub;
     std::uint32_t total = 0;
     for (int k = k0; k < k1; ++k) total += f[k];
-    out->distance = static_cast<float>(lo + (k0 + histogramMedian(f + k0, k1 - k0, total)) / h.scale);
+    out->distance = static_cast<float>(lo + (k0 + histogramMedian(f + k0, k1 - k0, total)) / scale);
     return;
   }
   if (fine_scale <= 0.0f) return;
