@@ -15,8 +15,10 @@ if(${PROJECT_NAME}_WERROR)
 endif()
 
 find_package(catkin REQUIRED COMPONENTS
+  cv_bridge
   dynamic_reconfigure
   geometry_msgs
+  image_transport
   message_filters
   message_generation
   nav_msgs
@@ -35,7 +37,7 @@ find_package(catkin REQUIRED COMPONENTS
 # scripts/demo and scripts/test are developer entry points run from the source tree, not installed.
 #catkin_lint: ignore uninstalled_script
 find_package(Eigen3 REQUIRED)
-find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs)
+find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs dnn)
 find_package(PCL REQUIRED COMPONENTS common io sample_consensus segmentation)
 find_package(octomap REQUIRED)
 find_package(yaml-cpp REQUIRED)
@@ -85,10 +87,12 @@ generate_dynamic_reconfigure_options(
 catkin_package(
   INCLUDE_DIRS include
   LIBRARIES ${PROJECT_NAME}_common ${PROJECT_NAME}_io ${PROJECT_NAME}_chain ${PROJECT_NAME}_depth ${PROJECT_NAME}_map
-    ${PROJECT_NAME}_sim ${PROJECT_NAME}_ros ${PROJECT_NAME}_nodelets
+    ${PROJECT_NAME}_sim ${PROJECT_NAME}_segment ${PROJECT_NAME}_ros ${PROJECT_NAME}_nodelets
   CATKIN_DEPENDS
+    cv_bridge
     dynamic_reconfigure
     geometry_msgs
+    image_transport
     message_filters
     message_runtime
     nav_msgs
@@ -144,8 +148,9 @@ sp_library(chain USES common io LIBS ${OpenCV_LIBS})
 sp_library(depth USES common)
 sp_library(map USES common io chain LIBS ${OCTOMAP_LIBRARIES} yaml-cpp OCTOMAP)
 sp_library(sim USES common io LIBS ${OpenCV_LIBS} yaml-cpp)
+sp_library(segment USES common io LIBS ${OpenCV_LIBS})
 set(SP_CORE_LIBRARIES ${PROJECT_NAME}_common ${PROJECT_NAME}_io ${PROJECT_NAME}_chain ${PROJECT_NAME}_depth
-  ${PROJECT_NAME}_map ${PROJECT_NAME}_sim)
+  ${PROJECT_NAME}_map ${PROJECT_NAME}_sim ${PROJECT_NAME}_segment)
 
 # ---------------------------------------------------------------- ROS glue shared by the nodelets, and the nodelets
 file(GLOB_RECURSE SP_ROS_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/ros/*.cpp)
