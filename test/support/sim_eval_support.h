@@ -154,32 +154,12 @@ inline Scene buildScene(const ViewSpec& spec, const Catalog& catalog, Eigen::Iso
   return scene;
 }
 
-/// \brief Fits one rendered frame and scores every ground-truth box with at least min_pixels pixels.
-inline std::vector<ViewResult> scoreFrame(const SceneRenderer& renderer, const Eigen::Isometry3d& T_map_cam,
-                                          std::uint64_t frame, const SegmentationDegradation& degradation,
-                                          const Catalog& catalog, const CuboidPipelineConfig& config,
-                                          int min_pixels = 400)
+/// \brief Scores a frame's fit against every ground-truth box with at least min_pixels pixels (fits are matched
+/// to boxes by instance id).
+inline std::vector<ViewResult> scoreFit(const FrameFit& fit,
+                                        const std::vector<GroundTruthBox, Eigen::aligned_allocator<GroundTruthBox>>& truth,
+                                        int min_pixels)
 {
-  const CameraIntrinsics& camera = renderer.intrinsics();
-  const int n = camera.width * camera.height;
-  std::vector<float> points(4 * static_cast<std::size_t>(n));
-  std::vector<std::uint16_t> labels(static_cast<std::size_t>(n));
-  FrameBuffers buffers;
-  buffers.points = points.data();
-  buffers.labels = labels.data();
-  renderer.render(T_map_cam, frame, buffers);
-  const auto truth = renderer.groundTruth(T_map_cam, labels.data());
-  const std::vector<Detection2D> detections =
-      makeSegmentation(labels.data(), camera.width, camera.height, truth, degradation, catalog, frame, frame);
-  CloudView cloud = CloudView::packedXyz(points.data(), camera.width, camera.height);
-  LabelView label_view;
-  label_view.data = reinterpret_cast<const std::uint8_t*>(labels.data());
-  label_view.width = camera.width;
-  label_view.height = camera.height;
-  label_view.step = 2 * camera.width;
-  label_view.bytes_per_pixel = 2;
-  const FrameFit fit = fitCuboids(cloud, label_view, detections, catalog, config);
-
   std::vector<ViewResult> out;
   for (const GroundTruthBox& gt : truth)
   {
@@ -210,6 +190,34 @@ inline std::vector<ViewResult> scoreFrame(const SceneRenderer& renderer, const E
     out.push_back(r);
   }
   return out;
+}
+
+/// \brief Fits one rendered frame and scores every ground-truth box with at least min_pixels pixels.
+inline std::vector<ViewResult> scoreFrame(const SceneRenderer& renderer, const Eigen::Isometry3d& T_map_cam,
+                                          std::uint64_t frame, const SegmentationDegradation& degradation,
+                                          const Catalog& catalog, const CuboidPipelineConfig& config,
+                                          int min_pixels = 400)
+{
+  const CameraIntrinsics& camera = renderer.intrinsics();
+  const int n = camera.width * camera.height;
+  std::vector<float> points(4 * static_cast<std::size_t>(n));
+  std::vector<std::uint16_t> labels(static_cast<std::size_t>(n));
+  FrameBuffers buffers;
+  buffers.points = points.data();
+  buffers.labels = labels.data();
+  renderer.render(T_map_cam, frame, buffers);
+  const auto truth = renderer.groundTruth(T_map_cam, labels.data());
+  const std::vector<Detection2D> detections =
+      makeSegmentation(labels.data(), camera.width, camera.height, truth, degradation, catalog, frame, frame);
+  CloudView cloud = CloudView::packedXyz(points.data(), camera.width, camera.height);
+  LabelView label_view;
+  label_view.data = reinterpret_cast<const std::uint8_t*>(labels.data());
+  label_view.width = camera.width;
+  label_view.height = camera.height;
+  label_view.step = 2 * camera.width;
+  label_view.bytes_per_pixel = 2;
+  const FrameFit fit = fitCuboids(cloud, label_view, detections, catalog, config);
+  return scoreFit(fit, truth, min_pixels);
 }
 
 /// \brief Renders a view and fits it; scores box 1 (rendered = false when it has too few pixels).

@@ -1,0 +1,95 @@
+/// \file
+/// \brief Model-free instance segmentation of box-like objects from an organized cloud alone: smooth planar
+/// regions, large or unbounded planes (floor, walls) removed, adjacent orthogonal faces of one box grouped, and
+/// each instance named by the catalog class whose face sizes match (doc/depth_segmenter.md).
+#pragma once
+
+#include "substation_perception/common/cloud_view.h"
+#include "substation_perception/io/catalog.h"
+#include "substation_perception/segment/instance_masks.h"
+
+#include <memory>
+#include <string>
+#include <vector>
+
+namespace substation_perception
+{
+namespace core
+{
+struct DepthSegmenterConfig
+{
+  int cell_px = 2;                      ///< the cloud is read on a grid of cell_px x cell_px blocks
+  /// Half-size of the normal window (cells) up to 1.2 m, to 2.5 m and beyond: the stereo noise grows with range^2
+  /// and the cell spacing with range, so the window grows to keep the normals' noise near 3 degrees.
+  int normal_radius_cells[3] = {2, 4, 7};
+  double normal_radius_ranges_m[2] = {1.2, 2.5};
+  double depth_jump_rel = 0.04;         ///< neighbours further apart in depth than this fraction of it are not joined
+  double max_normal_angle_deg = 10.0;   ///< neighbours' normals within this angle join one region
+  double plane_distance_m = 0.008;      ///< a neighbour's offset from the region's tangent plane, at 1 m...
+  double plane_distance_per_m2 = 0.005;  ///< ...plus this times range^2 (the stereo noise grows with range^2)
+  int min_face_cells = 80;              ///< smaller planar regions are not faces
+  double max_rms_ratio = 0.5;           ///< a face's plane residual may be this times the plane distance (else curved)
+  double background_margin = 1.25;      ///< a region with a side above this times the catalog's largest dimension,
+                                        ///< or a plane it lies in, is background (floor, wall, rows of panels)
+  double orthogonal_tolerance_deg = 25.0;  ///< adjacent faces this close to 90 deg (and convex) are one box
+  double class_tolerance = 0.15;        ///< largest relative side error of a catalog match; worse is `unknown`
+  bool publish_unknown = true;          ///< box-like instances that match no class are published as `unknown`...
+  int min_unknown_pixels = 3000;        ///< ...when they have at least this many pixels
+  int min_instance_pixels = 400;        ///< instances with fewer labelled pixels are dropped
+  std::string validate() const;
+};
+
+/// \brief What one call found (for diagnostics, benchmarks and tests).
+struct DepthSegmenterStats
+{
+  int regions = 0;            ///< planar regions of at least min_face_cells
+  int background_planes = 0;  ///< of them, removed as floor/wall/unbounded
+  int curved = 0;             ///< of them, removed as not planar
+  int rows_split = 0;         ///< planes split into panels of a row (flush fronts)
+  int faces = 0;              ///< faces left
+  int instances = 0;          ///< published instances
+  int unknown = 0;            ///< of them, matching no catalog class
+  int valid_cells = 0;
+  double ms = 0.0;
+};
+
+/// \brief Holds its scratch buffers (nothing is allocated per frame once warm); one instance per thread.
+class DepthSegmenter
+{
+public:
+  /// \brief Throws ConfigError when the configuration is invalid or the catalog is empty.
+  DepthSegmenter(const DepthSegmenterConfig& config, const Catalog& catalog);
+  ~DepthSegmenter();
+  DepthSegmenter(const DepthSegmenter&) = delete;
+  DepthSegmenter& operator=(const DepthSegmenter&) = delete;
+
+  /// \brief Labels in the cloud's pixel grid; ids 1..n by decreasing size; class and match score per detection.
+  /// An invalid view or a cloud without valid points gives an all-background result of the cloud's size.
+  InstanceMasks segment(const CloudView& cloud, DepthSegmenterStats* stats = nullptr);
+
+  const DepthSegmenterConfig& config() const;
+
+private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+/// \brief Best catalog class for an instance's measured faces (sides in metres, longer first; a side whose end
+/// is cut by the image border or hidden behind something nearer is a lower bound): its name ("unknown" beyond tolerance), the worst relative side error and a score in
+/// (0, 1] that falls to 0.14 at the tolerance. Exposed for tests.
+struct ClassMatch
+{
+  std::string class_name = "unknown";
+  double error = 1e9;
+  float score = 0.0f;
+};
+struct MeasuredFace
+{
+  double long_side = 0.0, short_side = 0.0;
+  bool long_partial = false;   ///< the long side is a lower bound (one of its ends is cut or occluded)
+  bool short_partial = false;  ///< the short side is a lower bound
+};
+ClassMatch matchCatalogClass(const std::vector<MeasuredFace>& faces, const Catalog& catalog, double tolerance);
+
+}  // namespace core
+}  // namespace substation_perception

@@ -1,0 +1,58 @@
+#include "substation_perception/segment/depth_segmenter.h"
+
+#include <algorithm>
+#include <cmath>
+
+namespace substation_perception
+{
+namespace core
+{
+namespace
+{
+/// Relative error of a measured side against a nominal one. A partial side is a lower bound: being
+/// shorter costs a quarter of being longer, so the closest class still wins among those that contain it.
+double sideError(double measured, double nominal, bool partial)
+{
+  const double rel = (measured - nominal) / nominal;
+  if (!partial) return std::fabs(rel);
+  return rel > 0.0 ? rel : -0.25 * rel;
+}
+
+double faceError(const MeasuredFace& f, const Eigen::Vector3d& dims)
+{
+  double best = 1e9;
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j)
+    {
+      if (i == j) continue;
+      const double e =
+          std::max(sideError(f.long_side, dims[i], f.long_partial), sideError(f.short_side, dims[j], f.short_partial));
+      best = std::min(best, e);
+    }
+  return best;
+}
+}  // namespace
+
+ClassMatch matchCatalogClass(const std::vector<MeasuredFace>& faces, const Catalog& catalog, double tolerance)
+{
+  ClassMatch best;
+  if (faces.empty()) return best;
+  for (const auto& entry : catalog.classes())
+  {
+    double worst = 0.0;
+    for (const MeasuredFace& f : faces) worst = std::max(worst, faceError(f, entry.second));
+    if (worst < best.error)
+    {
+      best.error = worst;
+      best.class_name = entry.first;
+    }
+  }
+  // score = exp(-2 (e / tol)^2): 1 for an exact match, 0.14 at the tolerance.
+  const double x = best.error / tolerance;
+  best.score = static_cast<float>(std::exp(-2.0 * x * x));
+  if (best.error > tolerance) best.class_name = "unknown";
+  return best;
+}
+
+}  // namespace core
+}  // namespace substation_perception
