@@ -164,7 +164,8 @@ int main(int argc, char** argv)
       const auto truth = renderer.groundTruth(T, labels.data());
       const sp::CloudView cloud = sp::CloudView::packedXyz(points.data(), camera.width, camera.height);
       sp::DepthSegmenterStats stats;
-      sp::InstanceMasks masks = segmenter.segment(cloud, &stats);
+      // Up in the camera frame, as a nodelet gets it from tf (the map's z).
+      sp::InstanceMasks masks = segmenter.segment(cloud, &stats, T.linear().transpose() * Eigen::Vector3d::UnitZ());
       ++t.frames;
       t.ms.push_back(stats.ms);
       if (std::getenv("SP_PROBE_ROW"))

@@ -6,11 +6,11 @@
 #include <opencv2/imgproc.hpp>
 
 #include <algorithm>
-#include <cstdio>
-#include <cstdlib>
 #include <chrono>
 #include <cmath>
 #include <cstring>
+#include <limits>
+#include <map>
 #include <numeric>
 
 namespace substation_perception
@@ -93,8 +93,13 @@ struct DepthSegmenter::Impl
   /// A row of identical panels with flush fronts shows as one plane without a depth step between them: a face
   /// that is k catalog widths long and one catalog height across is split into k panels (doc/depth_segmenter.md).
   bool splitRow(const Face& face);
+  /// Horizontal faces that are alone in their group (no side face joined at a convex edge) are floor, or the
+  /// floor's pieces between boxes: they leave their group. Returns how many.
+  int dropFloor(std::vector<Face>& faces, const Eigen::Vector3d& up);
   void groupFaces(std::vector<Face>& faces);
   InstanceMasks label(const CloudView& cloud, std::vector<Face>& faces, DepthSegmenterStats& stats);
+  void growIntoRims(const CloudView& cloud, InstanceMasks& out);
+  std::vector<int> frontier, next_frontier;
 };
 
 DepthSegmenter::DepthSegmenter(const DepthSegmenterConfig& config, const Catalog& catalog)
@@ -204,10 +209,8 @@ bool DepthSegmenter::Impl::splitRow(const Face& face)
         {
           const double row = face.length[axis], across = face.length[1 - axis];
           const bool row_cut = face.end_cut[axis][0] || face.end_cut[axis][1];
-          const bool across_cut = face.end_cut[1 - axis][0] || face.end_cut[1 - axis][1];
-          // The panels' other side must be whole: a cut plane (the floor running out of the image) could be
-          // anything.
-          if (across_cut) continue;
+          // The panels' other side must measure their height, cut or not: a plane running out of the image
+          // shorter than that (the floor) could be anything.
           const double e_across = std::abs(across / b - 1.0);
           if (e_across > tol) continue;
           Split c;
@@ -328,6 +331,23 @@ void DepthSegmenter::Impl::groupFaces(std::vector<Face>& faces)
   for (std::size_t f = 0; f < n; ++f) faces[f].group = curved[f] ? -1 : findRoot(parent, static_cast<int>(f));
 }
 
+int DepthSegmenter::Impl::dropFloor(std::vector<Face>& faces, const Eigen::Vector3d& up)
+{
+  const double cos_horizontal = std::cos(config.horizontal_tolerance_deg * M_PI / 180.0);
+  std::map<int, int> group_size;
+  for (const Face& f : faces)
+    if (f.group >= 0) ++group_size[f.group];
+  int dropped = 0;
+  for (Face& f : faces)
+  {
+    if (f.group < 0 || group_size[f.group] > 1) continue;
+    if (std::abs(regions[static_cast<std::size_t>(f.region)].normal.dot(up)) < cos_horizontal) continue;
+    f.group = -1;
+    ++dropped;
+  }
+  return dropped;
+}
+
 InstanceMasks DepthSegmenter::Impl::label(const CloudView& cloud, std::vector<Face>& faces, DepthSegmenterStats& stats)
 {
   const DepthGrid& g = finder.grid();
@@ -404,11 +424,58 @@ InstanceMasks DepthSegmenter::Impl::label(const CloudView& cloud, std::vector<Fa
       if (z > 0.0f && std::abs(z - zc) < config.depth_jump_rel * zc) labels[u] = id;
     }
   }
+  growIntoRims(cloud, out);
   updateRois(out);
   return out;
 }
 
-InstanceMasks DepthSegmenter::segment(const CloudView& cloud, DepthSegmenterStats* stats_out)
+void DepthSegmenter::Impl::growIntoRims(const CloudView& cloud, InstanceMasks& out)
+{
+  // The grid's outermost cells stop up to a cell short of an object's outline: labels grow into unlabelled
+  // neighbours on the same surface (depth-continuous), one pixel a pass, working only along the labels' edges.
+  const int w = cloud.width, h = cloud.height;
+  const auto depthAt = [&](int i) {
+    float z;
+    std::memcpy(&z, cloud.data + static_cast<std::size_t>(i / w) * cloud.row_step +
+                        static_cast<std::size_t>(i % w) * cloud.point_step + cloud.z_offset,
+                sizeof(float));
+    return z > 0.0f ? z : std::numeric_limits<float>::quiet_NaN();
+  };
+  const float jump = static_cast<float>(config.depth_jump_rel);
+  frontier.clear();
+  for (int v = 0; v < h; ++v)
+    for (int u = 0; u < w; ++u)
+    {
+      const int i = v * w + u;
+      if (out.labels[static_cast<std::size_t>(i)] == 0) continue;
+      if ((u > 0 && out.labels[static_cast<std::size_t>(i - 1)] == 0) ||
+          (u + 1 < w && out.labels[static_cast<std::size_t>(i + 1)] == 0) ||
+          (v > 0 && out.labels[static_cast<std::size_t>(i - w)] == 0) ||
+          (v + 1 < h && out.labels[static_cast<std::size_t>(i + w)] == 0))
+        frontier.push_back(i);
+    }
+  for (int pass = 0; pass < config.rim_growth_px && !frontier.empty(); ++pass)
+  {
+    next_frontier.clear();
+    for (const int i : frontier)
+    {
+      const int u = i % w, v = i / w;
+      const std::uint16_t id = out.labels[static_cast<std::size_t>(i)];
+      const float zi = depthAt(i);
+      for (const int n : {u > 0 ? i - 1 : -1, u + 1 < w ? i + 1 : -1, v > 0 ? i - w : -1, v + 1 < h ? i + w : -1})
+      {
+        if (n < 0 || out.labels[static_cast<std::size_t>(n)] != 0) continue;
+        const float zn = depthAt(n);
+        if (!(std::abs(zn - zi) < jump * zn)) continue;
+        out.labels[static_cast<std::size_t>(n)] = id;  // first come: the nearer of two growing labels
+        next_frontier.push_back(n);
+      }
+    }
+    frontier.swap(next_frontier);
+  }
+}
+
+InstanceMasks DepthSegmenter::segment(const CloudView& cloud, DepthSegmenterStats* stats_out, const Eigen::Vector3d& up)
 {
   const auto start = std::chrono::steady_clock::now();
   DepthSegmenterStats stats;
@@ -420,17 +487,13 @@ InstanceMasks DepthSegmenter::segment(const CloudView& cloud, DepthSegmenterStat
     return InstanceMasks::empty(cloud.width, cloud.height);
   }
   stats.valid_cells = m.finder.grid().valid_cells;
-  static const bool dbg = std::getenv("SP_DEBUG_SEG") != nullptr;
-  auto lap = [&](const char* what) {
-    if (dbg)
-      std::fprintf(stderr, "  %s %.2f ms\n", what,
-                   std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count());
+  const auto since = [&start]() {
+    return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
   };
-  lap("grid");
+  stats.grid_ms = since();
   m.finder.growRegions(m.regions, m.region_of);
-  lap("grow");
   m.finder.extendToPlanes(m.regions, m.region_of, m.config.normal_radius_cells[2] + 2);
-  lap("extend");
+  stats.regions_ms = since() - stats.grid_ms;
   stats.regions = static_cast<int>(m.regions.size());
 
   std::vector<Face> faces, background;
@@ -450,13 +513,9 @@ InstanceMasks DepthSegmenter::segment(const CloudView& cloud, DepthSegmenterStat
       ++stats.rows_split;
       f = m.measure(static_cast<int>(r));  // the first panel now; the others were appended and come later
     }
-    if (dbg)
-      std::fprintf(stderr, "region %zu cells %zu z %.2f n %.2f %.2f %.2f rms %.4f sides %.3f x %.3f partial %d bg %d\n", r,
-                   region.cells.size(), region.mean_range, region.normal.x(), region.normal.y(), region.normal.z(),
-                   region.rms, f.size.long_side, f.size.short_side, f.size.long_partial * 2 + f.size.short_partial, f.background);
     (f.background ? background : faces).push_back(f);
   }
-  lap("measure");
+
   // Pieces of a background plane (the floor between boxes, a wall behind a post) are background too.
   std::vector<Face> kept;
   for (const Face& f : faces)
@@ -476,8 +535,11 @@ InstanceMasks DepthSegmenter::segment(const CloudView& cloud, DepthSegmenterStat
   stats.background_planes = static_cast<int>(background.size() + faces.size() - kept.size());
   stats.faces = static_cast<int>(kept.size());
   m.groupFaces(kept);
+  if (up.squaredNorm() > 0.0) stats.floor = m.dropFloor(kept, up.normalized());
+  stats.faces_ms = since() - stats.grid_ms - stats.regions_ms;
   InstanceMasks out = m.label(cloud, kept, stats);
-  stats.ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+  stats.ms = since();
+  stats.labels_ms = stats.ms - stats.grid_ms - stats.regions_ms - stats.faces_ms;
   if (stats_out) *stats_out = stats;
   return out;
 }

@@ -37,32 +37,39 @@ bool PlanarRegionFinder::buildGrid(const CloudView& cloud)
     {
       // The block's points on its nearest surface: a block that straddles a depth edge takes the near side, so a
       // gap of one or two pixels between two panels still separates them.
-      Eigen::Vector3f block[16];
+      float bx[16], by[16], bz[16];
       int n = 0;
       float z_min = 1e30f;
       for (int v = j * c; v < j * c + c; ++v)
       {
-        const std::uint8_t* row = cloud.data + static_cast<std::size_t>(v) * cloud.row_step;
-        for (int u = i * c; u < i * c + c && n < 16; ++u)
+        const std::uint8_t* p = cloud.data + static_cast<std::size_t>(v) * cloud.row_step +
+                                static_cast<std::size_t>(i * c) * cloud.point_step;
+        for (int u = 0; u < c; ++u, p += cloud.point_step)
         {
-          const std::uint8_t* p = row + static_cast<std::size_t>(u) * cloud.point_step;
           const float z = readFloat(p + cloud.z_offset);
-          if (!(z > 0.0f) || !std::isfinite(z)) continue;  // NaN, inf, and the 0,0,0 of drivers that mark no return so
+          if (!(z > 0.0f) || !(z < 1e6f)) continue;  // NaN, inf, and the 0,0,0 of drivers that mark no return so
           const float x = readFloat(p + cloud.x_offset), y = readFloat(p + cloud.y_offset);
-          if (!std::isfinite(x) || !std::isfinite(y)) continue;
-          block[n++] = Eigen::Vector3f(x, y, z);
+          if (!(std::abs(x) < 1e6f) || !(std::abs(y) < 1e6f)) continue;
+          bx[n] = x;
+          by[n] = y;
+          bz[n] = z;
+          ++n;
           z_min = std::min(z_min, z);
         }
       }
       if (n == 0) continue;
-      Eigen::Vector3f sum = Eigen::Vector3f::Zero();
+      float sx = 0.0f, sy = 0.0f, sz = 0.0f;
       int m = 0;
+      const float limit = z_min * (1.0f + jump);
       for (int k = 0; k < n; ++k)
-        if (block[k].z() - z_min < jump * z_min)
+        if (bz[k] < limit)
         {
-          sum += block[k];
+          sx += bx[k];
+          sy += by[k];
+          sz += bz[k];
           ++m;
         }
+      const Eigen::Vector3f sum(sx, sy, sz);
       const int idx = j * g.width + i;
       g.points[static_cast<std::size_t>(idx)] = sum / static_cast<float>(m);
       g.valid[static_cast<std::size_t>(idx)] = 1;

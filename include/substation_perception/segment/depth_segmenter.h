@@ -31,10 +31,12 @@ struct DepthSegmenterConfig
   double max_rms_ratio = 0.5;           ///< a face's plane residual may be this times the plane distance (else curved)
   double background_margin = 1.25;      ///< a region with a side above this times the catalog's largest dimension,
                                         ///< or a plane it lies in, is background (floor, wall, rows of panels)
+  double horizontal_tolerance_deg = 15.0;  ///< with `up` known: a face this close to horizontal is floor or a top
   double orthogonal_tolerance_deg = 25.0;  ///< adjacent faces this close to 90 deg (and convex) are one box
   double class_tolerance = 0.15;        ///< largest relative side error of a catalog match; worse is `unknown`
   bool publish_unknown = true;          ///< box-like instances that match no class are published as `unknown`...
   int min_unknown_pixels = 3000;        ///< ...when they have at least this many pixels
+  int rim_growth_px = 2;                ///< labels grow this far into unlabelled pixels on the same surface
   int min_instance_pixels = 400;        ///< instances with fewer labelled pixels are dropped
   std::string validate() const;
 };
@@ -45,12 +47,17 @@ struct DepthSegmenterStats
   int regions = 0;            ///< planar regions of at least min_face_cells
   int background_planes = 0;  ///< of them, removed as floor/wall/unbounded
   int curved = 0;             ///< of them, removed as not planar
+  int floor = 0;              ///< of them, removed as horizontal planes that are no box's top (needs `up`)
   int rows_split = 0;         ///< planes split into panels of a row (flush fronts)
   int faces = 0;              ///< faces left
   int instances = 0;          ///< published instances
   int unknown = 0;            ///< of them, matching no catalog class
   int valid_cells = 0;
-  double ms = 0.0;
+  double ms = 0.0;         ///< the whole call, and its parts:
+  double grid_ms = 0.0;    ///< the grid and its normals
+  double regions_ms = 0.0; ///< growing the planar regions
+  double faces_ms = 0.0;   ///< measuring, splitting and grouping the faces
+  double labels_ms = 0.0;  ///< classes and the label image
 };
 
 /// \brief Holds its scratch buffers (nothing is allocated per frame once warm); one instance per thread.
@@ -65,7 +72,10 @@ public:
 
   /// \brief Labels in the cloud's pixel grid; ids 1..n by decreasing size; class and match score per detection.
   /// An invalid view or a cloud without valid points gives an all-background result of the cloud's size.
-  InstanceMasks segment(const CloudView& cloud, DepthSegmenterStats* stats = nullptr);
+  /// `up` is the direction opposite gravity in the cloud's frame when known (from tf), else zero: with it, a
+  /// horizontal plane that is no box's top (not joined to a side face at a convex edge) is floor.
+  InstanceMasks segment(const CloudView& cloud, DepthSegmenterStats* stats = nullptr,
+                        const Eigen::Vector3d& up = Eigen::Vector3d::Zero());
 
   const DepthSegmenterConfig& config() const;
 
