@@ -1,6 +1,11 @@
 // fit_scene: runs the cuboid-fitting chain on recorded scene folders and prints one JSON line per instance.
 //
-//   fit_scene --catalog CATALOG.yaml SCENE_DIR...
+//   fit_scene --catalog CATALOG.yaml [--segmenter labels|depth|onnx] [--model FILE.onnx]
+//             [--class-names FILE] SCENE_DIR...
+//
+// --segmenter picks where the masks come from: `labels` (default) the scene's labels.png and instances.yaml;
+// `depth` the DepthSegmenter on the cloud; `onnx` the NetworkSegmenter on the scene's colour (color.png when the
+// folder has one, else the cloud's rgb field). With depth or onnx the scene's labels are ignored.
 //
 // {"scene": <dir name>, "id": k, "class": "...", "pose": [16 numbers, T_cam_box row-major, metres],
 //  "dims": [x, y, z], "face": "...", "partial": bool, "n_points": n, "n_inliers": n, "t_ms": t}
@@ -11,9 +16,16 @@
 #include "substation_perception/common/config_error.h"
 #include "substation_perception/io/catalog.h"
 #include "substation_perception/io/scene_folder.h"
+#include "substation_perception/segment/depth_segmenter.h"
+#include "substation_perception/segment/network_segmenter.h"
+
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
 
 #include <cmath>
 #include <cstdio>
+#include <cstring>
+#include <memory>
 #include <iostream>
 #include <sstream>
 #include <string>
@@ -82,22 +94,53 @@ std::string line(const std::string& scene, const sp::InstanceFit& fit)
 
 int usage(const char* argv0)
 {
-  std::cerr << "usage: " << argv0 << " --catalog CATALOG.yaml SCENE_DIR...\n"
+  std::cerr << "usage: " << argv0
+            << " --catalog CATALOG.yaml [--segmenter labels|depth|onnx] [--model FILE.onnx] [--class-names FILE]"
+               " SCENE_DIR...\n"
             << "Fits the cuboids of every instance of each scene folder (cloud.pcd, labels.png, instances.yaml,\n"
-            << "camera_info.yaml) and prints one JSON line per instance.\n";
+            << "camera_info.yaml) and prints one JSON line per instance. --segmenter depth or onnx makes the masks\n"
+            << "from the cloud or the colour image instead of labels.png.\n";
   return 2;
+}
+
+/// The scene's colour as RGB: color.png when the folder has one, else the cloud's packed rgb field.
+cv::Mat sceneColour(const sp::SceneFolder& scene)
+{
+  cv::Mat bgr = cv::imread(scene.path + "/color.png", cv::IMREAD_COLOR);
+  if (!bgr.empty())
+  {
+    cv::Mat rgb;
+    cv::cvtColor(bgr, rgb, cv::COLOR_BGR2RGB);
+    return rgb;
+  }
+  cv::Mat rgb(scene.height, scene.width, CV_8UC3);
+  for (int i = 0; i < scene.width * scene.height; ++i)
+  {
+    std::uint32_t packed;
+    std::memcpy(&packed, &scene.points[4 * static_cast<std::size_t>(i) + 3], sizeof(packed));
+    rgb.at<cv::Vec3b>(i / scene.width, i % scene.width) =
+        cv::Vec3b(static_cast<std::uint8_t>(packed >> 16), static_cast<std::uint8_t>(packed >> 8),
+                  static_cast<std::uint8_t>(packed));
+  }
+  return rgb;
 }
 }  // namespace
 
 int main(int argc, char** argv)
 {
-  std::string catalog_path;
+  std::string catalog_path, segmenter = "labels", model, class_names;
   std::vector<std::string> scenes;
   for (int i = 1; i < argc; ++i)
   {
     const std::string arg = argv[i];
     if (arg == "--catalog" && i + 1 < argc)
       catalog_path = argv[++i];
+    else if (arg == "--segmenter" && i + 1 < argc)
+      segmenter = argv[++i];
+    else if (arg == "--model" && i + 1 < argc)
+      model = argv[++i];
+    else if (arg == "--class-names" && i + 1 < argc)
+      class_names = argv[++i];
     else if (arg == "-h" || arg == "--help")
       return usage(argv[0]);
     else if (!arg.empty() && arg[0] == '-')
@@ -106,11 +149,31 @@ int main(int argc, char** argv)
       scenes.push_back(arg);
   }
   if (catalog_path.empty() || scenes.empty()) return usage(argv[0]);
+  if (segmenter != "labels" && segmenter != "depth" && segmenter != "onnx")
+  {
+    std::cerr << "fit_scene: --segmenter must be labels, depth or onnx, not '" << segmenter << "'\n";
+    return 2;
+  }
+  if (segmenter == "onnx" && model.empty())
+  {
+    std::cerr << "fit_scene: --segmenter onnx needs --model FILE.onnx\n";
+    return 2;
+  }
 
   sp::Catalog catalog;
+  std::unique_ptr<sp::DepthSegmenter> depth;
+  std::unique_ptr<sp::NetworkSegmenter> network;
   try
   {
     catalog = sp::Catalog::load(catalog_path);
+    if (segmenter == "depth") depth.reset(new sp::DepthSegmenter(sp::DepthSegmenterConfig(), catalog));
+    if (segmenter == "onnx")
+    {
+      sp::NetworkSegmenterConfig nc;
+      nc.model_file = model;
+      if (!class_names.empty()) nc.class_names = sp::readClassNames(class_names);
+      network.reset(new sp::NetworkSegmenter(nc));
+    }
   }
   catch (const sp::ConfigError& e)
   {
@@ -131,6 +194,32 @@ int main(int argc, char** argv)
       std::cerr << "fit_scene: " << e.what() << "\n";
       all_read = false;
       continue;
+    }
+    if (depth || network)
+    {
+      sp::InstanceMasks masks;
+      if (depth) masks = depth->segment(scene.cloud());
+      if (network)
+      {
+        const cv::Mat rgb = sceneColour(scene);
+        sp::ImageView image;
+        image.data = rgb.data;
+        image.width = rgb.cols;
+        image.height = rgb.rows;
+        image.step = static_cast<int>(rgb.step[0]);
+        image.encoding = sp::ImageView::Encoding::rgb8;
+        masks = network->segment(image);
+      }
+      if (masks.width != scene.width || masks.height != scene.height)
+      {
+        std::cerr << "fit_scene: " << scene.name << ": the " << segmenter << " masks are " << masks.width << "x"
+                  << masks.height << ", the cloud " << scene.width << "x" << scene.height
+                  << ": the labels must be in the cloud's grid\n";
+        all_read = false;
+        continue;
+      }
+      scene.labels = masks.labels;
+      scene.instances = masks.detections;
     }
     const sp::FrameFit frame = sp::fitCuboids(scene.cloud(), scene.labelView(), scene.instances, catalog, config);
     for (const sp::InstanceFit& fit : frame.instances)
