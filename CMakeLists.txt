@@ -148,7 +148,7 @@ sp_library(chain USES common io LIBS ${OpenCV_LIBS})
 sp_library(depth USES common)
 sp_library(map USES common io chain LIBS ${OCTOMAP_LIBRARIES} yaml-cpp OCTOMAP)
 sp_library(sim USES common io LIBS ${OpenCV_LIBS} yaml-cpp)
-sp_library(segment USES common io LIBS ${OpenCV_LIBS})
+sp_library(segment USES common io LIBS ${OpenCV_LIBS} yaml-cpp)
 set(SP_CORE_LIBRARIES ${PROJECT_NAME}_common ${PROJECT_NAME}_io ${PROJECT_NAME}_chain ${PROJECT_NAME}_depth
   ${PROJECT_NAME}_map ${PROJECT_NAME}_sim ${PROJECT_NAME}_segment)
 

@@ -268,7 +268,8 @@ def tiny_conv_image(size=64):
 
 
 def tiny_conv():
-    """A real network: three Conv (+Relu) layers with fixed weights, its output in the yolov8_det layout
+    """A real network: three Conv (+Relu) layers with fixed weights, then Sigmoid and a per-channel scale and
+    offset (boxes of 8 to 32 pixels), its output in the yolov8_det layout
     [1, 4+2, 64] for a 64x64 input; the expected output for tiny_conv_image() goes next to it."""
     rng = np.random.default_rng(20261218)
     w1 = rng.normal(0, 0.5, (8, 3, 3, 3)).astype(np.float32)
@@ -277,7 +278,8 @@ def tiny_conv():
     b2 = rng.normal(0, 0.1, 8).astype(np.float32)
     w3 = rng.normal(0, 0.3, (6, 8, 1, 1)).astype(np.float32)
     b3 = rng.normal(0, 0.1, 6).astype(np.float32)
-    scale = np.array([64, 64, 32, 32, 1, 1], np.float32).reshape(1, 6, 1, 1)
+    scale = np.array([64, 64, 24, 24, 1, 1], np.float32).reshape(1, 6, 1, 1)  # cx, cy in 0..64; w, h in 8..32
+    offset = np.array([0, 0, 8, 8, 0, 0], np.float32).reshape(1, 6, 1, 1)
     g = Graph(size=64)
     c1 = g.node("Conv", ["images", g.const(w1), g.const(b1)], "conv", kernel_shape=[3, 3], strides=[2, 2],
                 pads=[1, 1, 1, 1])
@@ -287,7 +289,8 @@ def tiny_conv():
     c3 = g.node("Conv", [r2, g.const(w3), g.const(b3)], "conv", kernel_shape=[1, 1], strides=[2, 2])
     s3 = g.node("Sigmoid", [c3], "sigmoid")
     m3 = g.node("Mul", [s3, g.const(scale)], "scale")
-    g.reshape(m3, [1, 6, 64], "output0")
+    a3 = g.node("Add", [m3, g.const(offset)], "offset")
+    g.reshape(a3, [1, 6, 64], "output0")
     g.save("tiny_conv_yolov8_det.onnx", [("output0", (1, 6, 64))])
 
     image = tiny_conv_image()
@@ -295,7 +298,7 @@ def tiny_conv():
     x = np.maximum(conv2d(blob, w1.astype(np.float64), b1.astype(np.float64), 2, 1), 0)
     x = np.maximum(conv2d(x, w2.astype(np.float64), b2.astype(np.float64), 2, 1), 0)
     x = conv2d(x, w3.astype(np.float64), b3.astype(np.float64), 2, 0)
-    out = (1 / (1 + np.exp(-x)) * scale.astype(np.float64)).reshape(6, 64)
+    out = (1 / (1 + np.exp(-x)) * scale.astype(np.float64) + offset.astype(np.float64)).reshape(6, 64)
     best = int(np.argmax(out[4:6].max(axis=0)))
     cls = int(np.argmax(out[4:6, best]))
     with open(os.path.join(OUT_DIR, "tiny_conv_yolov8_det_expected.txt"), "w") as f:
