@@ -237,9 +237,9 @@ def bench_yolov8_seg_20():
     for k in range(20):
         i, j = k % 5, k // 5
         x0, y0 = 128 * i + 16, 80 + 120 * j + 16
-        table[37 * k + 11, 0:4] = box(x0, y0, x0 + 96, y0 + 88)
-        table[37 * k + 11, 4 + k] = 0.9 - 0.01 * k
-        table[37 * k + 11, 24 + k] = 1.0
+        table[4000 + k, 0:4] = box(x0, y0, x0 + 96, y0 + 88)
+        table[4000 + k, 4 + k] = 0.9 - 0.01 * k
+        table[4000 + k, 24 + k] = 1.0
         rx, ry = (x0 // 32) * 32, (y0 // 32) * 32
         rects.append((rx, ry, rx + 96, ry + 96))
     g = Graph()
