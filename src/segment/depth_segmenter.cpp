@@ -315,6 +315,15 @@ void DepthSegmenter::Impl::groupFaces(std::vector<Face>& faces)
       else
         curved[ni < nj ? i : j] = 1;
     }
+  // Candidate joins, the longest shared edge first; a join is made only when every face of the one group is at
+  // right angles to every face of the other (a box shows at most three faces, mutually orthogonal), so two
+  // panels of a row are never joined through the floor's edge or a seam.
+  struct Join
+  {
+    std::size_t i, j;
+    int touching;
+  };
+  std::vector<Join> joins;
   for (std::size_t i = 0; i < n; ++i)
     for (std::size_t j = i + 1; j < n; ++j)
     {
@@ -326,8 +335,21 @@ void DepthSegmenter::Impl::groupFaces(std::vector<Face>& faces)
       // the floor makes a concave edge with it).
       const double tol = finder.planeTolerance(std::max(a.mean_range, b.mean_range));
       if (a.normal.dot(b.centroid - a.centroid) > tol || b.normal.dot(a.centroid - b.centroid) > tol) continue;
-      parent[static_cast<std::size_t>(findRoot(parent, static_cast<int>(i)))] = findRoot(parent, static_cast<int>(j));
+      joins.push_back(Join{i, j, touching[i * n + j]});
     }
+  std::sort(joins.begin(), joins.end(), [](const Join& x, const Join& y) { return x.touching > y.touching; });
+  for (const Join& join : joins)
+  {
+    const int gi = findRoot(parent, static_cast<int>(join.i)), gj = findRoot(parent, static_cast<int>(join.j));
+    if (gi == gj) continue;
+    bool orthogonal = true;
+    for (std::size_t p = 0; p < n && orthogonal; ++p)
+      for (std::size_t q = 0; q < n && orthogonal; ++q)
+        if (findRoot(parent, static_cast<int>(p)) == gi && findRoot(parent, static_cast<int>(q)) == gj)
+          orthogonal = std::abs(regions[static_cast<std::size_t>(faces[p].region)].normal.dot(
+                           regions[static_cast<std::size_t>(faces[q].region)].normal)) <= max_cos;
+    if (orthogonal) parent[static_cast<std::size_t>(gi)] = gj;
+  }
   for (std::size_t f = 0; f < n; ++f) faces[f].group = curved[f] ? -1 : findRoot(parent, static_cast<int>(f));
 }
 
@@ -361,12 +383,20 @@ InstanceMasks DepthSegmenter::Impl::label(const CloudView& cloud, std::vector<Fa
     std::uint16_t id = 0;
   };
   std::vector<Instance> instances(faces.size());
+  // Faces seen at a grazing angle are slivers whose sides say little: a face with under a sixth of the cells of
+  // its instance's largest one is labelled with it but not measured against the catalog.
+  std::vector<int> largest(faces.size(), 0);
+  for (const Face& f : faces)
+    if (f.group >= 0)
+      largest[static_cast<std::size_t>(f.group)] =
+          std::max(largest[static_cast<std::size_t>(f.group)],
+                   static_cast<int>(regions[static_cast<std::size_t>(f.region)].cells.size()));
   for (const Face& f : faces)
   {
     if (f.group < 0) continue;
-    instances[static_cast<std::size_t>(f.group)].faces.push_back(f.size);
-    instances[static_cast<std::size_t>(f.group)].cells +=
-        static_cast<int>(regions[static_cast<std::size_t>(f.region)].cells.size());
+    const int cells = static_cast<int>(regions[static_cast<std::size_t>(f.region)].cells.size());
+    if (6 * cells >= largest[static_cast<std::size_t>(f.group)]) instances[static_cast<std::size_t>(f.group)].faces.push_back(f.size);
+    instances[static_cast<std::size_t>(f.group)].cells += cells;
   }
   std::vector<int> order;
   for (std::size_t i = 0; i < instances.size(); ++i)
@@ -374,6 +404,10 @@ InstanceMasks DepthSegmenter::Impl::label(const CloudView& cloud, std::vector<Fa
     Instance& inst = instances[i];
     if (inst.faces.empty()) continue;
     inst.match = matchCatalogClass(inst.faces, catalog, config.class_tolerance);
+    if (getenv("SP_DEBUG_SEG"))
+      for (const MeasuredFace& mf : inst.faces)
+        fprintf(stderr, "inst %zu face %.3f%s x %.3f%s -> %s %.3f\n", i, mf.long_side, mf.long_partial ? "+" : "",
+                mf.short_side, mf.short_partial ? "+" : "", inst.match.class_name.c_str(), inst.match.error);
     if (inst.cells * g.cell_px * g.cell_px < config.min_instance_pixels) continue;
     // An unknown instance must at least look like an object: slivers along edges and patches of curved surfaces
     // are not worth a detection.

@@ -1,0 +1,200 @@
+// DepthSegmenter: catalog matching by face sizes, and whole frames of the simulator scored against its truth.
+#include "segmentation_score.h"
+#include "substation_perception/common/config_error.h"
+#include "substation_perception/io/catalog.h"
+#include "substation_perception/segment/depth_segmenter.h"
+#include "substation_perception/sim/renderer.h"
+#include "substation_perception/sim/scene.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <limits>
+#include <string>
+#include <vector>
+
+namespace sp = substation_perception::core;
+
+namespace
+{
+sp::Catalog catalog() { return sp::Catalog::load(std::string(SP_SOURCE_DIR) + "/config/catalog.yaml"); }
+
+sp::MeasuredFace face(double a, double b, bool long_partial = false, bool short_partial = false)
+{
+  sp::MeasuredFace f;
+  f.long_side = std::max(a, b);
+  f.short_side = std::min(a, b);
+  f.long_partial = long_partial;
+  f.short_partial = short_partial;
+  return f;
+}
+
+/// One rendered frame of a scene, with the truth.
+struct Frame
+{
+  sp::CameraIntrinsics camera;
+  std::vector<float> points;
+  std::vector<std::uint16_t> labels;
+  Eigen::Vector3d up;
+  std::vector<sp::GroundTruthBox, Eigen::aligned_allocator<sp::GroundTruthBox>> truth;
+
+  Frame(const sp::Scene& scene, const Eigen::Isometry3d& T_map_cam, std::uint64_t index = 0)
+  {
+    const sp::SceneRenderer renderer(scene, camera, sp::DepthNoiseModel(), 3);
+    points.resize(4 * static_cast<std::size_t>(camera.width) * camera.height);
+    labels.resize(static_cast<std::size_t>(camera.width) * camera.height);
+    sp::FrameBuffers buffers;
+    buffers.points = points.data();
+    buffers.labels = labels.data();
+    renderer.render(T_map_cam, index, buffers);
+    truth = renderer.groundTruth(T_map_cam, labels.data());
+    up = T_map_cam.linear().transpose() * Eigen::Vector3d::UnitZ();
+  }
+  sp::CloudView cloud() const { return sp::CloudView::packedXyz(points.data(), camera.width, camera.height); }
+};
+
+/// Ground-truth id -> (predicted detection, IoU) for matches at IoU >= 0.5.
+std::map<std::uint16_t, std::pair<sp::Detection2D, double>> matches(const sp::InstanceMasks& masks, const Frame& f)
+{
+  const sp::seg_eval::OverlapTable table(masks.labels.data(), f.labels.data(), f.camera.width * f.camera.height);
+  std::map<std::uint16_t, std::pair<sp::Detection2D, double>> out;
+  for (const auto& m : table.match(0.5))
+    for (const sp::Detection2D& d : masks.detections)
+      if (d.id == m.predicted) out[m.truth] = std::make_pair(d, m.iou);
+  return out;
+}
+}  // namespace
+
+TEST(MatchCatalogClass, NamesTheClassWhoseFaceFits)
+{
+  const sp::Catalog c = catalog();
+  const sp::ClassMatch front = sp::matchCatalogClass({face(0.80, 2.00)}, c, 0.15);
+  EXPECT_EQ(front.class_name, "cabinet_large");
+  EXPECT_NEAR(front.error, 0.0, 1e-9);
+  EXPECT_FLOAT_EQ(front.score, 1.0f);
+  // Two faces of a switchgear panel, measured 4 % off.
+  const sp::ClassMatch two = sp::matchCatalogClass({face(1.04, 2.25), face(0.88, 2.15)}, c, 0.15);
+  EXPECT_EQ(two.class_name, "switchgear");
+  EXPECT_NEAR(two.error, 0.04, 1e-9);
+  EXPECT_NEAR(two.score, std::exp(-2.0 * (0.04 / 0.15) * (0.04 / 0.15)), 1e-6);
+}
+
+TEST(MatchCatalogClass, PartialSidesAreLowerBounds)
+{
+  const sp::Catalog c = catalog();
+  // A cabinet_large front cut by the image border at 1.3 m of its 2 m height: whole it would be no class.
+  EXPECT_EQ(sp::matchCatalogClass({face(0.80, 1.30)}, c, 0.15).class_name, "unknown");
+  EXPECT_EQ(sp::matchCatalogClass({face(0.80, 1.30, true, false)}, c, 0.15).class_name, "cabinet_large");
+  // Longer than any class, partial or not: unknown, with a score far below the tolerance's 0.14.
+  const sp::ClassMatch big = sp::matchCatalogClass({face(3.5, 0.8, true, true)}, c, 0.15);
+  EXPECT_EQ(big.class_name, "unknown");
+  EXPECT_LT(big.score, 0.01f);
+  EXPECT_EQ(sp::matchCatalogClass({}, c, 0.15).class_name, "unknown");
+}
+
+TEST(DepthSegmenter, RejectsBadConfigurationAndAnEmptyCatalog)
+{
+  sp::DepthSegmenterConfig bad;
+  bad.cell_px = 0;
+  EXPECT_THROW(sp::DepthSegmenter(bad, catalog()), sp::ConfigError);
+  bad = sp::DepthSegmenterConfig();
+  bad.normal_radius_cells[1] = 1;  // not increasing
+  EXPECT_THROW(sp::DepthSegmenter(bad, catalog()), sp::ConfigError);
+  EXPECT_THROW(sp::DepthSegmenter(sp::DepthSegmenterConfig(), sp::Catalog()), sp::ConfigError);
+}
+
+TEST(DepthSegmenter, BadCloudsGiveAnEmptyResultOfTheCloudsSize)
+{
+  sp::DepthSegmenter segmenter(sp::DepthSegmenterConfig(), catalog());
+  std::vector<float> nan(4 * 64 * 48, std::numeric_limits<float>::quiet_NaN());
+  sp::DepthSegmenterStats stats;
+  sp::InstanceMasks m = segmenter.segment(sp::CloudView::packedXyz(nan.data(), 64, 48), &stats);
+  EXPECT_EQ(m.width, 64);
+  EXPECT_EQ(m.height, 48);
+  EXPECT_EQ(m.labels.size(), 64u * 48u);
+  EXPECT_TRUE(m.detections.empty());
+  EXPECT_EQ(stats.valid_cells, 0);
+  // Drivers that mark no return as 0, 0, 0 (realsense's ordered_pc) are read as invalid too.
+  std::vector<float> zeros(4 * 64 * 48, 0.0f);
+  m = segmenter.segment(sp::CloudView::packedXyz(zeros.data(), 64, 48), &stats);
+  EXPECT_TRUE(m.detections.empty());
+  EXPECT_EQ(stats.valid_cells, 0);
+  sp::CloudView broken = sp::CloudView::packedXyz(zeros.data(), 64, 48);
+  broken.point_step = 4;  // fields outside the point
+  m = segmenter.segment(broken);
+  EXPECT_EQ(m.width, 64);
+  EXPECT_TRUE(m.detections.empty());
+}
+
+TEST(DepthSegmenter, AWallAndAFloorAloneAreBackground)
+{
+  sp::Scene scene = sp::parseScene("frame_id: map\nfloor: {height: 0.0}\nwalls:\n"
+                                   "  - {name: w, from: [-4, 1], to: [4, 1], height: 3.0, thickness: 0.2}\n"
+                                   "camera: {path: [{t: 0.0, position: [0, -2, 1.4]}]}\ncatalog_file: " +
+                                   std::string(SP_SOURCE_DIR) + "/config/catalog.yaml\n");
+  sp::CameraKeyframe k;
+  k.position = Eigen::Vector3d(0.0, -2.0, 1.4);
+  k.yaw_deg = 90.0;
+  k.pitch_deg = 20.0;
+  const Frame f(scene, sp::opticalPose(k));
+  sp::DepthSegmenter segmenter(sp::DepthSegmenterConfig(), catalog());
+  sp::DepthSegmenterStats stats;
+  const sp::InstanceMasks m = segmenter.segment(f.cloud(), &stats, f.up);
+  EXPECT_TRUE(m.detections.empty()) << m.detections.size() << " instances, first " << m.detections[0].class_name;
+  EXPECT_GE(stats.background_planes + stats.floor, 2);
+}
+
+TEST(DepthSegmenter, FindsTheCabinetOfSingleBoxAlongItsPath)
+{
+  const sp::Scene scene = sp::loadScene(std::string(SP_SOURCE_DIR) + "/config/scenes/single_box.yaml");
+  sp::DepthSegmenter segmenter(sp::DepthSegmenterConfig(), catalog());
+  int found = 0, frames = 0;
+  for (int i = 0; i < 5; ++i)
+  {
+    const Frame f(scene, scene.camera_path.poseAt(4.0 * i), static_cast<std::uint64_t>(i));
+    if (f.truth.empty() || f.truth[0].visible_pixels < 2000) continue;
+    ++frames;
+    const sp::InstanceMasks m = segmenter.segment(f.cloud(), nullptr, f.up);
+    const auto found_here = matches(m, f);
+    ASSERT_EQ(found_here.count(f.truth[0].instance_id), 1u) << "frame " << i;
+    const auto& hit = found_here.at(f.truth[0].instance_id);
+    EXPECT_EQ(hit.first.class_name, "cabinet_large") << "frame " << i;
+    EXPECT_GT(hit.second, 0.85) << "frame " << i;
+    // The ROI is the mask's bounding box.
+    EXPECT_GT(hit.first.roi_width, 0);
+    EXPECT_GT(hit.first.roi_height, 0);
+    // Nothing else is named a catalog class (the floor, the seams along the cabinet's edges).
+    for (const sp::Detection2D& d : m.detections)
+    {
+      if (d.id != hit.first.id) EXPECT_EQ(d.class_name, "unknown") << "frame " << i;
+    }
+    ++found;
+  }
+  EXPECT_GE(frames, 3);
+  EXPECT_EQ(found, frames);
+}
+
+TEST(DepthSegmenter, SplitsARowOfFlushPanelsByTheCatalogWidth)
+{
+  // Three cabinets side by side without a gap: their fronts are one plane with no depth step anywhere.
+  sp::Scene scene = sp::parseScene("frame_id: map\nfloor: {height: 0.0}\ncatalog_file: " + std::string(SP_SOURCE_DIR) +
+                                   "/config/catalog.yaml\ncamera: {path: [{t: 0.0, position: [0, -2, 1.4]}]}\nenclosures:\n"
+                                   "  - row: {class: cabinet_large, start: [0.0, 0.0], count: 3, gap_m: [0.0, 0.0]}\n");
+  sp::CameraKeyframe k;
+  k.position = Eigen::Vector3d(0.8, -3.6, 1.2);
+  k.yaw_deg = 90.0;
+  k.pitch_deg = 5.0;
+  const Frame f(scene, sp::opticalPose(k));
+  ASSERT_EQ(f.truth.size(), 3u);
+  sp::DepthSegmenter segmenter(sp::DepthSegmenterConfig(), catalog());
+  sp::DepthSegmenterStats stats;
+  const sp::InstanceMasks m = segmenter.segment(f.cloud(), &stats, f.up);
+  EXPECT_GE(stats.rows_split, 1);
+  const auto found = matches(m, f);
+  for (const sp::GroundTruthBox& gt : f.truth)
+  {
+    ASSERT_EQ(found.count(gt.instance_id), 1u) << "cabinet " << gt.instance_id;
+    EXPECT_EQ(found.at(gt.instance_id).first.class_name, "cabinet_large");
+    EXPECT_GT(found.at(gt.instance_id).second, 0.7) << "cabinet " << gt.instance_id;
+  }
+}
