@@ -96,6 +96,7 @@ int main(int argc, char** argv)
   int frames = 40;
   bool chain = true, real = true;
   std::string dump_dir;
+  sp::DepthSegmenterConfig seg_config;
   std::vector<std::string> scenes;
   for (int i = 1; i < argc; ++i)
   {
@@ -105,13 +106,21 @@ int main(int argc, char** argv)
       scenes.push_back(argv[++i]);
     else if (!std::strcmp(argv[i], "--no-chain"))
       chain = false;
+    else if (!std::strcmp(argv[i], "--cell-px") && i + 1 < argc)
+    {
+      // A coarser grid: the windows keep their size in pixels, the smallest face its area.
+      const int c = std::atoi(argv[++i]);
+      for (int& r : seg_config.normal_radius_cells) r = std::max(1, r * seg_config.cell_px / c);
+      seg_config.min_face_cells = seg_config.min_face_cells * seg_config.cell_px * seg_config.cell_px / (c * c);
+      seg_config.cell_px = c;
+    }
     else if (!std::strcmp(argv[i], "--dump") && i + 1 < argc)
       dump_dir = argv[++i];
     else if (!std::strcmp(argv[i], "--no-real"))
       real = false;
     else
     {
-      std::fprintf(stderr, "usage: %s [--frames N] [--scene NAME]... [--no-chain] [--no-real] [--dump DIR]\n", argv[0]);
+      std::fprintf(stderr, "usage: %s [--frames N] [--scene NAME]... [--no-chain] [--no-real] [--dump DIR] [--cell-px N]\n", argv[0]);
       return 2;
     }
   }
@@ -145,7 +154,7 @@ int main(int argc, char** argv)
     const sp::CameraIntrinsics camera;
     const sp::SceneRenderer renderer(scene, camera, sp::DepthNoiseModel(), 3);
     // The whole catalog, not only the classes this scene uses: the segmenter must tell them apart.
-    sp::DepthSegmenter segmenter(sp::DepthSegmenterConfig(), full_catalog);
+    sp::DepthSegmenter segmenter(seg_config, full_catalog);
     const int n = camera.width * camera.height;
     std::vector<float> points(4 * static_cast<std::size_t>(n));
     std::vector<std::uint16_t> labels(static_cast<std::size_t>(n));
@@ -215,6 +224,9 @@ int main(int argc, char** argv)
             {
               ++t.class_known;
               if (d.class_name == gt.class_name) ++t.class_right;
+              if (std::getenv("SP_PROBE"))
+                std::printf("class %s -> %s (%.2f) px %d cut %d range %.1f\n", gt.class_name.c_str(), d.class_name.c_str(),
+                            d.score, gt.visible_pixels, gt.cut_by_border, gt.T_cam_box.translation().norm());
             }
         }
       }

@@ -32,11 +32,13 @@ core::DepthSegmenterConfig readDepthSegmenterConfig(const ros::NodeHandle& pnh)
   pnh.param("plane_distance", c.plane_distance_m, c.plane_distance_m);
   pnh.param("plane_distance_per_m2", c.plane_distance_per_m2, c.plane_distance_per_m2);
   pnh.param("min_face_cells", c.min_face_cells, c.min_face_cells);
+  pnh.param("max_range", c.max_range_m, c.max_range_m);
   pnh.param("max_rms_ratio", c.max_rms_ratio, c.max_rms_ratio);
   pnh.param("background_margin", c.background_margin, c.background_margin);
   pnh.param("horizontal_tolerance_deg", c.horizontal_tolerance_deg, c.horizontal_tolerance_deg);
   pnh.param("orthogonal_tolerance_deg", c.orthogonal_tolerance_deg, c.orthogonal_tolerance_deg);
   pnh.param("class_tolerance", c.class_tolerance, c.class_tolerance);
+  pnh.param("min_face_coverage", c.min_face_coverage, c.min_face_coverage);
   pnh.param("publish_unknown", c.publish_unknown, c.publish_unknown);
   pnh.param("min_unknown_pixels", c.min_unknown_pixels, c.min_unknown_pixels);
   pnh.param("min_instance_pixels", c.min_instance_pixels, c.min_instance_pixels);

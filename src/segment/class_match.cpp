@@ -18,13 +18,15 @@ double sideError(double measured, double nominal, bool partial)
   return rel > 0.0 ? rel : -0.25 * rel;
 }
 
-double faceError(const MeasuredFace& f, const Eigen::Vector3d& dims)
+double faceError(const MeasuredFace& f, const Eigen::Vector3d& dims, double min_coverage)
 {
   double best = 1e9;
   for (int i = 0; i < 3; ++i)
     for (int j = 0; j < 3; ++j)
     {
       if (i == j) continue;
+      // A fragment fits inside every larger face: a partial face must show a good part of the one it is taken for.
+      if (f.long_side * f.short_side < min_coverage * dims[i] * dims[j]) continue;
       const double e =
           std::max(sideError(f.long_side, dims[i], f.long_partial), sideError(f.short_side, dims[j], f.short_partial));
       best = std::min(best, e);
@@ -33,14 +35,15 @@ double faceError(const MeasuredFace& f, const Eigen::Vector3d& dims)
 }
 }  // namespace
 
-ClassMatch matchCatalogClass(const std::vector<MeasuredFace>& faces, const Catalog& catalog, double tolerance)
+ClassMatch matchCatalogClass(const std::vector<MeasuredFace>& faces, const Catalog& catalog, double tolerance,
+                             double min_coverage)
 {
   ClassMatch best;
   if (faces.empty()) return best;
   for (const auto& entry : catalog.classes())
   {
     double worst = 0.0;
-    for (const MeasuredFace& f : faces) worst = std::max(worst, faceError(f, entry.second));
+    for (const MeasuredFace& f : faces) worst = std::max(worst, faceError(f, entry.second, min_coverage));
     if (worst < best.error)
     {
       best.error = worst;

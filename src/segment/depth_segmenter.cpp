@@ -29,11 +29,13 @@ std::string DepthSegmenterConfig::validate() const
   if (!(max_normal_angle_deg > 0.0 && max_normal_angle_deg < 45.0)) return "max_normal_angle_deg must be in (0, 45)";
   if (!(plane_distance_m > 0.0) || plane_distance_per_m2 < 0.0) return "plane distances must be > 0 and >= 0";
   if (min_face_cells < 4) return "min_face_cells must be >= 4";
+  if (!(max_range_m > 0.0)) return "max_range_m must be > 0";
   if (!(max_rms_ratio > 0.0)) return "max_rms_ratio must be > 0";
   if (!(background_margin >= 1.0)) return "background_margin must be >= 1";
   if (!(orthogonal_tolerance_deg > 0.0 && orthogonal_tolerance_deg < 45.0))
     return "orthogonal_tolerance_deg must be in (0, 45)";
   if (!(class_tolerance > 0.0 && class_tolerance < 1.0)) return "class_tolerance must be in (0, 1)";
+  if (!(min_face_coverage >= 0.0 && min_face_coverage <= 1.0)) return "min_face_coverage must be in [0, 1]";
   if (min_instance_pixels < 1 || min_unknown_pixels < 1) return "min_instance_pixels and min_unknown_pixels must be >= 1";
   return std::string();
 }
@@ -97,6 +99,8 @@ struct DepthSegmenter::Impl
   /// floor's pieces between boxes: they leave their group. Returns how many.
   int dropFloor(std::vector<Face>& faces, const Eigen::Vector3d& up);
   void groupFaces(std::vector<Face>& faces);
+  std::vector<int> countTouching(const std::vector<int>& node_of_region, std::size_t n) const;
+  void absorbSeams(DepthSegmenterStats& stats);
   InstanceMasks label(const CloudView& cloud, std::vector<Face>& faces, DepthSegmenterStats& stats);
   void growIntoRims(const CloudView& cloud, InstanceMasks& out);
   std::vector<int> frontier, next_frontier;
@@ -148,11 +152,11 @@ Face DepthSegmenter::Impl::measure(int r)
     cut_flags.push_back(cut ? 1 : 0);
   }
   face.rect = cv::minAreaRect(projected);
-  // Each rim cell's centre sits half a cell inside the face's outline, so one cell footprint is added to each side.
-  const double footprint = g.focal_px > 0.0 ? g.cell_px * region.mean_range / g.focal_px : 0.0;
+  // The rim cells' centres sit half a cell inside the outline, but the rims also collect flying pixels on the
+  // plane: adding the cell's footprint made sides ~3 % long and the classes worse (eval_segmentation), so not.
   const bool width_is_long = face.rect.size.width >= face.rect.size.height;
-  face.size.long_side = std::max(face.rect.size.width, face.rect.size.height) + footprint;
-  face.size.short_side = std::min(face.rect.size.width, face.rect.size.height) + footprint;
+  face.size.long_side = std::max(face.rect.size.width, face.rect.size.height);
+  face.size.short_side = std::min(face.rect.size.width, face.rect.size.height);
   face.area = face.size.long_side * face.size.short_side;
   // Which of the rectangle's four sides each cut rim cell lies on: a side is cut when a sixth of its cells are.
   const double angle = face.rect.angle * M_PI / 180.0;
@@ -266,13 +270,10 @@ bool DepthSegmenter::Impl::splitRow(const Face& face)
   return true;
 }
 
-void DepthSegmenter::Impl::groupFaces(std::vector<Face>& faces)
+std::vector<int> DepthSegmenter::Impl::countTouching(const std::vector<int>& node_of_region, std::size_t n) const
 {
+  // Cell pairs that join two nodes (depth-continuous 4-neighbours in different regions), per pair of nodes.
   const DepthGrid& g = finder.grid();
-  const std::size_t n = faces.size();
-  std::vector<int> face_of_region(regions.size(), -1);
-  for (std::size_t f = 0; f < n; ++f) face_of_region[static_cast<std::size_t>(faces[f].region)] = static_cast<int>(f);
-  // Cell pairs that join two faces (depth-continuous 4-neighbours), counted per pair of faces.
   std::vector<int> touching(n * n, 0);
   for (int v = 0; v < g.height; ++v)
     for (int u = 0; u < g.width; ++u)
@@ -280,41 +281,66 @@ void DepthSegmenter::Impl::groupFaces(std::vector<Face>& faces)
       const int a = v * g.width + u;
       const int ra = region_of[static_cast<std::size_t>(a)];
       if (ra < 0) continue;
-      const int fa = face_of_region[static_cast<std::size_t>(ra)];
-      if (fa < 0) continue;
+      const int na = node_of_region[static_cast<std::size_t>(ra)];
+      if (na < 0) continue;
       for (int b : {u + 1 < g.width ? a + 1 : -1, v + 1 < g.height ? a + g.width : -1})
       {
         if (b < 0) continue;
         const int rb = region_of[static_cast<std::size_t>(b)];
         if (rb < 0 || rb == ra) continue;
-        const int fb = face_of_region[static_cast<std::size_t>(rb)];
-        if (fb < 0 || !finder.depthContinuous(a, b)) continue;
-        ++touching[static_cast<std::size_t>(fa) * n + static_cast<std::size_t>(fb)];
-        ++touching[static_cast<std::size_t>(fb) * n + static_cast<std::size_t>(fa)];
+        const int nb = node_of_region[static_cast<std::size_t>(rb)];
+        if (nb < 0 || nb == na || !finder.depthContinuous(a, b)) continue;
+        ++touching[static_cast<std::size_t>(na) * n + static_cast<std::size_t>(nb)];
+        ++touching[static_cast<std::size_t>(nb) * n + static_cast<std::size_t>(na)];
       }
     }
-  std::vector<int> parent(n);
-  std::iota(parent.begin(), parent.end(), 0);
-  const double max_cos = std::sin(config.orthogonal_tolerance_deg * M_PI / 180.0);
-  const double parallel_cos = std::cos(2.0 * config.max_normal_angle_deg * M_PI / 180.0);
-  // Faces of a box meet at right angles, panels of a row at none; two planar patches that meet at an angle in
-  // between are facets of a curved surface (a tank, a pipe): neither is a face.
-  std::vector<char> curved(n, 0);
+  return touching;
+}
+
+void DepthSegmenter::Impl::absorbSeams(DepthSegmenterStats& stats)
+{
+  // Faces of a box meet at right angles, panels of a row at none. A region meeting a much larger one at an angle
+  // in between is the seam the normal window blurred along their edge: its cells go back to the planes around
+  // it. Two of a size that meet so are facets of a curved surface (a tank, a pipe): neither is a face.
+  const std::size_t n = regions.size();
+  std::vector<int> node(n);
+  std::iota(node.begin(), node.end(), 0);
+  const std::vector<int> touching = countTouching(node, n);
+  const double orthogonal_cos = std::sin(config.orthogonal_tolerance_deg * M_PI / 180.0);
+  const double parallel_cos = std::cos(config.max_normal_angle_deg * M_PI / 180.0);
+  std::vector<char> seam(n, 0);
   for (std::size_t i = 0; i < n; ++i)
     for (std::size_t j = i + 1; j < n; ++j)
     {
       if (touching[i * n + j] < 3) continue;
-      const double c = std::abs(regions[static_cast<std::size_t>(faces[i].region)].normal.dot(
-          regions[static_cast<std::size_t>(faces[j].region)].normal));
-      if (c <= max_cos || c >= parallel_cos) continue;
-      // The smaller patch goes (a seam along a blurred edge is small next to its face); two of a size are facets.
-      const std::size_t ni = regions[static_cast<std::size_t>(faces[i].region)].cells.size();
-      const std::size_t nj = regions[static_cast<std::size_t>(faces[j].region)].cells.size();
+      const double c = std::abs(regions[i].normal.dot(regions[j].normal));
+      if (c <= orthogonal_cos || c >= parallel_cos) continue;
+      const std::size_t ni = regions[i].cells.size(), nj = regions[j].cells.size();
       if (10 * std::min(ni, nj) >= 3 * std::max(ni, nj))
-        curved[i] = curved[j] = 1;
+        regions[i].curved = regions[j].curved = true;
       else
-        curved[ni < nj ? i : j] = 1;
+        seam[ni < nj ? i : j] = 1;
     }
+  const int seams_before = stats.seams;
+  for (std::size_t r = 0; r < n; ++r)
+  {
+    if (!seam[r]) continue;
+    for (int cell : regions[r].cells) region_of[static_cast<std::size_t>(cell)] = -1;
+    regions[r].cells.clear();
+    ++stats.seams;
+  }
+  if (stats.seams > seams_before) finder.extendToPlanes(regions, region_of, config.normal_radius_cells[2] + 2);
+}
+
+void DepthSegmenter::Impl::groupFaces(std::vector<Face>& faces)
+{
+  const std::size_t n = faces.size();
+  std::vector<int> face_of_region(regions.size(), -1);
+  for (std::size_t f = 0; f < n; ++f) face_of_region[static_cast<std::size_t>(faces[f].region)] = static_cast<int>(f);
+  const std::vector<int> touching = countTouching(face_of_region, n);
+  std::vector<int> parent(n);
+  std::iota(parent.begin(), parent.end(), 0);
+  const double max_cos = std::sin(config.orthogonal_tolerance_deg * M_PI / 180.0);
   // Candidate joins, the longest shared edge first; a join is made only when every face of the one group is at
   // right angles to every face of the other (a box shows at most three faces, mutually orthogonal), so two
   // panels of a row are never joined through the floor's edge or a seam.
@@ -327,7 +353,7 @@ void DepthSegmenter::Impl::groupFaces(std::vector<Face>& faces)
   for (std::size_t i = 0; i < n; ++i)
     for (std::size_t j = i + 1; j < n; ++j)
     {
-      if (touching[i * n + j] < 3 || curved[i] || curved[j]) continue;
+      if (touching[i * n + j] < 3) continue;
       const PlanarRegion& a = regions[static_cast<std::size_t>(faces[i].region)];
       const PlanarRegion& b = regions[static_cast<std::size_t>(faces[j].region)];
       if (std::abs(a.normal.dot(b.normal)) > max_cos) continue;
@@ -350,7 +376,7 @@ void DepthSegmenter::Impl::groupFaces(std::vector<Face>& faces)
                            regions[static_cast<std::size_t>(faces[q].region)].normal)) <= max_cos;
     if (orthogonal) parent[static_cast<std::size_t>(gi)] = gj;
   }
-  for (std::size_t f = 0; f < n; ++f) faces[f].group = curved[f] ? -1 : findRoot(parent, static_cast<int>(f));
+  for (std::size_t f = 0; f < n; ++f) faces[f].group = findRoot(parent, static_cast<int>(f));
 }
 
 int DepthSegmenter::Impl::dropFloor(std::vector<Face>& faces, const Eigen::Vector3d& up)
@@ -379,6 +405,7 @@ InstanceMasks DepthSegmenter::Impl::label(const CloudView& cloud, std::vector<Fa
   {
     std::vector<MeasuredFace> faces;
     int cells = 0;
+    double range = 0.0;
     ClassMatch match;
     std::uint16_t id = 0;
   };
@@ -396,6 +423,7 @@ InstanceMasks DepthSegmenter::Impl::label(const CloudView& cloud, std::vector<Fa
     if (f.group < 0) continue;
     const int cells = static_cast<int>(regions[static_cast<std::size_t>(f.region)].cells.size());
     if (6 * cells >= largest[static_cast<std::size_t>(f.group)]) instances[static_cast<std::size_t>(f.group)].faces.push_back(f.size);
+    instances[static_cast<std::size_t>(f.group)].range = regions[static_cast<std::size_t>(f.region)].mean_range;
     instances[static_cast<std::size_t>(f.group)].cells += cells;
   }
   std::vector<int> order;
@@ -403,11 +431,7 @@ InstanceMasks DepthSegmenter::Impl::label(const CloudView& cloud, std::vector<Fa
   {
     Instance& inst = instances[i];
     if (inst.faces.empty()) continue;
-    inst.match = matchCatalogClass(inst.faces, catalog, config.class_tolerance);
-    if (getenv("SP_DEBUG_SEG"))
-      for (const MeasuredFace& mf : inst.faces)
-        fprintf(stderr, "inst %zu face %.3f%s x %.3f%s -> %s %.3f\n", i, mf.long_side, mf.long_partial ? "+" : "",
-                mf.short_side, mf.short_partial ? "+" : "", inst.match.class_name.c_str(), inst.match.error);
+    inst.match = matchCatalogClass(inst.faces, catalog, config.class_tolerance, config.min_face_coverage);
     if (inst.cells * g.cell_px * g.cell_px < config.min_instance_pixels) continue;
     // An unknown instance must at least look like an object: slivers along edges and patches of curved surfaces
     // are not worth a detection.
@@ -527,6 +551,7 @@ InstanceMasks DepthSegmenter::segment(const CloudView& cloud, DepthSegmenterStat
   stats.grid_ms = since();
   m.finder.growRegions(m.regions, m.region_of);
   m.finder.extendToPlanes(m.regions, m.region_of, m.config.normal_radius_cells[2] + 2);
+  m.absorbSeams(stats);
   stats.regions_ms = since() - stats.grid_ms;
   stats.regions = static_cast<int>(m.regions.size());
 
@@ -535,7 +560,18 @@ InstanceMasks DepthSegmenter::segment(const CloudView& cloud, DepthSegmenterStat
   for (std::size_t r = 0; r < m.regions.size(); ++r)
   {
     PlanarRegion& region = m.regions[r];
+    if (region.cells.empty()) continue;  // a seam, given back to its neighbours
+    if (region.curved)
+    {
+      ++stats.curved;
+      continue;
+    }
     if (r < grown) m.finder.fitPlane(region);
+    if (region.mean_range > m.config.max_range_m)
+    {
+      ++stats.too_far;
+      continue;
+    }
     if (region.rms > m.config.max_rms_ratio * m.finder.planeTolerance(region.mean_range))
     {
       ++stats.curved;

@@ -22,13 +22,15 @@ void updateRois(InstanceMasks& masks)
   {
     int u0 = std::numeric_limits<int>::max(), v0 = std::numeric_limits<int>::max(), u1 = -1, v1 = -1;
   };
-  std::vector<Box> boxes(65536);
+  std::uint16_t max_id = 0;
+  for (const Detection2D& d : masks.detections) max_id = std::max(max_id, d.id);
+  std::vector<Box> boxes(static_cast<std::size_t>(max_id) + 1);
   for (int v = 0; v < masks.height; ++v)
   {
     const std::uint16_t* row = masks.labels.data() + static_cast<std::size_t>(v) * masks.width;
     for (int u = 0; u < masks.width; ++u)
     {
-      if (row[u] == 0) continue;
+      if (row[u] == 0 || row[u] > max_id) continue;
       Box& b = boxes[row[u]];
       b.u0 = std::min(b.u0, u);
       b.u1 = std::max(b.u1, u);

@@ -77,24 +77,6 @@ bool PlanarRegionFinder::buildGrid(const CloudView& cloud)
     }
   if (g.valid_cells == 0) return false;
 
-  // Focal length from the data: along a row, x/z steps by cell_px / f from one cell to the next.
-  std::vector<double> f;
-  for (int j = g.height / 4; j < g.height && f.size() < 400; j += std::max(1, g.height / 8))
-    for (int i = 0; i + 1 < g.width && f.size() < 400; i += 3)
-    {
-      const int a = j * g.width + i;
-      if (!g.valid[static_cast<std::size_t>(a)] || !g.valid[static_cast<std::size_t>(a + 1)] || !depthContinuous(a, a + 1))
-        continue;
-      const Eigen::Vector3f& p = g.points[static_cast<std::size_t>(a)];
-      const Eigen::Vector3f& q = g.points[static_cast<std::size_t>(a + 1)];
-      const double step = q.x() / q.z() - p.x() / p.z();
-      if (step > 1e-6) f.push_back(c / step);
-    }
-  if (!f.empty())
-  {
-    std::nth_element(f.begin(), f.begin() + static_cast<long>(f.size() / 2), f.end());
-    g.focal_px = f[f.size() / 2];
-  }
   computeNormals();
   return true;
 }
@@ -156,7 +138,8 @@ void PlanarRegionFinder::growRegions(std::vector<PlanarRegion>& regions, std::ve
   const DepthGrid& g = grid_;
   regions.clear();
   region_of.assign(static_cast<std::size_t>(g.size()), -1);
-  std::vector<int> visited_by(static_cast<std::size_t>(g.size()), -1);
+  std::vector<int>& visited_by = visited_by_;
+  visited_by.assign(static_cast<std::size_t>(g.size()), -1);
   const float cos_max = static_cast<float>(std::cos(config_.max_normal_angle_deg * M_PI / 180.0));
   const int offsets[4] = {1, -1, g.width, -g.width};
   int attempt = 0;
@@ -216,10 +199,26 @@ void PlanarRegionFinder::growRegions(std::vector<PlanarRegion>& regions, std::ve
 void PlanarRegionFinder::extendToPlanes(std::vector<PlanarRegion>& regions, std::vector<int>& region_of, int steps)
 {
   const DepthGrid& g = grid_;
-  std::vector<int> frontier, next;
-  for (std::size_t r = 0; r < regions.size(); ++r)
-    for (int cell : regions[r].cells) frontier.push_back(cell);
   const int offsets[4] = {1, -1, g.width, -g.width};
+  // Start from the rims: region cells with a valid neighbour that no region has.
+  std::vector<int>& frontier = frontier_;
+  std::vector<int>& next = next_frontier_;
+  frontier.clear();
+  for (std::size_t r = 0; r < regions.size(); ++r)
+    for (int cell : regions[r].cells)
+    {
+      const int u = cell % g.width;
+      for (int k = 0; k < 4; ++k)
+      {
+        const int b = cell + offsets[k];
+        if (b < 0 || b >= g.size() || (k == 0 && u + 1 >= g.width) || (k == 1 && u == 0)) continue;
+        if (g.valid[static_cast<std::size_t>(b)] && region_of[static_cast<std::size_t>(b)] < 0)
+        {
+          frontier.push_back(cell);
+          break;
+        }
+      }
+    }
   for (int step = 0; step < steps && !frontier.empty(); ++step)
   {
     next.clear();

@@ -23,7 +23,6 @@ struct DepthGrid
   std::vector<Eigen::Vector3f> points;
   std::vector<std::uint8_t> valid;
   std::vector<Eigen::Vector3f> normals;  ///< unit, facing the camera; zero where there is none
-  double focal_px = 0.0;                 ///< estimated from the points (x/z steps by cell_px/f along a row)
   int valid_cells = 0;
 
   int size() const { return width * height; }
@@ -39,6 +38,7 @@ struct PlanarRegion
   Eigen::Vector3d axis_long = Eigen::Vector3d::UnitX(), axis_short = Eigen::Vector3d::UnitY();
   double rms = 0.0;         ///< residual to the plane (m)
   double mean_range = 0.0;  ///< mean z (m)
+  bool curved = false;      ///< a facet of a curved surface (meets a region of its size at an oblique angle)
 };
 
 /// \brief Grid, gradients and normals; reuses its buffers from frame to frame.
@@ -75,7 +75,7 @@ private:
   DepthSegmenterConfig config_;
   DepthGrid grid_;
   cv::Mat du_, dv_, sum_du_[3], sum_dv_[3];  ///< gradients (x, y, z, weight) and their window sums, three radii
-  std::vector<int> queue_;
+  std::vector<int> queue_, visited_by_, frontier_, next_frontier_;
 };
 
 }  // namespace core

@@ -18,26 +18,30 @@ namespace core
 {
 struct DepthSegmenterConfig
 {
-  int cell_px = 2;                      ///< the cloud is read on a grid of cell_px x cell_px blocks
+  int cell_px = 3;                      ///< the cloud is read on a grid of cell_px x cell_px blocks (2: slower, no better)
   /// Half-size of the normal window (cells) up to 1.2 m, to 2.5 m and beyond: the stereo noise grows with range^2
   /// and the cell spacing with range, so the window grows to keep the normals' noise near 3 degrees.
-  int normal_radius_cells[3] = {2, 4, 7};
+  int normal_radius_cells[3] = {1, 2, 4};
   double normal_radius_ranges_m[2] = {1.2, 2.5};
   double depth_jump_rel = 0.04;         ///< neighbours further apart in depth than this fraction of it are not joined
   double max_normal_angle_deg = 10.0;   ///< neighbours' normals within this angle join one region
   double plane_distance_m = 0.008;      ///< a neighbour's offset from the region's tangent plane, at 1 m...
   double plane_distance_per_m2 = 0.005;  ///< ...plus this times range^2 (the stereo noise grows with range^2)
-  int min_face_cells = 80;              ///< smaller planar regions are not faces
+  int min_face_cells = 35;              ///< smaller planar regions are not faces (35 cells of 3x3 px)
+  /// Faces farther than this are not proposed: beyond it the depth noise hides the curvature of a tank or a pipe
+  /// (a facet of a 0.7 m tank 0.25 m wide bulges 1 cm, the noise at 5 m is 2 cm) and such facets pass for boxes.
+  double max_range_m = 4.5;
   double max_rms_ratio = 0.5;           ///< a face's plane residual may be this times the plane distance (else curved)
   double background_margin = 1.25;      ///< a region with a side above this times the catalog's largest dimension,
                                         ///< or a plane it lies in, is background (floor, wall, rows of panels)
   double horizontal_tolerance_deg = 15.0;  ///< with `up` known: a face this close to horizontal is floor or a top
   double orthogonal_tolerance_deg = 25.0;  ///< adjacent faces this close to 90 deg (and convex) are one box
   double class_tolerance = 0.15;        ///< largest relative side error of a catalog match; worse is `unknown`
+  double min_face_coverage = 0.4;       ///< a partly seen face must show this share of the catalog face's area
   bool publish_unknown = true;          ///< box-like instances that match no class are published as `unknown`...
   int min_unknown_pixels = 3000;        ///< ...when they have at least this many pixels
   int rim_growth_px = 2;                ///< labels grow this far into unlabelled pixels on the same surface
-  int min_instance_pixels = 400;        ///< instances with fewer labelled pixels are dropped
+  int min_instance_pixels = 1500;       ///< instances with fewer labelled pixels are dropped
   std::string validate() const;
 };
 
@@ -46,7 +50,9 @@ struct DepthSegmenterStats
 {
   int regions = 0;            ///< planar regions of at least min_face_cells
   int background_planes = 0;  ///< of them, removed as floor/wall/unbounded
-  int curved = 0;             ///< of them, removed as not planar
+  int seams = 0;              ///< of them, blurred edges given back to the faces on either side
+  int curved = 0;             ///< of them, removed as not planar or as facets of a curved surface
+  int too_far = 0;            ///< of them, beyond max_range_m
   int floor = 0;              ///< of them, removed as horizontal planes that are no box's top (needs `up`)
   int rows_split = 0;         ///< planes split into panels of a row (flush fronts)
   int faces = 0;              ///< faces left
@@ -99,7 +105,10 @@ struct MeasuredFace
   bool long_partial = false;   ///< the long side is a lower bound (one of its ends is cut or occluded)
   bool short_partial = false;  ///< the short side is a lower bound
 };
-ClassMatch matchCatalogClass(const std::vector<MeasuredFace>& faces, const Catalog& catalog, double tolerance);
+/// A face must cover at least `min_coverage` of the catalog face it is taken for (a fragment fits in every
+/// larger face).
+ClassMatch matchCatalogClass(const std::vector<MeasuredFace>& faces, const Catalog& catalog, double tolerance,
+                             double min_coverage = 0.4);
 
 }  // namespace core
 }  // namespace substation_perception

@@ -98,7 +98,7 @@ TEST(DepthSegmenter, RejectsBadConfigurationAndAnEmptyCatalog)
   bad.cell_px = 0;
   EXPECT_THROW(sp::DepthSegmenter(bad, catalog()), sp::ConfigError);
   bad = sp::DepthSegmenterConfig();
-  bad.normal_radius_cells[1] = 1;  // not increasing
+  bad.normal_radius_cells[2] = 0;  // not increasing
   EXPECT_THROW(sp::DepthSegmenter(bad, catalog()), sp::ConfigError);
   EXPECT_THROW(sp::DepthSegmenter(sp::DepthSegmenterConfig(), sp::Catalog()), sp::ConfigError);
 }
@@ -166,7 +166,10 @@ TEST(DepthSegmenter, FindsTheCabinetOfSingleBoxAlongItsPath)
     // Nothing else is named a catalog class (the floor, the seams along the cabinet's edges).
     for (const sp::Detection2D& d : m.detections)
     {
-      if (d.id != hit.first.id) EXPECT_EQ(d.class_name, "unknown") << "frame " << i;
+      if (d.id != hit.first.id)
+      {
+        EXPECT_EQ(d.class_name, "unknown") << "frame " << i;
+      }
     }
     ++found;
   }
