@@ -31,4 +31,8 @@
          base_class_type="nodelet::Nodelet">
     <description>cuboids (+ points) + tf -> OctoMap and lasting enclosure registry in map, markers, tf, inspection path, save/load.</description>
   </class>
+  <class name="substation_perception/DepthSegmenter" type="substation_perception::DepthSegmenterNodelet"
+         base_class_type="nodelet::Nodelet">
+    <description>points -> segmentation: box-like objects from depth alone (no network), named by catalog class.</description>
+  </class>
 </library>

@@ -1,5 +1,6 @@
 <!-- The demo: the simulated substation through the whole chain, all nodelets in one manager.
-     roslaunch substation_perception demo.launch [scene:=cabinet_row|equipment_yard] [rviz:=false] -->
+     roslaunch substation_perception demo.launch [scene:=cabinet_row|equipment_yard] [rviz:=false]
+       [segmentation:=truth|depth|onnx model:=FILE.onnx class_names_file:=FILE] -->
 <launch>
   <arg name="scene" default="substation_bay"/>
   <arg name="rate" default="30.0"/>
@@ -9,6 +10,13 @@
   <arg name="monitor_duration" default="20"/>
   <arg name="manager" default="perception_manager"/>
   <arg name="box_depth" default="true" doc="also run BoxDepth on the scene's equipment"/>
+  <arg name="segmentation" default="truth"
+       doc="where the chain's masks come from: truth (the simulator's), depth (DepthSegmenter), onnx (InstanceSegmenter)"/>
+  <arg name="model" default="" doc="segmentation:=onnx: the ONNX model"/>
+  <arg name="class_names_file" default="" doc="segmentation:=onnx: its class names (one a line, or data.yaml)"/>
+  <arg if="$(eval segmentation == 'truth')" name="masks" value="/camera/segmentation"/>
+  <arg if="$(eval segmentation == 'depth')" name="masks" value="/perception/depth_segmentation"/>
+  <arg if="$(eval segmentation == 'onnx')" name="masks" value="/perception/network_segmentation"/>
 
   <include file="$(find substation_perception)/launch/simulated_camera.launch">
     <arg name="manager" value="$(arg manager)"/>
@@ -16,9 +24,25 @@
     <arg name="rate" value="$(arg rate)"/>
   </include>
 
+  <!-- The chain's masks from a front end of the suite instead of the simulator's ground truth. -->
+  <include if="$(eval segmentation == 'depth')" file="$(find substation_perception)/launch/depth_segmenter.launch">
+    <arg name="manager" value="$(arg manager)"/>
+    <arg name="start_manager" value="false"/>
+    <arg name="up_frame" value="map"/>
+  </include>
+  <include if="$(eval segmentation == 'onnx')" file="$(find substation_perception)/launch/instance_segmenter.launch">
+    <arg name="manager" value="$(arg manager)"/>
+    <arg name="start_manager" value="false"/>
+    <arg name="model" value="$(arg model)"/>
+    <arg name="class_names_file" value="$(arg class_names_file)"/>
+    <arg name="image" value="/camera/color/image_raw"/>
+    <arg name="segmentation" value="network_segmentation"/>
+  </include>
+
   <include file="$(find substation_perception)/launch/cuboid_fitting.launch">
     <arg name="manager" value="$(arg manager)"/>
     <arg name="start_manager" value="false"/>
+    <arg name="segmentation" value="$(arg masks)"/>
   </include>
 
   <!-- Distances of the scene's equipment (scene:=equipment_yard shows all six classes). -->

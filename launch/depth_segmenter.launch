@@ -1,0 +1,27 @@
+<!-- DepthSegmenter: instance masks of the box-like objects in view from the organized cloud alone (no network,
+     no training), named by catalog class; publishes the same InstanceSegmentation the chain, the map and BoxDepth
+     read. Attach to the camera driver's manager (manager:=<its name> start_manager:=false) for zero copy.
+     roslaunch substation_perception depth_segmenter.launch points:=/camera/depth_registered/points up_frame:=base_link -->
+<launch>
+  <arg name="manager" default="perception_manager"/>
+  <arg name="start_manager" default="true" doc="start the manager here (false: attach to a running one)"/>
+  <arg name="respawn" default="false"/>
+  <arg name="ns" default="perception"/>
+  <arg name="points" default="/camera/points" doc="organized PointCloud2 (x y z FLOAT32)"/>
+  <arg name="segmentation" default="depth_segmentation" doc="output topic (InstanceSegmentation), in ns"/>
+  <arg name="catalog_file" default="$(find substation_perception)/config/catalog.yaml"/>
+  <arg name="up_frame" default="" doc="a frame whose +z is up (map, odom, base_link): tells the floor from box tops"/>
+
+  <node if="$(arg start_manager)" pkg="nodelet" type="nodelet" name="$(arg manager)" args="manager"
+        output="screen" respawn="$(arg respawn)"/>
+
+  <group ns="$(arg ns)">
+    <node pkg="nodelet" type="nodelet" name="depth_segmenter" respawn="$(arg respawn)" output="screen"
+          args="load substation_perception/DepthSegmenter /$(arg manager)">
+      <remap from="points" to="$(arg points)"/>
+      <remap from="segmentation" to="$(arg segmentation)"/>
+      <param name="catalog_file" value="$(arg catalog_file)"/>
+      <param name="up_frame" value="$(arg up_frame)"/>
+    </node>
+  </group>
+</launch>
