@@ -180,6 +180,8 @@ foreach(tool_src ${SP_TOOL_SOURCES})
   target_link_libraries(${tool} ${SP_CORE_LIBRARIES})
   install(TARGETS ${tool} RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 endforeach()
+# export_dataset finds config/scenes/<name>.yaml in the package.
+target_compile_definitions(export_dataset PRIVATE SP_SHARE_DIR="${PROJECT_SOURCE_DIR}")
 
 file(GLOB SP_BENCH_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/bench/*.cpp)
 foreach(bench_src ${SP_BENCH_SOURCES})
