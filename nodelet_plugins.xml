@@ -31,4 +31,8 @@
          base_class_type="nodelet::Nodelet">
     <description>cuboids (+ points) + tf -> OctoMap and lasting enclosure registry in map, markers, tf, inspection path, save/load.</description>
   </class>
+  <class name="substation_perception/InstanceSegmenter" type="substation_perception::InstanceSegmenterNodelet"
+         base_class_type="nodelet::Nodelet">
+    <description>image -> segmentation: an ONNX instance-segmentation or detection network (YOLOv8/v5, YOLOX layouts) run with OpenCV DNN.</description>
+  </class>
 </library>

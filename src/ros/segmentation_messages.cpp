@@ -1,0 +1,69 @@
+#include "substation_perception/ros/segmentation_messages.h"
+
+#include "substation_perception/common/config_error.h"
+#include "substation_perception/ros/conversions.h"
+
+#include <sensor_msgs/image_encodings.h>
+
+#include <boost/make_shared.hpp>
+
+#include <map>
+#include <string>
+
+namespace substation_perception
+{
+InstanceSegmentationPtr toMessage(const core::InstanceMasks& masks, const std_msgs::Header& header)
+{
+  InstanceSegmentationPtr msg = boost::make_shared<InstanceSegmentation>();
+  msg->header = header;
+  sensor_msgs::Image& labels = msg->labels;
+  labels.header = header;
+  labels.width = static_cast<uint32_t>(masks.width);
+  labels.height = static_cast<uint32_t>(masks.height);
+  labels.encoding = sensor_msgs::image_encodings::MONO16;
+  labels.is_bigendian = false;
+  labels.step = static_cast<uint32_t>(2 * masks.width);
+  labels.data.resize(2 * masks.labels.size());
+  std::uint8_t* out = labels.data.data();
+  for (const std::uint16_t v : masks.labels)  // little endian, whatever the host
+  {
+    *out++ = static_cast<std::uint8_t>(v & 0xff);
+    *out++ = static_cast<std::uint8_t>(v >> 8);
+  }
+  msg->detections.reserve(masks.detections.size());
+  for (const core::Detection2D& d : masks.detections) msg->detections.push_back(toDetectionMsg(d));
+  return msg;
+}
+
+core::NetworkSegmenterConfig readNetworkSegmenterConfig(const ros::NodeHandle& pnh)
+{
+  core::NetworkSegmenterConfig c;
+  if (!pnh.getParam("model", c.model_file) || c.model_file.empty())
+    throw core::ConfigError(pnh.resolveName("model"), "parameter is required (an .onnx file)");
+  std::string names_file;
+  pnh.param<std::string>("class_names_file", names_file, "");
+  if (!names_file.empty()) c.class_names = core::readClassNames(names_file);
+  if (pnh.hasParam("class_map") && !pnh.getParam("class_map", c.class_map))
+    throw core::ConfigError(pnh.resolveName("class_map"), "not a dict of class names (network name: catalog class)");
+  std::string layout;
+  pnh.param<std::string>("layout", layout, "auto");
+  if (!core::parseOutputLayout(layout, c.layout))
+    throw core::ConfigError(pnh.resolveName("layout"),
+                            "'" + layout + "' is none of auto, yolov8_seg, yolov8_det, yolov5_seg, yolov5_det, yolox");
+  pnh.param("input_width", c.input_width, c.input_width);
+  pnh.param("input_height", c.input_height, c.input_height);
+  double score = c.score_threshold, nms = c.nms_threshold, mask = c.mask_threshold;
+  pnh.param("score_threshold", score, score);
+  pnh.param("nms_threshold", nms, nms);
+  pnh.param("mask_threshold", mask, mask);
+  c.score_threshold = static_cast<float>(score);
+  c.nms_threshold = static_cast<float>(nms);
+  c.mask_threshold = static_cast<float>(mask);
+  pnh.param("class_agnostic_nms", c.class_agnostic_nms, c.class_agnostic_nms);
+  pnh.param("max_detections", c.max_detections, c.max_detections);
+  const std::string problem = c.validate();
+  if (!problem.empty()) throw core::ConfigError(pnh.getNamespace(), problem);
+  return c;
+}
+
+}  // namespace substation_perception
