@@ -14,7 +14,7 @@ namespace substation_perception
 {
 namespace core
 {
-/// \brief How the network's outputs are laid out (doc/segmentation.md has one section each).
+/// \brief How the network's outputs are laid out (doc/instance_segmenter.md, "Layouts").
 enum class OutputLayout
 {
   automatic,  ///< decided from the output shapes when the model is loaded
