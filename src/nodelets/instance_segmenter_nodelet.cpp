@@ -80,10 +80,15 @@ private:
 
     core::InstanceMasks masks;
     core::NetworkSegmenter::Timing timing;
+    try
     {
       boost::mutex::scoped_lock lock(segment_mutex_);
       masks = segmenter_->segment(view);
       timing = segmenter_->lastTiming();
+    }
+    catch (const cv::Exception& e)  // OpenCV failing on a frame must not take the manager down
+    {
+      return publishEmptyResult(*msg, std::string("OpenCV: ") + e.what());
     }
     NODELET_DEBUG("InstanceSegmenter: %zu detections; pre %.1f ms, network %.1f ms, post %.1f ms",
                   masks.detections.size(), timing.preprocess_ms, timing.network_ms, timing.postprocess_ms);
