@@ -34,6 +34,7 @@
   <class name="substation_perception/DepthSegmenter" type="substation_perception::DepthSegmenterNodelet"
          base_class_type="nodelet::Nodelet">
     <description>points -> segmentation: box-like objects from depth alone (no network), named by catalog class.</description>
+  </class>
   <class name="substation_perception/InstanceSegmenter" type="substation_perception::InstanceSegmenterNodelet"
          base_class_type="nodelet::Nodelet">
     <description>image -> segmentation: an ONNX instance-segmentation or detection network (YOLOv8/v5, YOLOX layouts) run with OpenCV DNN.</description>

@@ -8,6 +8,7 @@
   <arg name="respawn" default="false"/>
   <arg name="ns" default="perception"/>
   <arg name="image" default="/camera/color/image_raw" doc="sensor_msgs/Image, rgb8, bgr8 or mono8"/>
+  <arg name="segmentation" default="segmentation" doc="output topic (InstanceSegmentation), in ns"/>
   <arg name="model" default="" doc="required: the .onnx file (YOLOv5-seg/det, YOLOX; YOLOv8/YOLO11 need OpenCV >= 4.7)"/>
   <arg name="class_names_file" default="" doc="one name a line, or a YOLO data.yaml (empty: class_K)"/>
   <arg name="layout" default="auto" doc="auto | yolov8_seg | yolov8_det | yolov5_seg | yolov5_det | yolox"/>
@@ -21,6 +22,7 @@
 
   <group ns="$(arg ns)">
     <remap from="image" to="$(arg image)"/>
+    <remap from="segmentation" to="$(arg segmentation)"/>
     <node pkg="nodelet" type="nodelet" name="instance_segmenter" respawn="$(arg respawn)" output="screen"
           args="load substation_perception/InstanceSegmenter /$(arg manager)">
       <param name="model" value="$(arg model)"/>

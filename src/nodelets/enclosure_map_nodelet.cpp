@@ -115,7 +115,7 @@ private:
     {
       if (!c.dimensions_known)
       {
-        if (throttle_.pass("cuboids: unknown class " + c.class_name))
+        if (c.class_name != "unknown" && throttle_.pass("cuboids: unknown class " + c.class_name))
           NODELET_WARN("cuboids: class '%s' has no catalog dimensions: not mapped", c.class_name.c_str());
         continue;
       }

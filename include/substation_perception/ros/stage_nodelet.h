@@ -10,6 +10,7 @@
 
 #include <nodelet_topic_tools/nodelet_lazy.h>
 #include <ros/publisher.h>
+#include <ros/wall_timer.h>
 
 #include <exception>
 #include <string>
@@ -31,6 +32,11 @@ protected:
     catch (const std::exception& e)
     {
       NODELET_ERROR("%s not started: %s", stage, e.what());
+      // NodeletLazy::onInit started a wall timer on this nodelet's callback queue; nodelet::Loader frees that
+      // queue before the refused nodelet, whose destructor would then stop the timer in freed memory (SIGSEGV,
+      // the whole manager down). Stop it while the queue lives.
+      timer_ever_subscribed_.stop();
+      timer_ever_subscribed_ = ros::WallTimer();
       throw;
     }
   }
