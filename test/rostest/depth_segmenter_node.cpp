@@ -218,6 +218,7 @@ TEST_F(DepthSegmenterChain, BadCloudsGetOneEmptyResultWithTheirHeader)
   EXPECT_TRUE(out.at(101.0)->detections.empty());
   EXPECT_EQ(out.at(101.0)->labels.width, 64u);
   EXPECT_EQ(out.at(101.0)->labels.height, 48u);
+  for (int i = 0; i < 30 && g_log.count("no valid point") == 0; ++i) ros::WallDuration(0.1).sleep();
   EXPECT_GE(g_log.count("not organized"), 1);
   EXPECT_GE(g_log.count("no valid point"), 1);
 }
@@ -225,6 +226,7 @@ TEST_F(DepthSegmenterChain, BadCloudsGetOneEmptyResultWithTheirHeader)
 TEST_F(DepthSegmenterChain, AMissingCatalogRefusesToLoadAndTheManagerCarriesOn)
 {
   EXPECT_FALSE(g_loader->load("/missing/depth_segmenter", "substation_perception/DepthSegmenter", {}, {}));
+  for (int i = 0; i < 30 && g_log.count("DepthSegmenter not started") == 0; ++i) ros::WallDuration(0.1).sleep();
   EXPECT_GE(g_log.count("DepthSegmenter not started"), 1);
   // The chain still runs.
   const std::size_t before = g_cuboids.snapshot().size();
