@@ -324,6 +324,22 @@ def broadcast_add():
     g.save("broadcast_add.onnx", [("output0", (1, 2, 64))])
 
 
+def chunk_shape_add():
+    """What OpenCV 4.6 cannot import in an un-simplified YOLOv8/YOLO11 export (measured on real exports: the first
+    failing node of their Detect head): torch's shape arithmetic for `distance.chunk(2, 1)`, an Add on a tensor's
+    computed Shape. 4.6 fails at import ("blob_0.size == blob_1.size in function 'parseBias'"); 4.7+ import it."""
+    g = Graph(size=64)
+    conv = g.node("Conv", ["images", g.const(np.full((4, 3, 1, 1), 0.1, np.float32))], "conv", kernel_shape=[1, 1],
+                  strides=[8, 8])
+    flat = g.node("Reshape", [conv, g.const(np.array([1, 4, 64], np.int64), "shape")], "flat")
+    shape = g.node("Shape", [flat], "shape_of")
+    dim1 = g.node("Gather", [shape, g.const(np.array([1], np.int64), "index")], "gather", axis=0)
+    end = g.node("Add", [dim1, g.const(np.array([1], np.int64), "one")], "add")
+    g.nodes.append(helper.make_node("Slice", [flat, g.const(np.array([0], np.int64), "start"), end,
+                                              g.const(np.array([1], np.int64), "axis")], ["output0"], name="output0"))
+    g.save("chunk_shape_add.onnx", [("output0", (1, 4, 64))])
+
+
 def main():
     os.makedirs(OUT_DIR, exist_ok=True)
     yolov8(seg=True)
@@ -335,6 +351,7 @@ def main():
     bench_yolov8_seg_20()
     tiny_conv()
     broadcast_add()
+    chunk_shape_add()
     with open(os.path.join(OUT_DIR, "classes.txt"), "w") as f:
         f.write("# class names of the fixtures, one a line\nbreaker\n\ntransformer\n")
     with open(os.path.join(OUT_DIR, "classes.yaml"), "w") as f:

@@ -12,11 +12,17 @@ namespace core
 {
 std::string importAdvice()
 {
+  // Measured by hand on real exports (doc/instance_segmenter.md, "Which exports load").
 #if CV_VERSION_MAJOR < 4 || (CV_VERSION_MAJOR == 4 && CV_VERSION_MINOR < 7)
-  return "OpenCV < 4.7 cannot import YOLOv8/YOLO11 exports (the Detect head's broadcasting Add): export YOLOv5 or "
-         "YOLOX, or run with OpenCV >= 4.7 (Debian 13)";
+  return "OpenCV < 4.7 cannot run the anchor-free head of Ultralytics exports (YOLOv8, YOLO11, YOLOv5u: its shape "
+         "arithmetic and broadcasting Mul): export the original YOLOv5 or YOLOX at opset 11 or 12, or run with "
+         "OpenCV >= 4.8 (Debian 13 has 4.10)";
+#elif CV_VERSION_MAJOR == 4 && CV_VERSION_MINOR < 8
+  return "OpenCV 4.7 runs YOLOv8 but not YOLO11 (its attention block) nor opset >= 13 Splits: export YOLOv8, YOLOv5 "
+         "or YOLOX at opset 11 or 12, or run with OpenCV >= 4.8";
 #else
-  return "export with a static input size and opset 12, and check that input_width/input_height match the export";
+  return "export with a static input size and opset 12 (NMS-free end-to-end exports with TopK do not load), and "
+         "check that input_width/input_height match the export";
 #endif
 }
 

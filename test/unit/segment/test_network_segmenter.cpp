@@ -374,8 +374,23 @@ TEST(NetworkSegmenter, BroadcastingAddOfYolov8HeadsIsAClearError)
   const std::string e = loadError(c);
   EXPECT_NE(e.find("broadcast_add.onnx"), std::string::npos) << e;
   EXPECT_NE(e.find("OpenCV " CV_VERSION), std::string::npos) << e;
-  EXPECT_NE(e.find("OpenCV < 4.7 cannot import YOLOv8/YOLO11 exports"), std::string::npos) << e;
-  EXPECT_NE(e.find("export YOLOv5 or YOLOX, or run with OpenCV >= 4.7 (Debian 13)"), std::string::npos) << e;
+  EXPECT_NE(e.find("imported this model but cannot run it"), std::string::npos) << e;
+  EXPECT_NE(e.find("OpenCV < 4.7 cannot run the anchor-free head of Ultralytics exports"), std::string::npos) << e;
+  EXPECT_NE(e.find("export the original YOLOv5 or YOLOX at opset 11 or 12"), std::string::npos) << e;
+}
+
+TEST(NetworkSegmenter, ShapeArithmeticOfUnsimplifiedYolov8ExportsIsAClearImportError)
+{
+#if CV_VERSION_MAJOR > 4 || (CV_VERSION_MAJOR == 4 && CV_VERSION_MINOR >= 7)
+  GTEST_SKIP() << "OpenCV " CV_VERSION " imports the shape arithmetic of chunk()";
+#endif
+  NetworkSegmenterConfig c = configFor("chunk_shape_add.onnx");
+  c.input_width = c.input_height = 64;
+  c.class_names.clear();
+  const std::string e = loadError(c);
+  EXPECT_NE(e.find("chunk_shape_add.onnx"), std::string::npos) << e;
+  EXPECT_NE(e.find("OpenCV " CV_VERSION " cannot import this model"), std::string::npos) << e;
+  EXPECT_NE(e.find("OpenCV >= 4.8 (Debian 13 has 4.10)"), std::string::npos) << e;
 }
 
 TEST(NetworkSegmenter, UnknownLayoutNamesTheFileAndTheShapes)
