@@ -266,6 +266,11 @@ if(CATKIN_ENABLE_TESTING)
     endif()
   endforeach()
 
+  # fit_scene's front ends on a real scene (skipped, code 77, where ../shared is absent).
+  add_test(NAME fit_scene_segmenters COMMAND ${PROJECT_SOURCE_DIR}/test/tools/fit_scene_segmenters.sh
+           $<TARGET_FILE:fit_scene> ${PROJECT_SOURCE_DIR} ${PROJECT_SOURCE_DIR}/../shared)
+  set_tests_properties(fit_scene_segmenters PROPERTIES SKIP_RETURN_CODE 77)
+
   # The dependency rule: the check passes on this tree and fails on a tree that breaks it.
   add_test(NAME layout_rule
     COMMAND ${CMAKE_COMMAND} -DSP_ROOT=${PROJECT_SOURCE_DIR} -P ${PROJECT_SOURCE_DIR}/cmake/check_layout.cmake)

@@ -11,9 +11,12 @@ namespace
 {
 /// Relative error of a measured side against a nominal one. A partial side is a lower bound: being
 /// shorter costs a quarter of being longer, so the closest class still wins among those that contain it.
-double sideError(double measured, double nominal, bool partial)
+double sideError(double measured, double nominal, bool partial, double slack)
 {
-  const double rel = (measured - nominal) / nominal;
+  // Within the slack of the grid (its cells at the face's range) a side counts as exact: small boxes near the
+  // camera would otherwise lose their class to a few millimetres of rim.
+  const double off = measured - nominal;
+  const double rel = (off > 0.0 ? std::max(0.0, off - slack) : std::min(0.0, off + slack)) / nominal;
   if (!partial) return std::fabs(rel);
   return rel > 0.0 ? rel : -0.25 * rel;
 }
@@ -28,7 +31,8 @@ double faceError(const MeasuredFace& f, const Eigen::Vector3d& dims, double min_
       // A fragment fits inside every larger face: a partial face must show a good part of the one it is taken for.
       if (f.long_side * f.short_side < min_coverage * dims[i] * dims[j]) continue;
       const double e =
-          std::max(sideError(f.long_side, dims[i], f.long_partial), sideError(f.short_side, dims[j], f.short_partial));
+          std::max(sideError(f.long_side, dims[i], f.long_partial, f.slack),
+                   sideError(f.short_side, dims[j], f.short_partial, f.slack));
       best = std::min(best, e);
     }
   return best;

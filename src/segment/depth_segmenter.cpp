@@ -36,6 +36,7 @@ std::string DepthSegmenterConfig::validate() const
     return "orthogonal_tolerance_deg must be in (0, 45)";
   if (!(class_tolerance > 0.0 && class_tolerance < 1.0)) return "class_tolerance must be in (0, 1)";
   if (!(min_face_coverage >= 0.0 && min_face_coverage <= 1.0)) return "min_face_coverage must be in [0, 1]";
+  if (!(side_slack_cells >= 0.0)) return "side_slack_cells must be >= 0";
   if (min_instance_pixels < 1 || min_unknown_pixels < 1) return "min_instance_pixels and min_unknown_pixels must be >= 1";
   return std::string();
 }
@@ -157,6 +158,7 @@ Face DepthSegmenter::Impl::measure(int r)
   const bool width_is_long = face.rect.size.width >= face.rect.size.height;
   face.size.long_side = std::max(face.rect.size.width, face.rect.size.height);
   face.size.short_side = std::min(face.rect.size.width, face.rect.size.height);
+  face.size.slack = g.focal_px > 0.0 ? config.side_slack_cells * g.cell_px * region.mean_range / g.focal_px : 0.0;
   face.area = face.size.long_side * face.size.short_side;
   // Which of the rectangle's four sides each cut rim cell lies on: a side is cut when a sixth of its cells are.
   const double angle = face.rect.angle * M_PI / 180.0;

@@ -77,6 +77,26 @@ bool PlanarRegionFinder::buildGrid(const CloudView& cloud)
     }
   if (g.valid_cells == 0) return false;
 
+  // Focal length from the data: along a row, x/z steps by cell_px / f from one cell to the next.
+  focal_samples_.clear();
+  for (int j = g.height / 4; j < g.height && focal_samples_.size() < 400; j += std::max(1, g.height / 8))
+    for (int i = 0; i + 1 < g.width && focal_samples_.size() < 400; i += 3)
+    {
+      const int a = j * g.width + i;
+      if (!g.valid[static_cast<std::size_t>(a)] || !g.valid[static_cast<std::size_t>(a + 1)] || !depthContinuous(a, a + 1))
+        continue;
+      const Eigen::Vector3f& p = g.points[static_cast<std::size_t>(a)];
+      const Eigen::Vector3f& q = g.points[static_cast<std::size_t>(a + 1)];
+      const double step = q.x() / q.z() - p.x() / p.z();
+      if (step > 1e-6) focal_samples_.push_back(c / step);
+    }
+  g.focal_px = 0.0;
+  if (!focal_samples_.empty())
+  {
+    std::nth_element(focal_samples_.begin(), focal_samples_.begin() + static_cast<long>(focal_samples_.size() / 2),
+                     focal_samples_.end());
+    g.focal_px = focal_samples_[focal_samples_.size() / 2];
+  }
   computeNormals();
   return true;
 }
@@ -235,6 +255,9 @@ void PlanarRegionFinder::extendToPlanes(std::vector<PlanarRegion>& regions, std:
           continue;
         const Eigen::Vector3d pb = g.points[static_cast<std::size_t>(b)].cast<double>();
         if (std::abs(region.normal.dot(pb - region.centroid)) > planeTolerance(pb.z())) continue;
+        // Past a box's edge the neighbouring face stays within the tolerance of this plane for a few cells; its
+        // normals (blurred, but nearer its own) keep those cells for it (else small side faces measure short).
+        if (g.hasNormal(b) && g.normals[static_cast<std::size_t>(b)].cast<double>().dot(region.normal) < 0.7071) continue;
         region_of[static_cast<std::size_t>(b)] = ra;
         regions[static_cast<std::size_t>(ra)].cells.push_back(b);
         next.push_back(b);

@@ -24,6 +24,7 @@ struct DepthGrid
   std::vector<std::uint8_t> valid;
   std::vector<Eigen::Vector3f> normals;  ///< unit, facing the camera; zero where there is none
   int valid_cells = 0;
+  double focal_px = 0.0;  ///< estimated from the points (x/z steps by cell_px / f along a row); 0 if unknown
 
   int size() const { return width * height; }
   bool hasNormal(int i) const { return normals[static_cast<std::size_t>(i)].squaredNorm() > 0.5f; }
@@ -76,6 +77,7 @@ private:
   DepthGrid grid_;
   cv::Mat du_, dv_, sum_du_[3], sum_dv_[3];  ///< gradients (x, y, z, weight) and their window sums, three radii
   std::vector<int> queue_, visited_by_, frontier_, next_frontier_;
+  std::vector<double> focal_samples_;
 };
 
 }  // namespace core

@@ -38,6 +38,7 @@ struct DepthSegmenterConfig
   double orthogonal_tolerance_deg = 25.0;  ///< adjacent faces this close to 90 deg (and convex) are one box
   double class_tolerance = 0.15;        ///< largest relative side error of a catalog match; worse is `unknown`
   double min_face_coverage = 0.4;       ///< a partly seen face must show this share of the catalog face's area
+  double side_slack_cells = 1.5;        ///< a side may be off by this many cells (at its range) before it counts
   bool publish_unknown = true;          ///< box-like instances that match no class are published as `unknown`...
   int min_unknown_pixels = 3000;        ///< ...when they have at least this many pixels
   int rim_growth_px = 2;                ///< labels grow this far into unlabelled pixels on the same surface
@@ -104,6 +105,7 @@ struct MeasuredFace
   double long_side = 0.0, short_side = 0.0;
   bool long_partial = false;   ///< the long side is a lower bound (one of its ends is cut or occluded)
   bool short_partial = false;  ///< the short side is a lower bound
+  double slack = 0.0;          ///< how far (m) each side's end may be off from the grid alone (a cell or two)
 };
 /// A face must cover at least `min_coverage` of the catalog face it is taken for (a fragment fits in every
 /// larger face).
