@@ -1,11 +1,12 @@
 // fit_scene: runs the cuboid-fitting chain on recorded scene folders and prints one JSON line per instance.
 //
 //   fit_scene --catalog CATALOG.yaml [--segmenter labels|depth|onnx] [--model FILE.onnx]
-//             [--class-names FILE] SCENE_DIR...
+//             [--class-names FILE] [--input-size N] SCENE_DIR...
 //
 // --segmenter picks where the masks come from: `labels` (default) the scene's labels.png and instances.yaml;
 // `depth` the DepthSegmenter on the cloud; `onnx` the NetworkSegmenter on the scene's colour (color.png when the
-// folder has one, else the cloud's rgb field). With depth or onnx the scene's labels are ignored.
+// folder has one, else the cloud's rgb field; --input-size: the network's square input, default 640). With depth or
+// onnx the scene's labels are ignored.
 //
 // {"scene": <dir name>, "id": k, "class": "...", "pose": [16 numbers, T_cam_box row-major, metres],
 //  "dims": [x, y, z], "face": "...", "partial": bool, "n_points": n, "n_inliers": n, "t_ms": t}
@@ -24,8 +25,10 @@
 
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <memory>
+#include <fstream>
 #include <iostream>
 #include <sstream>
 #include <string>
@@ -106,7 +109,8 @@ int usage(const char* argv0)
 /// The scene's colour as RGB: color.png when the folder has one, else the cloud's packed rgb field.
 cv::Mat sceneColour(const sp::SceneFolder& scene)
 {
-  cv::Mat bgr = cv::imread(scene.path + "/color.png", cv::IMREAD_COLOR);
+  const std::string color = scene.path + "/color.png";
+  cv::Mat bgr = std::ifstream(color) ? cv::imread(color, cv::IMREAD_COLOR) : cv::Mat();
   if (!bgr.empty())
   {
     cv::Mat rgb;
@@ -129,6 +133,7 @@ cv::Mat sceneColour(const sp::SceneFolder& scene)
 int main(int argc, char** argv)
 {
   std::string catalog_path, segmenter = "labels", model, class_names;
+  int input_size = 640;
   std::vector<std::string> scenes;
   for (int i = 1; i < argc; ++i)
   {
@@ -141,6 +146,8 @@ int main(int argc, char** argv)
       model = argv[++i];
     else if (arg == "--class-names" && i + 1 < argc)
       class_names = argv[++i];
+    else if (arg == "--input-size" && i + 1 < argc)
+      input_size = std::atoi(argv[++i]);
     else if (arg == "-h" || arg == "--help")
       return usage(argv[0]);
     else if (!arg.empty() && arg[0] == '-')
@@ -171,6 +178,7 @@ int main(int argc, char** argv)
     {
       sp::NetworkSegmenterConfig nc;
       nc.model_file = model;
+      nc.input_width = nc.input_height = input_size;
       if (!class_names.empty()) nc.class_names = sp::readClassNames(class_names);
       network.reset(new sp::NetworkSegmenter(nc));
     }

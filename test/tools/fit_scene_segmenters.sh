@@ -22,7 +22,7 @@ echo "$out" | grep -q '"class": "004_sugar_box".*"pose": \[' || fail "depth: no 
 
 # A network that detects nothing of use here still runs end to end: exit 0, JSON lines or none.
 out=$("$fit_scene" --catalog "$catalog" --segmenter onnx --model "$src/test/fixtures/onnx/tiny_conv_yolov8_det.onnx" \
-  "$scene" 2>&1) && echo "onnx: ${out:-(no instance)}" || fail "onnx: exit $?: $out"
+  --input-size 64 "$scene" 2>&1) && echo "onnx: ${out:-(no instance)}" || fail "onnx: exit $?: $out"
 
 err=$("$fit_scene" --catalog "$catalog" --segmenter nets "$scene" 2>&1); rc=$?
 [ $rc -eq 2 ] && echo "$err" | grep -q "must be labels, depth or onnx" || fail "bad --segmenter: rc $rc: $err"
