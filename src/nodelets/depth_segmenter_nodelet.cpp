@@ -11,6 +11,7 @@
 #include "substation_perception/ros/stage_nodelet.h"
 #include "substation_perception/segment/depth_segmenter.h"
 
+#include <sensor_msgs/Image.h>
 #include <sensor_msgs/PointCloud2.h>
 #include <substation_perception/InstanceSegmentation.h>
 
@@ -49,6 +50,8 @@ private:
     NODELET_INFO("DepthSegmenter: %zu catalog classes, %d px cells, up from %s", catalog.classes().size(),
                  config.cell_px, up_frame_.empty() ? "nowhere (floor told by size only)" : up_frame_.c_str());
     pub_ = advertise<InstanceSegmentation>(*nh_, "segmentation", 1);
+    // For rviz's Image display; made only while someone watches. Also subscribes the cloud (NodeletLazy).
+    image_pub_ = advertise<sensor_msgs::Image>(*nh_, "segmentation_image", 1);
     onInitPostProcess();
   }
 
@@ -69,6 +72,22 @@ private:
     NODELET_DEBUG("DepthSegmenter: %d instances (%d unknown) from %d faces in %.1f ms", stats.instances, stats.unknown,
                   stats.faces, stats.ms);
     pub_.publish(toMessage(masks, msg->header));
+    if (image_pub_.getNumSubscribers() > 0) image_pub_.publish(overlayImage(masks, msg->header, colourOf(*msg)));
+  }
+
+  /// The cloud's packed rgb field (PCL's b, g, r byte order) as the overlay's background, when it has one.
+  static OverlayBackground colourOf(const sensor_msgs::PointCloud2& cloud)
+  {
+    OverlayBackground bg;
+    for (const sensor_msgs::PointField& f : cloud.fields)
+      if ((f.name == "rgb" || f.name == "rgba") && f.offset + 3 <= cloud.point_step)
+      {
+        bg.data = cloud.data.data() + f.offset;
+        bg.step = static_cast<int>(cloud.row_step);
+        bg.pixel_step = static_cast<int>(cloud.point_step);
+        bg.bgr = true;
+      }
+    return bg;
   }
 
   /// Up in the cloud's frame, or zero when there is no ~up_frame or tf does not have it (said once a period).
@@ -96,7 +115,7 @@ private:
   std::unique_ptr<tf2_ros::Buffer> tf_buffer_;
   std::unique_ptr<tf2_ros::TransformListener> tf_listener_;
   ros::Subscriber sub_;
-  ros::Publisher pub_;
+  ros::Publisher pub_, image_pub_;
 };
 
 }  // namespace substation_perception

@@ -43,6 +43,7 @@ private:
                  segmenter_->numClasses(), config.input_width, config.input_height, config.score_threshold,
                  config.nms_threshold, config.class_agnostic_nms ? " (class-agnostic)" : "");
     pub_ = advertise<InstanceSegmentation>(*nh_, "segmentation", 1);
+    image_pub_ = advertise<sensor_msgs::Image>(*nh_, "segmentation_image", 1);  // for rviz, made while watched
     onInitPostProcess();
   }
 
@@ -93,6 +94,16 @@ private:
     NODELET_DEBUG("InstanceSegmenter: %zu detections; pre %.1f ms, network %.1f ms, post %.1f ms",
                   masks.detections.size(), timing.preprocess_ms, timing.network_ms, timing.postprocess_ms);
     pub_.publish(toMessage(masks, msg->header));
+    if (image_pub_.getNumSubscribers() > 0)
+    {
+      OverlayBackground bg;
+      bg.data = view.data;
+      bg.step = view.step;
+      bg.pixel_step = view.channels();
+      bg.grey = view.encoding == core::ImageView::Encoding::mono8;
+      bg.bgr = view.encoding == core::ImageView::Encoding::bgr8;
+      image_pub_.publish(overlayImage(masks, msg->header, bg));
+    }
   }
 
   /// One throttled error per kind naming the topic, and an empty result with the image's header and size.
@@ -107,7 +118,7 @@ private:
   std::unique_ptr<core::NetworkSegmenter> segmenter_;
   boost::mutex segment_mutex_;
   image_transport::Subscriber sub_;
-  ros::Publisher pub_;
+  ros::Publisher pub_, image_pub_;
 };
 
 }  // namespace substation_perception

@@ -7,6 +7,7 @@
 
 #include <boost/make_shared.hpp>
 
+#include <cmath>
 #include <map>
 #include <string>
 
@@ -33,6 +34,51 @@ InstanceSegmentationPtr toMessage(const core::InstanceMasks& masks, const std_ms
   msg->detections.reserve(masks.detections.size());
   for (const core::Detection2D& d : masks.detections) msg->detections.push_back(toDetectionMsg(d));
   return msg;
+}
+
+sensor_msgs::ImagePtr overlayImage(const core::InstanceMasks& masks, const std_msgs::Header& header,
+                                   const OverlayBackground& background)
+{
+  sensor_msgs::ImagePtr img = boost::make_shared<sensor_msgs::Image>();
+  img->header = header;
+  img->width = static_cast<uint32_t>(masks.width);
+  img->height = static_cast<uint32_t>(masks.height);
+  img->encoding = sensor_msgs::image_encodings::RGB8;
+  img->step = static_cast<uint32_t>(3 * masks.width);
+  img->data.resize(static_cast<std::size_t>(img->step) * masks.height);
+  for (int v = 0; v < masks.height; ++v)
+  {
+    const std::uint16_t* labels = masks.labels.data() + static_cast<std::size_t>(v) * masks.width;
+    const std::uint8_t* bg = background.data ? background.data + static_cast<std::size_t>(v) * background.step : nullptr;
+    std::uint8_t* out = img->data.data() + static_cast<std::size_t>(v) * img->step;
+    for (int u = 0; u < masks.width; ++u, out += 3)
+    {
+      std::uint8_t rgb[3] = {96, 96, 96};
+      if (bg)
+      {
+        const std::uint8_t* p = bg + static_cast<std::size_t>(u) * background.pixel_step;
+        if (background.grey)
+          rgb[0] = rgb[1] = rgb[2] = p[0];
+        else
+          for (int c = 0; c < 3; ++c) rgb[c] = p[background.bgr ? 2 - c : c];
+      }
+      const std::uint16_t id = labels[u];
+      if (id != 0)
+      {
+        // A colour per id (golden-ratio hue steps keep neighbours' ids apart), half over the background.
+        const double h = std::fmod(id * 0.618033988749895, 1.0) * 6.0;
+        const int sector = static_cast<int>(h);
+        const double f = h - sector;
+        const double table[6][3] = {{1, f, 0}, {1 - f, 1, 0}, {0, 1, f}, {0, 1 - f, 1}, {f, 0, 1}, {1, 0, 1 - f}};
+        for (int c = 0; c < 3; ++c)
+          rgb[c] = static_cast<std::uint8_t>(0.5 * rgb[c] + 0.5 * (55.0 + 200.0 * table[sector][c]));
+      }
+      out[0] = rgb[0];
+      out[1] = rgb[1];
+      out[2] = rgb[2];
+    }
+  }
+  return img;
 }
 
 core::NetworkSegmenterConfig readNetworkSegmenterConfig(const ros::NodeHandle& pnh)

@@ -63,3 +63,43 @@ TEST(SegmentationMessages, EmptyResultKeepsTheImageSize)
   EXPECT_TRUE(msg->detections.empty());
   for (const std::uint8_t b : msg->labels.data) ASSERT_EQ(b, 0);
 }
+
+TEST(SegmentationMessages, OverlayShowsEachInstanceInItsColourOverTheBackground)
+{
+  sp::core::InstanceMasks m = sp::core::InstanceMasks::empty(4, 2);
+  m.labels[1] = 1;
+  m.labels[2] = 2;
+  m.labels[5] = 1;
+  std_msgs::Header h;
+  h.frame_id = "cam";
+  // A bgr8 background: pixel u has b = 10 u, g = 100, r = 200.
+  std::vector<std::uint8_t> bgr(3 * 4 * 2);
+  for (int i = 0; i < 8; ++i)
+  {
+    bgr[3 * i] = static_cast<std::uint8_t>(10 * (i % 4));
+    bgr[3 * i + 1] = 100;
+    bgr[3 * i + 2] = 200;
+  }
+  sp::OverlayBackground bg;
+  bg.data = bgr.data();
+  bg.step = 12;
+  bg.pixel_step = 3;
+  bg.bgr = true;
+  const sensor_msgs::ImagePtr img = sp::overlayImage(m, h, bg);
+  ASSERT_EQ(img->encoding, "rgb8");
+  EXPECT_EQ(img->header.frame_id, "cam");
+  EXPECT_EQ(img->width, 4u);
+  EXPECT_EQ(img->height, 2u);
+  ASSERT_EQ(img->data.size(), 24u);
+  const auto px = [&](int i) { return std::vector<int>{img->data[3 * i], img->data[3 * i + 1], img->data[3 * i + 2]}; };
+  EXPECT_EQ(px(0), (std::vector<int>{200, 100, 0}));  // background, byte order made rgb
+  EXPECT_EQ(px(3), (std::vector<int>{200, 100, 30}));
+  EXPECT_NE(px(1), (std::vector<int>{200, 100, 10}));  // an instance changes its pixels
+  EXPECT_NE(px(1), px(2));                            // two ids, two colours
+  // The same id over the same background looks the same wherever it is.
+  EXPECT_EQ(px(5), px(1));
+  // No background: grey.
+  const sensor_msgs::ImagePtr plain = sp::overlayImage(m, h);
+  EXPECT_EQ(plain->data[0], 96);
+  EXPECT_EQ(plain->data[1], 96);
+}
