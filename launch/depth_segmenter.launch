@@ -20,6 +20,7 @@
           args="load substation_perception/DepthSegmenter /$(arg manager)">
       <remap from="points" to="$(arg points)"/>
       <remap from="segmentation" to="$(arg segmentation)"/>
+      <remap from="segmentation_image" to="$(arg segmentation)_image"/>
       <param name="catalog_file" value="$(arg catalog_file)"/>
       <param name="up_frame" value="$(arg up_frame)"/>
     </node>

@@ -23,6 +23,7 @@
   <group ns="$(arg ns)">
     <remap from="image" to="$(arg image)"/>
     <remap from="segmentation" to="$(arg segmentation)"/>
+    <remap from="segmentation_image" to="$(arg segmentation)_image"/>
     <node pkg="nodelet" type="nodelet" name="instance_segmenter" respawn="$(arg respawn)" output="screen"
           args="load substation_perception/InstanceSegmenter /$(arg manager)">
       <param name="model" value="$(arg model)"/>
