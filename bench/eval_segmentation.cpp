@@ -256,6 +256,13 @@ int main(int argc, char** argv)
         if (r.range <= 4.0) rows.depth.add(r);
     }
     printTally(name, t);
+    chain_rows.push_back(rows);
+    if (enclosure_ids.empty())  // no enclosure: every prediction here is a box-like piece of equipment
+    {
+      std::printf("%-16s %d predictions (%d with a catalog class) on box-shaped equipment of catalog-like sizes\n", "",
+                  t.predicted, t.predicted_catalog);
+      continue;
+    }
     all.frames += t.frames;
     all.eligible += t.eligible;
     all.found += t.found;
@@ -267,9 +274,8 @@ int main(int argc, char** argv)
     all.class_known += t.class_known;
     all.iou.insert(all.iou.end(), t.iou.begin(), t.iou.end());
     all.ms.insert(all.ms.end(), t.ms.begin(), t.ms.end());
-    chain_rows.push_back(rows);
   }
-  printTally("all", all);
+  printTally("with enclosures", all);
   std::printf("prec_cat: predictions with a catalog class that match an enclosure; prec_all: with `unknown` ones; "
               "class%%: right class among the enclosures found; ms: this machine, not a benchmark\n");
 
