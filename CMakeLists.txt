@@ -270,6 +270,7 @@ if(CATKIN_ENABLE_TESTING)
   add_test(NAME fit_scene_segmenters COMMAND ${PROJECT_SOURCE_DIR}/test/tools/fit_scene_segmenters.sh
            $<TARGET_FILE:fit_scene> ${PROJECT_SOURCE_DIR} ${PROJECT_SOURCE_DIR}/../shared)
   set_tests_properties(fit_scene_segmenters PROPERTIES SKIP_RETURN_CODE 77)
+  add_test(NAME export_dataset COMMAND ${PROJECT_SOURCE_DIR}/test/tools/export_dataset.sh $<TARGET_FILE:export_dataset>)
 
   # The dependency rule: the check passes on this tree and fails on a tree that breaks it.
   add_test(NAME layout_rule
