@@ -86,7 +86,7 @@ int main(int argc, char** argv)
       for (int k = 0; k < reps; ++k)
       {
         sp::DepthSegmenterStats stats;
-        masks = segmenter.segment(cloud, &stats, up);
+        masks = segmenter.segment(cloud, &stats, up, sp::CloudColour::packedRgb(points.data(), camera.width));
         t.push_back(stats.ms);
         g.push_back(stats.grid_ms);
         r.push_back(stats.regions_ms);

@@ -96,6 +96,7 @@ int main(int argc, char** argv)
   int frames = 40;
   bool chain = true, real = true;
   std::string dump_dir;
+  bool use_colour = true;
   sp::DepthSegmenterConfig seg_config;
   std::vector<std::string> scenes;
   for (int i = 1; i < argc; ++i)
@@ -116,11 +117,13 @@ int main(int argc, char** argv)
     }
     else if (!std::strcmp(argv[i], "--dump") && i + 1 < argc)
       dump_dir = argv[++i];
+    else if (!std::strcmp(argv[i], "--no-colour"))
+      use_colour = false;
     else if (!std::strcmp(argv[i], "--no-real"))
       real = false;
     else
     {
-      std::fprintf(stderr, "usage: %s [--frames N] [--scene NAME]... [--no-chain] [--no-real] [--dump DIR] [--cell-px N]\n", argv[0]);
+      std::fprintf(stderr, "usage: %s [--frames N] [--scene NAME]... [--no-chain] [--no-real] [--dump DIR] [--cell-px N] [--no-colour]\n", argv[0]);
       return 2;
     }
   }
@@ -174,7 +177,9 @@ int main(int argc, char** argv)
       const sp::CloudView cloud = sp::CloudView::packedXyz(points.data(), camera.width, camera.height);
       sp::DepthSegmenterStats stats;
       // Up in the camera frame, as a nodelet gets it from tf (the map's z).
-      sp::InstanceMasks masks = segmenter.segment(cloud, &stats, T.linear().transpose() * Eigen::Vector3d::UnitZ());
+      sp::InstanceMasks masks = segmenter.segment(cloud, &stats, T.linear().transpose() * Eigen::Vector3d::UnitZ(),
+                                                  use_colour ? sp::CloudColour::packedRgb(points.data(), camera.width)
+                                                             : sp::CloudColour());
       ++t.frames;
       t.ms.push_back(stats.ms);
       if (std::getenv("SP_PROBE_ROW"))
@@ -214,6 +219,23 @@ int main(int argc, char** argv)
       {
         if (gt.visible_pixels < 2000 || gt.T_cam_box.translation().norm() > 4.0) continue;
         ++t.eligible;
+        if (std::getenv("SP_PROBE"))
+        {
+          bool hit = false;
+          for (const auto& entry : truth_of) hit = hit || entry.second == gt.instance_id;
+          if (!hit)
+          {
+            // Why missed: the prediction overlapping it most, and how big that is against it.
+            double best = 0.0;
+            std::uint16_t best_id = 0;
+            for (const sp::Detection2D& d : masks.detections)
+              if (table.iou(d.id, gt.instance_id) > best) best = table.iou(d.id, gt.instance_id), best_id = d.id;
+            const auto pp = table.predicted_pixels.find(best_id);
+            std::printf("miss %s px %d cut %d range %.1f: best IoU %.2f, its size %.2f of the truth\n",
+                        gt.class_name.c_str(), gt.visible_pixels, gt.cut_by_border, gt.T_cam_box.translation().norm(),
+                        best, pp == table.predicted_pixels.end() ? 0.0 : double(pp->second) / gt.visible_pixels);
+          }
+        }
         for (const auto& entry : truth_of)
         {
           if (entry.second != gt.instance_id) continue;
@@ -311,7 +333,7 @@ int main(int argc, char** argv)
       std::printf("skipped: %s (../shared is absent in a user's clone)\n", e.what());
       return 0;
     }
-    sp::DepthSegmenter segmenter(sp::DepthSegmenterConfig(), catalog);
+    sp::DepthSegmenter segmenter(seg_config, catalog);
     std::vector<double> ious;
     for (const char* name : names)
     {
@@ -325,7 +347,9 @@ int main(int argc, char** argv)
         std::printf("%-28s %s\n", name, e.what());
         continue;
       }
-      const sp::InstanceMasks masks = segmenter.segment(folder.cloud());
+      const sp::InstanceMasks masks = segmenter.segment(
+          folder.cloud(), nullptr, Eigen::Vector3d::Zero(),
+          use_colour ? sp::CloudColour::packedRgb(folder.points.data(), folder.width) : sp::CloudColour());
       const OverlapTable table(masks.labels.data(), folder.labels.data(), folder.width * folder.height);
       std::printf("%-28s %2zu masks:", name, masks.detections.size());
       for (const sp::Detection2D& inst : folder.instances)

@@ -66,21 +66,29 @@ private:
       return publishEmpty(pub_, toMessage(core::InstanceMasks::empty(0, 0), msg->header),
                           sub_.getTopic() + ": " + problem);
     core::DepthSegmenterStats stats;
-    const core::InstanceMasks masks = segmenter_->segment(view, &stats, up(msg->header));
+    const OverlayBackground rgb = colourOf(*msg);
+    core::CloudColour colour;  // the seams between flush panels show in colour, not in depth
+    colour.data = rgb.data;
+    colour.row_step = rgb.step;
+    colour.pixel_step = rgb.pixel_step;
+    colour.bgr = rgb.bgr;
+    const core::InstanceMasks masks = segmenter_->segment(view, &stats, up(msg->header), colour);
     if (stats.valid_cells == 0)
       return publishEmpty(pub_, toMessage(masks, msg->header), sub_.getTopic() + ": no valid point in the cloud");
     NODELET_DEBUG("DepthSegmenter: %d instances (%d unknown) from %d faces in %.1f ms", stats.instances, stats.unknown,
                   stats.faces, stats.ms);
     pub_.publish(toMessage(masks, msg->header));
-    if (image_pub_.getNumSubscribers() > 0) image_pub_.publish(overlayImage(masks, msg->header, colourOf(*msg)));
+    if (image_pub_.getNumSubscribers() > 0) image_pub_.publish(overlayImage(masks, msg->header, rgb));
   }
 
-  /// The cloud's packed rgb field (PCL's b, g, r byte order) as the overlay's background, when it has one.
+  /// The cloud's packed rgb field (PCL's b, g, r byte order), when it has one: the segmenter's colour and the
+  /// overlay's background.
   static OverlayBackground colourOf(const sensor_msgs::PointCloud2& cloud)
   {
     OverlayBackground bg;
     for (const sensor_msgs::PointField& f : cloud.fields)
-      if ((f.name == "rgb" || f.name == "rgba") && f.offset + 3 <= cloud.point_step)
+      if ((f.name == "rgb" || f.name == "rgba") && f.offset + 3 <= cloud.point_step &&
+          cloud.data.size() >= static_cast<std::size_t>(cloud.row_step) * cloud.height)
       {
         bg.data = cloud.data.data() + f.offset;
         bg.step = static_cast<int>(cloud.row_step);

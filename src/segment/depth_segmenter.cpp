@@ -37,6 +37,8 @@ std::string DepthSegmenterConfig::validate() const
   if (!(class_tolerance > 0.0 && class_tolerance < 1.0)) return "class_tolerance must be in (0, 1)";
   if (!(min_face_coverage >= 0.0 && min_face_coverage <= 1.0)) return "min_face_coverage must be in [0, 1]";
   if (!(side_slack_cells >= 0.0)) return "side_slack_cells must be >= 0";
+  if (!(colour_edge_grey > 0.0) || !(colour_edge_fill > 0.0 && colour_edge_fill <= 1.0))
+    return "colour_edge_grey must be > 0 and colour_edge_fill in (0, 1]";
   if (min_instance_pixels < 1 || min_unknown_pixels < 1) return "min_instance_pixels and min_unknown_pixels must be >= 1";
   return std::string();
 }
@@ -96,6 +98,11 @@ struct DepthSegmenter::Impl
   /// A row of identical panels with flush fronts shows as one plane without a depth step between them: a face
   /// that is k catalog widths long and one catalog height across is split into k panels (doc/depth_segmenter.md).
   bool splitRow(const Face& face);
+  /// With colour: a face that is no catalog face is cut along lines of colour edges that cross it (the seams
+  /// between flush panels, which show no depth step).
+  bool splitByColour(const Face& face);
+  void splitAlong(const Face& face, const cv::Point2f& dir, const std::vector<double>& cuts);
+  double along(const Face& face, int cell, const cv::Point2f& dir) const;
   /// Horizontal faces that are alone in their group (no side face joined at a convex edge) are floor, or the
   /// floor's pieces between boxes: they leave their group. Returns how many.
   int dropFloor(std::vector<Face>& faces, const Eigen::Vector3d& up);
@@ -238,22 +245,35 @@ bool DepthSegmenter::Impl::splitRow(const Face& face)
         }
       }
   if (best.axis < 0) return false;
-  // Cells to strips along the row direction, measured from the rectangle's centre.
+  // Strip boundaries along the row direction, from the rectangle's centre (-half at one end, +half at the other).
+  const double half = 0.5 * face.length[best.axis];
+  std::vector<double> cuts;
+  for (int k = 1; k < best.count; ++k)
+    cuts.push_back(best.from_end == 1 ? half - k * best.width : -half + k * best.width);
+  std::sort(cuts.begin(), cuts.end());
+  splitAlong(face, face.axis_2d[best.axis], cuts);
+  return true;
+}
+
+/// Coordinate of a region's cell along `dir` in the face rectangle's plane coordinates, from its centre.
+double DepthSegmenter::Impl::along(const Face& face, int cell, const cv::Point2f& dir) const
+{
   const PlanarRegion& region = regions[static_cast<std::size_t>(face.region)];
-  const DepthGrid& g = finder.grid();
-  const cv::Point2f dir = face.axis_2d[best.axis];
-  const double half = 0.5 * (best.axis == 0 ? std::max(face.rect.size.width, face.rect.size.height)
-                                            : std::min(face.rect.size.width, face.rect.size.height));
-  std::vector<PlanarRegion> strips(static_cast<std::size_t>(best.count));
-  for (int cell : region.cells)
+  const Eigen::Vector3d d = finder.grid().points[static_cast<std::size_t>(cell)].cast<double>() - region.centroid;
+  const cv::Point2f q(static_cast<float>(d.dot(region.axis_long)) - face.rect.center.x,
+                      static_cast<float>(d.dot(region.axis_short)) - face.rect.center.y);
+  return q.dot(dir);
+}
+
+void DepthSegmenter::Impl::splitAlong(const Face& face, const cv::Point2f& dir, const std::vector<double>& cuts)
+{
+  // The first strip keeps the region's index; the others are appended (and measured when the loop reaches them).
+  std::vector<PlanarRegion> strips(cuts.size() + 1);
+  for (int cell : regions[static_cast<std::size_t>(face.region)].cells)
   {
-    const Eigen::Vector3d d = g.points[static_cast<std::size_t>(cell)].cast<double>() - region.centroid;
-    const cv::Point2f q(static_cast<float>(d.dot(region.axis_long)) - face.rect.center.x,
-                        static_cast<float>(d.dot(region.axis_short)) - face.rect.center.y);
-    const double s = q.dot(dir);
-    const double from = best.from_end == 1 ? half - s : s + half;
-    const int k = std::min(best.count - 1, std::max(0, static_cast<int>(from / best.width)));
-    strips[static_cast<std::size_t>(k)].cells.push_back(cell);
+    const double s = along(face, cell, dir);
+    const std::size_t k = static_cast<std::size_t>(std::upper_bound(cuts.begin(), cuts.end(), s) - cuts.begin());
+    strips[k].cells.push_back(cell);
   }
   const int first = face.region;
   bool first_done = false;
@@ -269,7 +289,58 @@ bool DepthSegmenter::Impl::splitRow(const Face& face)
       regions[static_cast<std::size_t>(first)] = std::move(strip);
     first_done = true;
   }
-  return true;
+}
+
+bool DepthSegmenter::Impl::splitByColour(const Face& face)
+{
+  const DepthGrid& g = finder.grid();
+  if (g.colour_edge.empty() || g.focal_px <= 0.0) return false;
+  if (matchCatalogClass({face.size}, catalog, config.class_tolerance).class_name != "unknown") return false;
+  const PlanarRegion& region = regions[static_cast<std::size_t>(face.region)];
+  const double cell_m = g.cell_px * region.mean_range / g.focal_px;
+  // A seam between two panels is a line of colour edges across the whole face: in bins one cell wide along an
+  // axis of the rectangle, a bin where most cells are edge cells. Lines nearer than the catalog's smallest side
+  // to an end or to each other are the face's own outline or texture.
+  double min_side = 1e9;
+  for (const auto& entry : catalog.classes()) min_side = std::min(min_side, entry.second.minCoeff());
+  for (int axis = 0; axis < 2; ++axis)
+  {
+    const double half = 0.5 * face.length[axis];
+    const int bins = static_cast<int>(2.0 * half / cell_m) + 1;
+    if (bins < 3) continue;
+    std::vector<int> count(static_cast<std::size_t>(bins), 0), edges(static_cast<std::size_t>(bins), 0);
+    for (int cell : region.cells)
+    {
+      const int b = std::min(bins - 1, std::max(0, static_cast<int>((along(face, cell, face.axis_2d[axis]) + half) / cell_m)));
+      ++count[static_cast<std::size_t>(b)];
+      edges[static_cast<std::size_t>(b)] += g.colour_edge[static_cast<std::size_t>(cell)];
+    }
+    std::vector<double> cuts;
+    double best_share = 0.0, best_at = 0.0;
+    const auto flush = [&]() {
+      if (best_share > 0.0 && best_at - (-half) >= 0.8 * min_side && half - best_at >= 0.8 * min_side &&
+          (cuts.empty() || best_at - cuts.back() >= 0.8 * min_side))
+        cuts.push_back(best_at);
+      best_share = 0.0;
+    };
+    for (int b = 0; b < bins; ++b)
+    {
+      const double share = count[static_cast<std::size_t>(b)] >= 3
+                               ? static_cast<double>(edges[static_cast<std::size_t>(b)]) / count[static_cast<std::size_t>(b)]
+                               : 0.0;
+      if (share >= config.colour_edge_fill)
+      {
+        if (share > best_share) best_share = share, best_at = -half + (b + 0.5) * cell_m;
+      }
+      else
+        flush();
+    }
+    flush();
+    if (cuts.empty()) continue;
+    splitAlong(face, face.axis_2d[axis], cuts);
+    return true;
+  }
+  return false;
 }
 
 std::vector<int> DepthSegmenter::Impl::countTouching(const std::vector<int>& node_of_region, std::size_t n) const
@@ -535,13 +606,14 @@ void DepthSegmenter::Impl::growIntoRims(const CloudView& cloud, InstanceMasks& o
   }
 }
 
-InstanceMasks DepthSegmenter::segment(const CloudView& cloud, DepthSegmenterStats* stats_out, const Eigen::Vector3d& up)
+InstanceMasks DepthSegmenter::segment(const CloudView& cloud, DepthSegmenterStats* stats_out, const Eigen::Vector3d& up,
+                                      const CloudColour& colour)
 {
   const auto start = std::chrono::steady_clock::now();
   DepthSegmenterStats stats;
   Impl& m = *impl_;
   if (!cloud.validate().empty() || cloud.width < 2 * m.config.cell_px || cloud.height < 2 * m.config.cell_px ||
-      !m.finder.buildGrid(cloud))
+      !m.finder.buildGrid(cloud, colour))
   {
     if (stats_out) *stats_out = stats;
     return InstanceMasks::empty(cloud.width, cloud.height);
@@ -580,10 +652,15 @@ InstanceMasks DepthSegmenter::segment(const CloudView& cloud, DepthSegmenterStat
       continue;
     }
     Face f = m.measure(static_cast<int>(r));
-    if (r < grown && m.splitRow(f))
+    if (r < grown && m.splitByColour(f))
+    {
+      ++stats.colour_splits;
+      f = m.measure(static_cast<int>(r));  // the first panel now; the others were appended and come later
+    }
+    else if (r < grown && m.splitRow(f))
     {
       ++stats.rows_split;
-      f = m.measure(static_cast<int>(r));  // the first panel now; the others were appended and come later
+      f = m.measure(static_cast<int>(r));
     }
     (f.background ? background : faces).push_back(f);
   }

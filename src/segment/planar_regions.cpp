@@ -21,7 +21,7 @@ inline float readFloat(const std::uint8_t* p)
 }
 }  // namespace
 
-bool PlanarRegionFinder::buildGrid(const CloudView& cloud)
+bool PlanarRegionFinder::buildGrid(const CloudView& cloud, const CloudColour& colour)
 {
   const int c = config_.cell_px;
   DepthGrid& g = grid_;
@@ -98,7 +98,42 @@ bool PlanarRegionFinder::buildGrid(const CloudView& cloud)
     g.focal_px = focal_samples_[focal_samples_.size() / 2];
   }
   computeNormals();
+  computeColourEdges(cloud, colour);
   return true;
+}
+
+void PlanarRegionFinder::computeColourEdges(const CloudView& cloud, const CloudColour& colour)
+{
+  DepthGrid& g = grid_;
+  g.colour_edge.clear();
+  if (colour.data == nullptr) return;
+  // Grey of each cell (the mean of its block), then an edge where it differs from a 4-neighbour's by the threshold.
+  const int c = g.cell_px;
+  grey_.assign(static_cast<std::size_t>(g.size()), 0.0f);
+  for (int j = 0; j < g.height; ++j)
+    for (int i = 0; i < g.width; ++i)
+    {
+      float sum = 0.0f;
+      for (int v = j * c; v < j * c + c; ++v)
+      {
+        const std::uint8_t* p = colour.data + static_cast<std::size_t>(v) * colour.row_step +
+                                static_cast<std::size_t>(i * c) * colour.pixel_step;
+        for (int u = 0; u < c; ++u, p += colour.pixel_step)
+          sum += colour.bgr ? 0.114f * p[0] + 0.587f * p[1] + 0.299f * p[2] : 0.299f * p[0] + 0.587f * p[1] + 0.114f * p[2];
+      }
+      grey_[static_cast<std::size_t>(j * g.width + i)] = sum / static_cast<float>(c * c);
+    }
+  (void)cloud;
+  const float threshold = static_cast<float>(config_.colour_edge_grey);
+  g.colour_edge.assign(static_cast<std::size_t>(g.size()), 0);
+  for (int j = 1; j + 1 < g.height; ++j)
+    for (int i = 1; i + 1 < g.width; ++i)
+    {
+      const int a = j * g.width + i;
+      const float du = std::abs(grey_[static_cast<std::size_t>(a + 1)] - grey_[static_cast<std::size_t>(a - 1)]);
+      const float dv = std::abs(grey_[static_cast<std::size_t>(a + g.width)] - grey_[static_cast<std::size_t>(a - g.width)]);
+      if (std::max(du, dv) >= threshold) g.colour_edge[static_cast<std::size_t>(a)] = 1;
+    }
 }
 
 void PlanarRegionFinder::computeNormals()

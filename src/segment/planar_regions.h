@@ -23,6 +23,7 @@ struct DepthGrid
   std::vector<Eigen::Vector3f> points;
   std::vector<std::uint8_t> valid;
   std::vector<Eigen::Vector3f> normals;  ///< unit, facing the camera; zero where there is none
+  std::vector<std::uint8_t> colour_edge;  ///< with colour: 1 where the grey changes across the cell (empty without)
   int valid_cells = 0;
   double focal_px = 0.0;  ///< estimated from the points (x/z steps by cell_px / f along a row); 0 if unknown
 
@@ -49,7 +50,7 @@ public:
   explicit PlanarRegionFinder(const DepthSegmenterConfig& config) : config_(config) {}
 
   /// \brief Reads the cloud onto the grid and computes the normals. False when nothing is valid.
-  bool buildGrid(const CloudView& cloud);
+  bool buildGrid(const CloudView& cloud, const CloudColour& colour = CloudColour());
   /// \brief Regions of at least min_face_cells cells; region_of[cell] = index or -1.
   void growRegions(std::vector<PlanarRegion>& regions, std::vector<int>& region_of);
   /// \brief Adds unassigned cells next to a region that lie on its plane (restores the rims the normal window
@@ -72,12 +73,14 @@ public:
 
 private:
   void computeNormals();
+  void computeColourEdges(const CloudView& cloud, const CloudColour& colour);
 
   DepthSegmenterConfig config_;
   DepthGrid grid_;
   cv::Mat du_, dv_, sum_du_[3], sum_dv_[3];  ///< gradients (x, y, z, weight) and their window sums, three radii
   std::vector<int> queue_, visited_by_, frontier_, next_frontier_;
   std::vector<double> focal_samples_;
+  std::vector<float> grey_;
 };
 
 }  // namespace core

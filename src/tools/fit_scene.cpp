@@ -206,7 +206,9 @@ int main(int argc, char** argv)
     if (depth || network)
     {
       sp::InstanceMasks masks;
-      if (depth) masks = depth->segment(scene.cloud());
+      if (depth)
+        masks = depth->segment(scene.cloud(), nullptr, Eigen::Vector3d::Zero(),
+                               sp::CloudColour::packedRgb(scene.points.data(), scene.width));
       if (network)
       {
         const cv::Mat rgb = sceneColour(scene);

@@ -16,6 +16,26 @@ namespace substation_perception
 {
 namespace core
 {
+/// \brief The colour registered to the cloud, pixel for pixel (e.g. a PointCloud2's packed rgb field: data at the
+/// field's offset, row_step and point_step of the cloud, bgr byte order as PCL packs it). Optional.
+struct CloudColour
+{
+  const std::uint8_t* data = nullptr;  ///< the first pixel's three colour bytes
+  int row_step = 0;
+  int pixel_step = 3;
+  bool bgr = false;
+  /// \brief The packed rgb field of a packedXyz buffer (4 floats a point, rgb in the 4th, as the simulator writes).
+  static CloudColour packedRgb(const float* points, int width)
+  {
+    CloudColour c;
+    c.data = reinterpret_cast<const std::uint8_t*>(points) + 12;
+    c.row_step = 16 * width;
+    c.pixel_step = 16;
+    c.bgr = true;
+    return c;
+  }
+};
+
 struct DepthSegmenterConfig
 {
   int cell_px = 3;                      ///< the cloud is read on a grid of cell_px x cell_px blocks (2: slower, no better)
@@ -39,6 +59,10 @@ struct DepthSegmenterConfig
   double class_tolerance = 0.15;        ///< largest relative side error of a catalog match; worse is `unknown`
   double min_face_coverage = 0.4;       ///< a partly seen face must show this share of the catalog face's area
   double side_slack_cells = 1.5;        ///< a side may be off by this many cells (at its range) before it counts
+  /// With colour: a plane that is no catalog face is cut where a line of colour edges crosses it from side to side
+  /// (the seams between flush panels of a row); a cell is on an edge where the grey changes by this much.
+  double colour_edge_grey = 6.0;
+  double colour_edge_fill = 0.5;        ///< share of a line's cells that must be on an edge
   bool publish_unknown = true;          ///< box-like instances that match no class are published as `unknown`...
   int min_unknown_pixels = 3000;        ///< ...when they have at least this many pixels
   int rim_growth_px = 2;                ///< labels grow this far into unlabelled pixels on the same surface
@@ -55,7 +79,8 @@ struct DepthSegmenterStats
   int curved = 0;             ///< of them, removed as not planar or as facets of a curved surface
   int too_far = 0;            ///< of them, beyond max_range_m
   int floor = 0;              ///< of them, removed as horizontal planes that are no box's top (needs `up`)
-  int rows_split = 0;         ///< planes split into panels of a row (flush fronts)
+  int rows_split = 0;         ///< planes split into panels of a row (flush fronts) by the catalog's widths...
+  int colour_splits = 0;      ///< ...and by lines of colour edges
   int faces = 0;              ///< faces left
   int instances = 0;          ///< published instances
   int unknown = 0;            ///< of them, matching no catalog class
@@ -82,7 +107,7 @@ public:
   /// `up` is the direction opposite gravity in the cloud's frame when known (from tf), else zero: with it, a
   /// horizontal plane that is no box's top (not joined to a side face at a convex edge) is floor.
   InstanceMasks segment(const CloudView& cloud, DepthSegmenterStats* stats = nullptr,
-                        const Eigen::Vector3d& up = Eigen::Vector3d::Zero());
+                        const Eigen::Vector3d& up = Eigen::Vector3d::Zero(), const CloudColour& colour = CloudColour());
 
   const DepthSegmenterConfig& config() const;
 

@@ -201,3 +201,30 @@ TEST(DepthSegmenter, SplitsARowOfFlushPanelsByTheCatalogWidth)
     EXPECT_GT(found.at(gt.instance_id).second, 0.7) << "cabinet " << gt.instance_id;
   }
 }
+
+TEST(DepthSegmenter, ColourSeamsSplitFlushPanelsThatDepthCannot)
+{
+  // A row of three cabinets 2 cm apart, seen obliquely and close: the gaps show no depth step (the rays meet the
+  // neighbour's side) and the panels are cut at the top and bottom of the image, so the catalog widths cannot
+  // split the plane; the seams are still darker lines in the colour.
+  sp::Scene scene = sp::parseScene("frame_id: map\nfloor: {height: 0.0}\ncatalog_file: " + std::string(SP_SOURCE_DIR) +
+                                   "/config/catalog.yaml\ncamera: {path: [{t: 0.0, position: [0, -2, 1.4]}]}\n"
+                                   "enclosures:\n"
+                                   "  - row: {class: cabinet_large, start: [0.0, 0.0], count: 3, gap_m: [0.02, 0.02]}\n");
+  sp::CameraKeyframe k;
+  k.position = Eigen::Vector3d(-1.0, -1.4, 1.0);
+  k.yaw_deg = 50.0;
+  k.pitch_deg = 0.0;
+  const Frame f(scene, sp::opticalPose(k));
+  sp::DepthSegmenter segmenter(sp::DepthSegmenterConfig(), catalog());
+  sp::DepthSegmenterStats with, without;
+  const sp::InstanceMasks depth_only = segmenter.segment(f.cloud(), &without, f.up);
+  const sp::InstanceMasks coloured =
+      segmenter.segment(f.cloud(), &with, f.up, sp::CloudColour::packedRgb(f.points.data(), f.camera.width));
+  const auto found_depth = matches(depth_only, f), found_colour = matches(coloured, f);
+  std::printf("visible cabinets %zu; found from depth alone %zu, with colour %zu (%d colour splits)\n", f.truth.size(),
+              found_depth.size(), found_colour.size(), with.colour_splits);
+  EXPECT_GE(with.colour_splits, 1);
+  EXPECT_GT(found_colour.size(), found_depth.size());
+  EXPECT_GE(found_colour.size(), 2u);
+}
