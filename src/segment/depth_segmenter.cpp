@@ -540,19 +540,24 @@ InstanceMasks DepthSegmenter::Impl::label(const CloudView& cloud, std::vector<Fa
     for (int cell : regions[static_cast<std::size_t>(f.region)].cells) cell_id[static_cast<std::size_t>(cell)] = id;
   }
   const int c = g.cell_px;
-  for (int v = 0; v < g.height * c; ++v)
+  for (int cell = 0; cell < g.size(); ++cell)
   {
-    const std::uint8_t* row = cloud.data + static_cast<std::size_t>(v) * cloud.row_step;
-    std::uint16_t* labels = out.labels.data() + static_cast<std::size_t>(v) * cloud.width;
-    for (int u = 0; u < g.width * c; ++u)
+    const std::uint16_t id = cell_id[static_cast<std::size_t>(cell)];
+    if (id == 0) continue;
+    const int u0 = (cell % g.width) * c, v0 = (cell / g.width) * c;
+    const float zc = g.points[static_cast<std::size_t>(cell)].z();
+    const float jump = static_cast<float>(config.depth_jump_rel) * zc;
+    for (int v = v0; v < v0 + c; ++v)
     {
-      const int cell = (v / c) * g.width + u / c;
-      const std::uint16_t id = cell_id[static_cast<std::size_t>(cell)];
-      if (id == 0) continue;
-      float z;
-      std::memcpy(&z, row + static_cast<std::size_t>(u) * cloud.point_step + cloud.z_offset, sizeof(float));
-      const float zc = g.points[static_cast<std::size_t>(cell)].z();
-      if (z > 0.0f && std::abs(z - zc) < config.depth_jump_rel * zc) labels[u] = id;
+      const std::uint8_t* p = cloud.data + static_cast<std::size_t>(v) * cloud.row_step +
+                              static_cast<std::size_t>(u0) * cloud.point_step + cloud.z_offset;
+      std::uint16_t* labels = out.labels.data() + static_cast<std::size_t>(v) * cloud.width + u0;
+      for (int u = 0; u < c; ++u, p += cloud.point_step)
+      {
+        float z;
+        std::memcpy(&z, p, sizeof(float));
+        if (z > 0.0f && std::abs(z - zc) < jump) labels[u] = id;
+      }
     }
   }
   growIntoRims(cloud, out);

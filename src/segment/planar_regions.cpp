@@ -31,6 +31,7 @@ bool PlanarRegionFinder::buildGrid(const CloudView& cloud, const CloudColour& co
   g.points.assign(static_cast<std::size_t>(g.size()), Eigen::Vector3f::Zero());
   g.valid.assign(static_cast<std::size_t>(g.size()), 0);
   g.valid_cells = 0;
+  if (colour.data != nullptr) grey_.assign(static_cast<std::size_t>(g.size()), 0.0f);
   const float jump = static_cast<float>(config_.depth_jump_rel);
   for (int j = 0; j < g.height; ++j)
     for (int i = 0; i < g.width; ++i)
@@ -40,6 +41,18 @@ bool PlanarRegionFinder::buildGrid(const CloudView& cloud, const CloudColour& co
       float bx[16], by[16], bz[16];
       int n = 0;
       float z_min = 1e30f;
+      if (colour.data != nullptr)  // the block's mean grey, read in the same pass
+      {
+        float grey = 0.0f;
+        for (int v = j * c; v < j * c + c; ++v)
+        {
+          const std::uint8_t* q = colour.data + static_cast<std::size_t>(v) * colour.row_step +
+                                  static_cast<std::size_t>(i * c) * colour.pixel_step;
+          for (int u = 0; u < c; ++u, q += colour.pixel_step)
+            grey += colour.bgr ? 0.114f * q[0] + 0.587f * q[1] + 0.299f * q[2] : 0.299f * q[0] + 0.587f * q[1] + 0.114f * q[2];
+        }
+        grey_[static_cast<std::size_t>(j * g.width + i)] = grey / static_cast<float>(c * c);
+      }
       for (int v = j * c; v < j * c + c; ++v)
       {
         const std::uint8_t* p = cloud.data + static_cast<std::size_t>(v) * cloud.row_step +
@@ -98,32 +111,16 @@ bool PlanarRegionFinder::buildGrid(const CloudView& cloud, const CloudColour& co
     g.focal_px = focal_samples_[focal_samples_.size() / 2];
   }
   computeNormals();
-  computeColourEdges(cloud, colour);
+  computeColourEdges(colour.data != nullptr);
   return true;
 }
 
-void PlanarRegionFinder::computeColourEdges(const CloudView& cloud, const CloudColour& colour)
+void PlanarRegionFinder::computeColourEdges(bool has_colour)
 {
   DepthGrid& g = grid_;
   g.colour_edge.clear();
-  if (colour.data == nullptr) return;
-  // Grey of each cell (the mean of its block), then an edge where it differs from a 4-neighbour's by the threshold.
-  const int c = g.cell_px;
-  grey_.assign(static_cast<std::size_t>(g.size()), 0.0f);
-  for (int j = 0; j < g.height; ++j)
-    for (int i = 0; i < g.width; ++i)
-    {
-      float sum = 0.0f;
-      for (int v = j * c; v < j * c + c; ++v)
-      {
-        const std::uint8_t* p = colour.data + static_cast<std::size_t>(v) * colour.row_step +
-                                static_cast<std::size_t>(i * c) * colour.pixel_step;
-        for (int u = 0; u < c; ++u, p += colour.pixel_step)
-          sum += colour.bgr ? 0.114f * p[0] + 0.587f * p[1] + 0.299f * p[2] : 0.299f * p[0] + 0.587f * p[1] + 0.114f * p[2];
-      }
-      grey_[static_cast<std::size_t>(j * g.width + i)] = sum / static_cast<float>(c * c);
-    }
-  (void)cloud;
+  if (!has_colour) return;
+  // An edge where a cell's grey (the mean of its block, from buildGrid) differs across it by the threshold.
   const float threshold = static_cast<float>(config_.colour_edge_grey);
   g.colour_edge.assign(static_cast<std::size_t>(g.size()), 0);
   for (int j = 1; j + 1 < g.height; ++j)

@@ -73,7 +73,7 @@ public:
 
 private:
   void computeNormals();
-  void computeColourEdges(const CloudView& cloud, const CloudColour& colour);
+  void computeColourEdges(bool has_colour);
 
   DepthSegmenterConfig config_;
   DepthGrid grid_;
