@@ -92,11 +92,7 @@ int main(int argc, char** argv)
         r.push_back(stats.regions_ms);
         fc.push_back(stats.faces_ms);
         l.push_back(stats.labels_ms);
-        sp::LabelView view;
-        view.data = reinterpret_cast<const std::uint8_t*>(masks.labels.data());
-        view.width = masks.width;
-        view.height = masks.height;
-        view.step = 2 * masks.width;
+        const sp::LabelView view = sp::LabelView::mono16(masks.labels.data(), masks.width, masks.height);
         const auto start = std::chrono::steady_clock::now();
         sp::fitCuboids(cloud, view, masks.detections, catalog, sp::CuboidPipelineConfig());
         c.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count());
@@ -110,8 +106,8 @@ int main(int argc, char** argv)
       instances.push_back(static_cast<double>(masks.detections.size()));
     }
     const double seg = median(total), fit = median(chain);
-    std::printf("%-16s %8.2f %8.2f %8.2f %8.2f %8.2f | %9.2f %6.0f%% %6.0f\n", name, seg, median(grid),
-                median(regions), median(faces), median(labels), fit, 100.0 * seg / (seg + fit), median(instances));
+    std::printf("%-16s %8.2f %8.2f %8.2f %8.2f %8.2f | %9.2f %6.0f%% %6.0f\n", name, seg, median(grid), median(regions),
+                median(faces), median(labels), fit, 100.0 * seg / (seg + fit), median(instances));
   }
   std::printf("ms per frame (medians); share = segmenter / (segmenter + chain on its masks)\n");
   return 0;

@@ -78,17 +78,6 @@ void dump(const std::string& path, const std::vector<float>& points, const std::
   cv::imwrite(path, out);
 }
 
-sp::LabelView mono16(const std::vector<std::uint16_t>& labels, int width, int height)
-{
-  sp::LabelView v;
-  v.data = reinterpret_cast<const std::uint8_t*>(labels.data());
-  v.width = width;
-  v.height = height;
-  v.step = 2 * width;
-  v.bytes_per_pixel = 2;
-  return v;
-}
-
 }  // namespace
 
 int main(int argc, char** argv)
@@ -123,15 +112,19 @@ int main(int argc, char** argv)
       real = false;
     else
     {
-      std::fprintf(stderr, "usage: %s [--frames N] [--scene NAME]... [--no-chain] [--no-real] [--dump DIR] [--cell-px N] [--no-colour]\n", argv[0]);
+      std::fprintf(stderr,
+                   "usage: %s [--frames N] [--scene NAME]... [--no-chain] [--no-real] [--dump DIR] [--cell-px N] "
+                   "[--no-colour]\n",
+                   argv[0]);
       return 2;
     }
   }
   if (scenes.empty()) scenes = {"single_box", "cabinet_row", "substation_bay", "equipment_yard"};
 
-  std::printf("DepthSegmenter on the simulated scenes (%d frames each along the camera path; recall over enclosures "
-              "with >= 2000 px within 4 m; a match is mask IoU >= 0.5)\n",
-              frames);
+  std::printf(
+      "DepthSegmenter on the simulated scenes (%d frames each along the camera path; recall over enclosures "
+      "with >= 2000 px within 4 m; a match is mask IoU >= 0.5)\n",
+      frames);
   std::printf("%-16s %6s %8s %7s %9s %9s %7s %8s %7s\n", "scene", "frames", "eligible", "recall%", "prec_cat%",
               "prec_all%", "class%", "IoU_med", "ms_med");
   struct ChainRows
@@ -177,18 +170,20 @@ int main(int argc, char** argv)
       const sp::CloudView cloud = sp::CloudView::packedXyz(points.data(), camera.width, camera.height);
       sp::DepthSegmenterStats stats;
       // Up in the camera frame, as a nodelet gets it from tf (the map's z).
-      sp::InstanceMasks masks = segmenter.segment(cloud, &stats, T.linear().transpose() * Eigen::Vector3d::UnitZ(),
-                                                  use_colour ? sp::CloudColour::packedRgb(points.data(), camera.width)
-                                                             : sp::CloudColour());
+      sp::InstanceMasks masks =
+          segmenter.segment(cloud, &stats, T.linear().transpose() * Eigen::Vector3d::UnitZ(),
+                            use_colour ? sp::CloudColour::packedRgb(points.data(), camera.width) : sp::CloudColour());
       ++t.frames;
       t.ms.push_back(stats.ms);
       if (std::getenv("SP_PROBE_ROW"))
       {
         const int v = 240;
         for (int u = 1; u < camera.width; ++u)
-          if (labels[static_cast<std::size_t>(v * camera.width + u)] != labels[static_cast<std::size_t>(v * camera.width + u - 1)])
+          if (labels[static_cast<std::size_t>(v * camera.width + u)] !=
+              labels[static_cast<std::size_t>(v * camera.width + u - 1)])
           {
-            std::printf("frame %d u %d labels %u->%u z:", f, u, labels[static_cast<std::size_t>(v * camera.width + u - 1)],
+            std::printf("frame %d u %d labels %u->%u z:", f, u,
+                        labels[static_cast<std::size_t>(v * camera.width + u - 1)],
                         labels[static_cast<std::size_t>(v * camera.width + u)]);
             for (int k = std::max(0, u - 6); k < std::min(camera.width, u + 8); ++k)
               std::printf(" %.3f", points[4 * static_cast<std::size_t>(v * camera.width + k) + 2]);
@@ -247,8 +242,9 @@ int main(int argc, char** argv)
               ++t.class_known;
               if (d.class_name == gt.class_name) ++t.class_right;
               if (std::getenv("SP_PROBE"))
-                std::printf("class %s -> %s (%.2f) px %d cut %d range %.1f\n", gt.class_name.c_str(), d.class_name.c_str(),
-                            d.score, gt.visible_pixels, gt.cut_by_border, gt.T_cam_box.translation().norm());
+                std::printf("class %s -> %s (%.2f) px %d cut %d range %.1f\n", gt.class_name.c_str(),
+                            d.class_name.c_str(), d.score, gt.visible_pixels, gt.cut_by_border,
+                            gt.T_cam_box.translation().norm());
             }
         }
       }
@@ -258,9 +254,10 @@ int main(int argc, char** argv)
       const std::vector<sp::Detection2D> truth_detections = sp::makeSegmentation(
           labels.data(), camera.width, camera.height, truth, sp::SegmentationDegradation(), scene.catalog, 0, 0);
       const sp::CuboidPipelineConfig config;
-      for (const ViewResult& r : scoreFit(sp::fitCuboids(cloud, mono16(labels, camera.width, camera.height),
-                                                         truth_detections, scene.catalog, config),
-                                          truth, 2000))
+      for (const ViewResult& r :
+           scoreFit(sp::fitCuboids(cloud, sp::LabelView::mono16(labels.data(), camera.width, camera.height),
+                                   truth_detections, scene.catalog, config),
+                    truth, 2000))
         if (r.range <= 4.0) rows.truth.add(r);
       std::map<std::uint16_t, std::uint16_t> relabel;
       std::uint16_t spare = 60000;
@@ -272,9 +269,10 @@ int main(int argc, char** argv)
       }
       for (std::uint16_t& l : masks.labels)
         if (l) l = relabel[l];
-      for (const ViewResult& r : scoreFit(sp::fitCuboids(cloud, mono16(masks.labels, camera.width, camera.height),
-                                                         masks.detections, scene.catalog, config),
-                                          truth, 2000))
+      for (const ViewResult& r :
+           scoreFit(sp::fitCuboids(cloud, sp::LabelView::mono16(masks.labels.data(), camera.width, camera.height),
+                                   masks.detections, scene.catalog, config),
+                    truth, 2000))
         if (r.range <= 4.0) rows.depth.add(r);
     }
     printTally(name, t);
@@ -298,13 +296,15 @@ int main(int argc, char** argv)
     all.ms.insert(all.ms.end(), t.ms.begin(), t.ms.end());
   }
   printTally("with enclosures", all);
-  std::printf("prec_cat: predictions with a catalog class that match an enclosure; prec_all: with `unknown` ones; "
-              "class%%: right class among the enclosures found; ms: this machine, not a benchmark\n");
+  std::printf(
+      "prec_cat: predictions with a catalog class that match an enclosure; prec_all: with `unknown` ones; "
+      "class%%: right class among the enclosures found; ms: this machine, not a benchmark\n");
 
   if (chain)
   {
-    std::printf("\nThe cuboid chain on the same frames, enclosures with >= 2000 px within 4 m, through ground-truth "
-                "masks and through the DepthSegmenter's (success: right face, 2 %% of range, 2 deg)\n");
+    std::printf(
+        "\nThe cuboid chain on the same frames, enclosures with >= 2000 px within 4 m, through ground-truth "
+        "masks and through the DepthSegmenter's (success: right face, 2 %% of range, 2 deg)\n");
     std::printf("%-16s %-7s %6s %7s %7s %8s | %8s %8s | %7s %7s\n", "scene", "masks", "boxes", "fitted", "face%",
                 "success%", "t_med mm", "t_p90 mm", "r_med", "r_p90");
     for (const ChainRows& r : chain_rows)
@@ -317,12 +317,22 @@ int main(int argc, char** argv)
   if (real)
   {
     const std::string root = std::string(SP_SHARED_DIR) + "/data/boxes";
-    std::printf("\nReal scenes (%s): IoU of each labelled instance with its best DepthSegmenter mask (mOSD labels "
-                "are annotations; pcltest masks were made geometrically)\n",
-                root.c_str());
-    const char* names[] = {"6dof_cheezit", "6dof_sugar", "mosd_learn00", "mosd_learn05", "mosd_learn13",
-                           "mosd_learn17", "mosd_learn21", "mosd_learn23", "pcltest_grabber_142255_814",
-                           "pcltest_grabber_142256_068", "pcltest_grabber_142256_332", "pcltest_milk_carton"};
+    std::printf(
+        "\nReal scenes (%s): IoU of each labelled instance with its best DepthSegmenter mask (mOSD labels "
+        "are annotations; pcltest masks were made geometrically)\n",
+        root.c_str());
+    const char* names[] = {"6dof_cheezit",
+                           "6dof_sugar",
+                           "mosd_learn00",
+                           "mosd_learn05",
+                           "mosd_learn13",
+                           "mosd_learn17",
+                           "mosd_learn21",
+                           "mosd_learn23",
+                           "pcltest_grabber_142255_814",
+                           "pcltest_grabber_142256_068",
+                           "pcltest_grabber_142256_332",
+                           "pcltest_milk_carton"};
     sp::Catalog catalog;
     try
     {

@@ -29,13 +29,7 @@ CloudView SceneFolder::cloud() const
 
 LabelView SceneFolder::labelView() const
 {
-  LabelView v;
-  v.data = reinterpret_cast<const std::uint8_t*>(labels.data());
-  v.width = width;
-  v.height = height;
-  v.step = 2 * width;
-  v.bytes_per_pixel = 2;
-  return v;
+  return LabelView::mono16(labels.data(), width, height);
 }
 
 const GroundTruthBox* SceneFolder::truth(std::uint16_t id) const

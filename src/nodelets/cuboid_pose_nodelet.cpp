@@ -87,7 +87,8 @@ private:
       if (faces.empty()) continue;
       const Eigen::Vector3d* dims = catalog_.find(obj.class_name);
       // "unknown" is what the segmenters name objects that match no class: expected, not worth a warning.
-      if (dims == nullptr && obj.class_name != "unknown" && throttle_.pass("rectangles: unknown class " + obj.class_name))
+      if (dims == nullptr && obj.class_name != "unknown" &&
+          throttle_.pass("rectangles: unknown class " + obj.class_name))
         NODELET_WARN("rectangles: class '%s' (id %u) is not in the catalog: face pose only", obj.class_name.c_str(),
                      obj.id);
       // The canonical frame among a box's symmetric equivalents follows the same id's last pose.

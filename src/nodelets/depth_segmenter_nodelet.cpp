@@ -15,10 +15,10 @@
 #include <sensor_msgs/PointCloud2.h>
 #include <substation_perception/InstanceSegmentation.h>
 
-#include <pluginlib/class_list_macros.hpp>
 #include <tf2_eigen/tf2_eigen.h>
 #include <tf2_ros/buffer.h>
 #include <tf2_ros/transform_listener.h>
+#include <pluginlib/class_list_macros.hpp>
 
 #include <memory>
 #include <string>
@@ -104,9 +104,8 @@ private:
     if (!tf_buffer_) return Eigen::Vector3d::Zero();
     try
     {
-      const Eigen::Isometry3d T_cloud_up =
-          tf2::transformToEigen(tf_buffer_->lookupTransform(header.frame_id, up_frame_, header.stamp,
-                                                            ros::Duration(0.05)));
+      const Eigen::Isometry3d T_cloud_up = tf2::transformToEigen(
+          tf_buffer_->lookupTransform(header.frame_id, up_frame_, header.stamp, ros::Duration(0.05)));
       return T_cloud_up.linear().col(2);
     }
     catch (const tf2::TransformException& e)

@@ -61,7 +61,8 @@ private:
     if (!core::ImageView::parseEncoding(msg->encoding, view.encoding))
       return publishEmptyResult(*msg, "encoding '" + msg->encoding + "' is not rgb8, bgr8 or mono8");
     if (msg->data.size() < static_cast<std::size_t>(msg->step) * msg->height)
-      return publishEmptyResult(*msg, "data holds " + std::to_string(msg->data.size()) + " bytes, less than step x height");
+      return publishEmptyResult(*msg,
+                                "data holds " + std::to_string(msg->data.size()) + " bytes, less than step x height");
     cv_bridge::CvImageConstPtr shared;
     try
     {
@@ -111,8 +112,8 @@ private:
   {
     const std::string text = sub_.getTopic() + ": " + problem;
     if (throttle_.pass(text)) NODELET_ERROR("%s: result empty", text.c_str());
-    pub_.publish(toMessage(core::InstanceMasks::empty(static_cast<int>(msg.width), static_cast<int>(msg.height)),
-                           msg.header));
+    pub_.publish(
+        toMessage(core::InstanceMasks::empty(static_cast<int>(msg.width), static_cast<int>(msg.height)), msg.header));
   }
 
   std::unique_ptr<core::NetworkSegmenter> segmenter_;

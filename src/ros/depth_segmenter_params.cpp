@@ -15,8 +15,8 @@ void readArray(const ros::NodeHandle& pnh, const std::string& name, T (&out)[N])
   std::vector<T> values;
   if (!pnh.getParam(name, values)) return;
   if (values.size() != N)
-    throw core::ConfigError(pnh.resolveName(name), "needs " + std::to_string(N) + " values, has " +
-                                                       std::to_string(values.size()));
+    throw core::ConfigError(pnh.resolveName(name),
+                            "needs " + std::to_string(N) + " values, has " + std::to_string(values.size()));
   for (std::size_t i = 0; i < N; ++i) out[i] = values[i];
 }
 }  // namespace

@@ -49,7 +49,8 @@ sensor_msgs::ImagePtr overlayImage(const core::InstanceMasks& masks, const std_m
   for (int v = 0; v < masks.height; ++v)
   {
     const std::uint16_t* labels = masks.labels.data() + static_cast<std::size_t>(v) * masks.width;
-    const std::uint8_t* bg = background.data ? background.data + static_cast<std::size_t>(v) * background.step : nullptr;
+    const std::uint8_t* bg =
+        background.data ? background.data + static_cast<std::size_t>(v) * background.step : nullptr;
     std::uint8_t* out = img->data.data() + static_cast<std::size_t>(v) * img->step;
     for (int u = 0; u < masks.width; ++u, out += 3)
     {

@@ -30,9 +30,8 @@ double faceError(const MeasuredFace& f, const Eigen::Vector3d& dims, double min_
       if (i == j) continue;
       // A fragment fits inside every larger face: a partial face must show a good part of the one it is taken for.
       if (f.long_side * f.short_side < min_coverage * dims[i] * dims[j]) continue;
-      const double e =
-          std::max(sideError(f.long_side, dims[i], f.long_partial, f.slack),
-                   sideError(f.short_side, dims[j], f.short_partial, f.slack));
+      const double e = std::max(sideError(f.long_side, dims[i], f.long_partial, f.slack),
+                                sideError(f.short_side, dims[j], f.short_partial, f.slack));
       best = std::min(best, e);
     }
   return best;

@@ -39,7 +39,8 @@ std::string DepthSegmenterConfig::validate() const
   if (!(side_slack_cells >= 0.0)) return "side_slack_cells must be >= 0";
   if (!(colour_edge_grey > 0.0) || !(colour_edge_fill > 0.0 && colour_edge_fill <= 1.0))
     return "colour_edge_grey must be > 0 and colour_edge_fill in (0, 1]";
-  if (min_instance_pixels < 1 || min_unknown_pixels < 1) return "min_instance_pixels and min_unknown_pixels must be >= 1";
+  if (min_instance_pixels < 1 || min_unknown_pixels < 1)
+    return "min_instance_pixels and min_unknown_pixels must be >= 1";
   return std::string();
 }
 
@@ -53,9 +54,9 @@ struct Face
   double area = 0.0;
   bool background = false;
   int group = -1;
-  cv::RotatedRect rect;                 ///< in the plane's (axis_long, axis_short) coordinates
-  cv::Point2f axis_2d[2];               ///< the rectangle's long and short directions in those coordinates
-  double length[2] = {0.0, 0.0};        ///< its long and short sides (m)
+  cv::RotatedRect rect;           ///< in the plane's (axis_long, axis_short) coordinates
+  cv::Point2f axis_2d[2];         ///< the rectangle's long and short directions in those coordinates
+  double length[2] = {0.0, 0.0};  ///< its long and short sides (m)
   bool end_cut[2][2] = {{false, false}, {false, false}};  ///< [axis][towards -axis_2d, +axis_2d] cut or occluded
 };
 
@@ -124,7 +125,10 @@ DepthSegmenter::DepthSegmenter(const DepthSegmenterConfig& config, const Catalog
 
 DepthSegmenter::~DepthSegmenter() = default;
 
-const DepthSegmenterConfig& DepthSegmenter::config() const { return impl_->config; }
+const DepthSegmenterConfig& DepthSegmenter::config() const
+{
+  return impl_->config;
+}
 
 Face DepthSegmenter::Impl::measure(int r)
 {
@@ -177,9 +181,8 @@ Face DepthSegmenter::Impl::measure(int r)
     const cv::Point2f q = projected[k] - face.rect.center;
     const float sw = q.dot(along_w) / (0.5f * face.rect.size.width + 1e-6f);
     const float sh = q.dot(along_h) / (0.5f * face.rect.size.height + 1e-6f);
-    const int side = std::abs(sw) * face.rect.size.width >= std::abs(sh) * face.rect.size.height
-                         ? (sw < 0 ? 0 : 1)
-                         : (sh < 0 ? 2 : 3);
+    const int side = std::abs(sw) * face.rect.size.width >= std::abs(sh) * face.rect.size.height ? (sw < 0 ? 0 : 1)
+                                                                                                 : (sh < 0 ? 2 : 3);
     ++cells_on[side];
     cut_on[side] += cut_flags[k];
   }
@@ -311,13 +314,15 @@ bool DepthSegmenter::Impl::splitByColour(const Face& face)
     std::vector<int> count(static_cast<std::size_t>(bins), 0), edges(static_cast<std::size_t>(bins), 0);
     for (int cell : region.cells)
     {
-      const int b = std::min(bins - 1, std::max(0, static_cast<int>((along(face, cell, face.axis_2d[axis]) + half) / cell_m)));
+      const int b =
+          std::min(bins - 1, std::max(0, static_cast<int>((along(face, cell, face.axis_2d[axis]) + half) / cell_m)));
       ++count[static_cast<std::size_t>(b)];
       edges[static_cast<std::size_t>(b)] += g.colour_edge[static_cast<std::size_t>(cell)];
     }
     std::vector<double> cuts;
     double best_share = 0.0, best_at = 0.0;
-    const auto flush = [&]() {
+    const auto flush = [&]()
+    {
       if (best_share > 0.0 && best_at - (-half) >= 0.8 * min_side && half - best_at >= 0.8 * min_side &&
           (cuts.empty() || best_at - cuts.back() >= 0.8 * min_side))
         cuts.push_back(best_at);
@@ -325,9 +330,10 @@ bool DepthSegmenter::Impl::splitByColour(const Face& face)
     };
     for (int b = 0; b < bins; ++b)
     {
-      const double share = count[static_cast<std::size_t>(b)] >= 3
-                               ? static_cast<double>(edges[static_cast<std::size_t>(b)]) / count[static_cast<std::size_t>(b)]
-                               : 0.0;
+      const double share =
+          count[static_cast<std::size_t>(b)] >= 3
+              ? static_cast<double>(edges[static_cast<std::size_t>(b)]) / count[static_cast<std::size_t>(b)]
+              : 0.0;
       if (share >= config.colour_edge_fill)
       {
         if (share > best_share) best_share = share, best_at = -half + (b + 0.5) * cell_m;
@@ -495,7 +501,8 @@ InstanceMasks DepthSegmenter::Impl::label(const CloudView& cloud, std::vector<Fa
   {
     if (f.group < 0) continue;
     const int cells = static_cast<int>(regions[static_cast<std::size_t>(f.region)].cells.size());
-    if (6 * cells >= largest[static_cast<std::size_t>(f.group)]) instances[static_cast<std::size_t>(f.group)].faces.push_back(f.size);
+    if (6 * cells >= largest[static_cast<std::size_t>(f.group)])
+      instances[static_cast<std::size_t>(f.group)].faces.push_back(f.size);
     instances[static_cast<std::size_t>(f.group)].range = regions[static_cast<std::size_t>(f.region)].mean_range;
     instances[static_cast<std::size_t>(f.group)].cells += cells;
   }
@@ -513,9 +520,9 @@ InstanceMasks DepthSegmenter::Impl::label(const CloudView& cloud, std::vector<Fa
       continue;
     order.push_back(static_cast<int>(i));
   }
-  std::sort(order.begin(), order.end(), [&](int a, int b) {
-    return instances[static_cast<std::size_t>(a)].cells > instances[static_cast<std::size_t>(b)].cells;
-  });
+  std::sort(order.begin(), order.end(),
+            [&](int a, int b)
+            { return instances[static_cast<std::size_t>(a)].cells > instances[static_cast<std::size_t>(b)].cells; });
   if (order.size() > 65535) order.resize(65535);
   for (std::size_t k = 0; k < order.size(); ++k)
   {
@@ -570,10 +577,12 @@ void DepthSegmenter::Impl::growIntoRims(const CloudView& cloud, InstanceMasks& o
   // The grid's outermost cells stop up to a cell short of an object's outline: labels grow into unlabelled
   // neighbours on the same surface (depth-continuous), one pixel a pass, working only along the labels' edges.
   const int w = cloud.width, h = cloud.height;
-  const auto depthAt = [&](int i) {
+  const auto depthAt = [&](int i)
+  {
     float z;
-    std::memcpy(&z, cloud.data + static_cast<std::size_t>(i / w) * cloud.row_step +
-                        static_cast<std::size_t>(i % w) * cloud.point_step + cloud.z_offset,
+    std::memcpy(&z,
+                cloud.data + static_cast<std::size_t>(i / w) * cloud.row_step +
+                    static_cast<std::size_t>(i % w) * cloud.point_step + cloud.z_offset,
                 sizeof(float));
     return z > 0.0f ? z : std::numeric_limits<float>::quiet_NaN();
   };
@@ -624,9 +633,8 @@ InstanceMasks DepthSegmenter::segment(const CloudView& cloud, DepthSegmenterStat
     return InstanceMasks::empty(cloud.width, cloud.height);
   }
   stats.valid_cells = m.finder.grid().valid_cells;
-  const auto since = [&start]() {
-    return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
-  };
+  const auto since = [&start]()
+  { return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count(); };
   stats.grid_ms = since();
   m.finder.growRegions(m.regions, m.region_of);
   m.finder.extendToPlanes(m.regions, m.region_of, m.config.normal_radius_cells[2] + 2);

@@ -63,10 +63,14 @@ std::string ImageView::validate() const
 
 bool ImageView::parseEncoding(const std::string& name, Encoding& out)
 {
-  if (name == "rgb8") out = Encoding::rgb8;
-  else if (name == "bgr8") out = Encoding::bgr8;
-  else if (name == "mono8") out = Encoding::mono8;
-  else return false;
+  if (name == "rgb8")
+    out = Encoding::rgb8;
+  else if (name == "bgr8")
+    out = Encoding::bgr8;
+  else if (name == "mono8")
+    out = Encoding::mono8;
+  else
+    return false;
   return true;
 }
 

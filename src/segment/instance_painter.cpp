@@ -53,8 +53,8 @@ void sampleAxis(int first, int n, double scale, int pad, double cells_per_input,
 }  // namespace
 
 void paintMask(const Candidate& box, const PixelBox& pixels, const std::vector<float>& coefficients,
-               const cv::Mat& prototypes, const Letterbox& lb, float threshold, std::uint16_t id,
-               MaskScratch& s, InstanceMasks& masks)
+               const cv::Mat& prototypes, const Letterbox& lb, float threshold, std::uint16_t id, MaskScratch& s,
+               InstanceMasks& masks)
 {
   if (pixels.empty()) return;
   const int nm = prototypes.size[1], ph = prototypes.size[2], pw = prototypes.size[3];

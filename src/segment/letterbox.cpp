@@ -9,7 +9,10 @@ namespace substation_perception
 {
 namespace core
 {
-BlobStyle yoloBlobStyle() { return BlobStyle(); }
+BlobStyle yoloBlobStyle()
+{
+  return BlobStyle();
+}
 
 BlobStyle yoloxBlobStyle()
 {
@@ -25,8 +28,8 @@ Letterbox computeLetterbox(int image_width, int image_height, int input_width, i
   Letterbox lb;
   lb.input_width = input_width;
   lb.input_height = input_height;
-  const double r = std::min(static_cast<double>(input_width) / image_width,
-                            static_cast<double>(input_height) / image_height);
+  const double r =
+      std::min(static_cast<double>(input_width) / image_width, static_cast<double>(input_height) / image_height);
   if (centred)
   {
     lb.resized_width = static_cast<int>(std::lround(image_width * r));
@@ -49,8 +52,8 @@ Letterbox computeLetterbox(int image_width, int image_height, int input_width, i
 void makeBlob(const ImageView& image, const Letterbox& lb, const BlobStyle& style, cv::Mat& resized, cv::Mat& blob)
 {
   const int channels = image.channels();
-  const cv::Mat src(image.height, image.width, channels == 3 ? CV_8UC3 : CV_8UC1,
-                    const_cast<std::uint8_t*>(image.data), static_cast<std::size_t>(image.step));
+  const cv::Mat src(image.height, image.width, channels == 3 ? CV_8UC3 : CV_8UC1, const_cast<std::uint8_t*>(image.data),
+                    static_cast<std::size_t>(image.step));
   const cv::Mat* scaled = &src;
   if (lb.resized_width != image.width || lb.resized_height != image.height)
   {
@@ -66,8 +69,10 @@ void makeBlob(const ImageView& image, const Letterbox& lb, const BlobStyle& styl
   // Blob plane p reads source channel map[p].
   const bool source_rgb = image.encoding == ImageView::Encoding::rgb8;
   int map[3] = {0, 1, 2};
-  if (channels == 1) map[0] = map[1] = map[2] = 0;
-  else if (source_rgb != style.rgb) std::swap(map[0], map[2]);
+  if (channels == 1)
+    map[0] = map[1] = map[2] = 0;
+  else if (source_rgb != style.rgb)
+    std::swap(map[0], map[2]);
 
   const float pad = lut[114];
   const std::size_t plane_size = static_cast<std::size_t>(W) * H;

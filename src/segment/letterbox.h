@@ -27,8 +27,8 @@ struct Letterbox
 /// \brief How a family of exports expects its input.
 struct BlobStyle
 {
-  bool centred = true;  ///< YOLOv5/v8: padding split in two (the smaller half first); YOLOX: all below and right
-  bool rgb = true;      ///< channel order of the blob (YOLOX: BGR)
+  bool centred = true;         ///< YOLOv5/v8: padding split in two (the smaller half first); YOLOX: all below and right
+  bool rgb = true;             ///< channel order of the blob (YOLOX: BGR)
   float unit = 1.0f / 255.0f;  ///< factor on the 8-bit values (YOLOX: 1)
 };
 BlobStyle yoloBlobStyle();

@@ -81,10 +81,10 @@ LoadedModel loadModel(const NetworkSegmenterConfig& config)
   }
   std::string why;
   if (!resolveLayout(m.output_shapes, config.layout, config.input_width, config.input_height, m.layout, why))
-    throw ConfigError(file, "outputs " + describeShapes(m.output_shapes) + " fit no " +
-                                (config.layout == OutputLayout::automatic ? std::string("known")
-                                                                          : outputLayoutName(config.layout)) +
-                                " layout: " + why);
+    throw ConfigError(
+        file, "outputs " + describeShapes(m.output_shapes) + " fit no " +
+                  (config.layout == OutputLayout::automatic ? std::string("known") : outputLayoutName(config.layout)) +
+                  " layout: " + why);
   return m;
 }
 

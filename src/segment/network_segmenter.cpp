@@ -18,12 +18,18 @@ std::string outputLayoutName(OutputLayout layout)
 {
   switch (layout)
   {
-    case OutputLayout::automatic: return "auto";
-    case OutputLayout::yolov8_seg: return "yolov8_seg";
-    case OutputLayout::yolov8_det: return "yolov8_det";
-    case OutputLayout::yolov5_seg: return "yolov5_seg";
-    case OutputLayout::yolov5_det: return "yolov5_det";
-    case OutputLayout::yolox: return "yolox";
+    case OutputLayout::automatic:
+      return "auto";
+    case OutputLayout::yolov8_seg:
+      return "yolov8_seg";
+    case OutputLayout::yolov8_det:
+      return "yolov8_det";
+    case OutputLayout::yolov5_seg:
+      return "yolov5_seg";
+    case OutputLayout::yolov5_det:
+      return "yolov5_det";
+    case OutputLayout::yolox:
+      return "yolox";
   }
   return "unknown";
 }
@@ -68,8 +74,8 @@ struct NetworkSegmenter::Impl
 
   std::string className(int k) const
   {
-    std::string name = k < static_cast<int>(config.class_names.size()) ? config.class_names[k]
-                                                                         : "class_" + std::to_string(k);
+    std::string name =
+        k < static_cast<int>(config.class_names.size()) ? config.class_names[k] : "class_" + std::to_string(k);
     const auto it = config.class_map.find(name);
     return it == config.class_map.end() ? name : it->second;
   }
@@ -92,9 +98,18 @@ NetworkSegmenter::NetworkSegmenter(const NetworkSegmenterConfig& config) : impl_
 
 NetworkSegmenter::~NetworkSegmenter() = default;
 
-OutputLayout NetworkSegmenter::layout() const { return impl_->model.layout.layout; }
-int NetworkSegmenter::numClasses() const { return impl_->model.layout.num_classes; }
-NetworkSegmenter::Timing NetworkSegmenter::lastTiming() const { return impl_->timing; }
+OutputLayout NetworkSegmenter::layout() const
+{
+  return impl_->model.layout.layout;
+}
+int NetworkSegmenter::numClasses() const
+{
+  return impl_->model.layout.num_classes;
+}
+NetworkSegmenter::Timing NetworkSegmenter::lastTiming() const
+{
+  return impl_->timing;
+}
 
 InstanceMasks NetworkSegmenter::segment(const ImageView& image)
 {
@@ -146,7 +161,7 @@ InstanceMasks NetworkSegmenter::segment(const ImageView& image)
   if (seg)
   {
     const std::size_t before = out.detections.size();
-    updateRois(out);  // ROIs from the mask pixels; masks left empty dropped
+    updateRois(out);                      // ROIs from the mask pixels; masks left empty dropped
     if (out.detections.size() != before)  // ids 1..n again
     {
       std::vector<std::uint16_t> renumber(before + 1, 0);

@@ -27,8 +27,14 @@ std::string describeShapes(const std::vector<std::vector<int>>& shapes)
 
 namespace
 {
-bool isSeg(OutputLayout l) { return l == OutputLayout::yolov8_seg || l == OutputLayout::yolov5_seg; }
-bool isV8(OutputLayout l) { return l == OutputLayout::yolov8_seg || l == OutputLayout::yolov8_det; }
+bool isSeg(OutputLayout l)
+{
+  return l == OutputLayout::yolov8_seg || l == OutputLayout::yolov5_seg;
+}
+bool isV8(OutputLayout l)
+{
+  return l == OutputLayout::yolov8_seg || l == OutputLayout::yolov8_det;
+}
 }  // namespace
 
 bool resolveLayout(const std::vector<std::vector<int>>& shapes, OutputLayout requested, int input_width,
@@ -71,10 +77,14 @@ bool resolveLayout(const std::vector<std::vector<int>>& shapes, OutputLayout req
     // [1, C, N] against [1, N, C]: the anchors outnumber the channels.
     const bool channels_first = det[1] < det[2];
     const int anchors = channels_first ? det[2] : det[1];
-    if (channels_first) layout = seg ? OutputLayout::yolov8_seg : OutputLayout::yolov8_det;
-    else if (seg) layout = OutputLayout::yolov5_seg;
-    else if (anchors == grid) layout = OutputLayout::yolox;
-    else if (anchors == 3 * grid) layout = OutputLayout::yolov5_det;
+    if (channels_first)
+      layout = seg ? OutputLayout::yolov8_seg : OutputLayout::yolov8_det;
+    else if (seg)
+      layout = OutputLayout::yolov5_seg;
+    else if (anchors == grid)
+      layout = OutputLayout::yolox;
+    else if (anchors == 3 * grid)
+      layout = OutputLayout::yolov5_det;
     else
     {
       why = "[1, N, C] with N = " + std::to_string(anchors) + ": neither the YOLOX grid (" + std::to_string(grid) +

@@ -19,7 +19,7 @@ struct LayoutInfo
   int num_anchors = 0;         ///< N
   int num_channels = 0;        ///< values per anchor: 4 + nc (+ nm), or 5 + nc (+ nm)
   int num_classes = 0;
-  int num_masks = 0;           ///< nm (0 for detection layouts)
+  int num_masks = 0;            ///< nm (0 for detection layouts)
   bool channels_first = false;  ///< [1, C, N] (YOLOv8) rather than [1, N, C]
   bool has_objectness = false;  ///< YOLOv5 and YOLOX: column 4 multiplies the class scores
 };

@@ -49,7 +49,8 @@ bool PlanarRegionFinder::buildGrid(const CloudView& cloud, const CloudColour& co
           const std::uint8_t* q = colour.data + static_cast<std::size_t>(v) * colour.row_step +
                                   static_cast<std::size_t>(i * c) * colour.pixel_step;
           for (int u = 0; u < c; ++u, q += colour.pixel_step)
-            grey += colour.bgr ? 0.114f * q[0] + 0.587f * q[1] + 0.299f * q[2] : 0.299f * q[0] + 0.587f * q[1] + 0.114f * q[2];
+            grey += colour.bgr ? 0.114f * q[0] + 0.587f * q[1] + 0.299f * q[2]
+                               : 0.299f * q[0] + 0.587f * q[1] + 0.114f * q[2];
         }
         grey_[static_cast<std::size_t>(j * g.width + i)] = grey / static_cast<float>(c * c);
       }
@@ -96,7 +97,8 @@ bool PlanarRegionFinder::buildGrid(const CloudView& cloud, const CloudColour& co
     for (int i = 0; i + 1 < g.width && focal_samples_.size() < 400; i += 3)
     {
       const int a = j * g.width + i;
-      if (!g.valid[static_cast<std::size_t>(a)] || !g.valid[static_cast<std::size_t>(a + 1)] || !depthContinuous(a, a + 1))
+      if (!g.valid[static_cast<std::size_t>(a)] || !g.valid[static_cast<std::size_t>(a + 1)] ||
+          !depthContinuous(a, a + 1))
         continue;
       const Eigen::Vector3f& p = g.points[static_cast<std::size_t>(a)];
       const Eigen::Vector3f& q = g.points[static_cast<std::size_t>(a + 1)];
@@ -128,7 +130,8 @@ void PlanarRegionFinder::computeColourEdges(bool has_colour)
     {
       const int a = j * g.width + i;
       const float du = std::abs(grey_[static_cast<std::size_t>(a + 1)] - grey_[static_cast<std::size_t>(a - 1)]);
-      const float dv = std::abs(grey_[static_cast<std::size_t>(a + g.width)] - grey_[static_cast<std::size_t>(a - g.width)]);
+      const float dv =
+          std::abs(grey_[static_cast<std::size_t>(a + g.width)] - grey_[static_cast<std::size_t>(a - g.width)]);
       if (std::max(du, dv) >= threshold) g.colour_edge[static_cast<std::size_t>(a)] = 1;
     }
 }
@@ -283,13 +286,15 @@ void PlanarRegionFinder::extendToPlanes(std::vector<PlanarRegion>& regions, std:
       {
         const int b = a + offsets[k];
         if (b < 0 || b >= g.size() || (k == 0 && au + 1 >= g.width) || (k == 1 && au == 0)) continue;
-        if (!g.valid[static_cast<std::size_t>(b)] || region_of[static_cast<std::size_t>(b)] >= 0 || !depthContinuous(a, b))
+        if (!g.valid[static_cast<std::size_t>(b)] || region_of[static_cast<std::size_t>(b)] >= 0 ||
+            !depthContinuous(a, b))
           continue;
         const Eigen::Vector3d pb = g.points[static_cast<std::size_t>(b)].cast<double>();
         if (std::abs(region.normal.dot(pb - region.centroid)) > planeTolerance(pb.z())) continue;
         // Past a box's edge the neighbouring face stays within the tolerance of this plane for a few cells; its
         // normals (blurred, but nearer its own) keep those cells for it (else small side faces measure short).
-        if (g.hasNormal(b) && g.normals[static_cast<std::size_t>(b)].cast<double>().dot(region.normal) < 0.7071) continue;
+        if (g.hasNormal(b) && g.normals[static_cast<std::size_t>(b)].cast<double>().dot(region.normal) < 0.7071)
+          continue;
         region_of[static_cast<std::size_t>(b)] = ra;
         regions[static_cast<std::size_t>(ra)].cells.push_back(b);
         next.push_back(b);

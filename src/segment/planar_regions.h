@@ -22,7 +22,7 @@ struct DepthGrid
   int width = 0, height = 0, cell_px = 2;
   std::vector<Eigen::Vector3f> points;
   std::vector<std::uint8_t> valid;
-  std::vector<Eigen::Vector3f> normals;  ///< unit, facing the camera; zero where there is none
+  std::vector<Eigen::Vector3f> normals;   ///< unit, facing the camera; zero where there is none
   std::vector<std::uint8_t> colour_edge;  ///< with colour: 1 where the grey changes across the cell (empty without)
   int valid_cells = 0;
   double focal_px = 0.0;  ///< estimated from the points (x/z steps by cell_px / f along a row); 0 if unknown

@@ -90,13 +90,15 @@ std::vector<Candidate> decodeCandidates(const cv::Mat& output, const LayoutInfo&
 {
   std::vector<Candidate> out;
   const float* data = output.ptr<float>();
-  if (layout.channels_first) decodeChannelsFirst(data, layout, score_threshold, out);
-  else decodeAnchorsFirst(data, layout, input_width, input_height, score_threshold, out);
+  if (layout.channels_first)
+    decodeChannelsFirst(data, layout, score_threshold, out);
+  else
+    decodeAnchorsFirst(data, layout, input_width, input_height, score_threshold, out);
   return out;
 }
 
-std::vector<Candidate> suppress(const std::vector<Candidate>& candidates, float score_threshold,
-                                float nms_threshold, bool class_agnostic, int max_detections)
+std::vector<Candidate> suppress(const std::vector<Candidate>& candidates, float score_threshold, float nms_threshold,
+                                bool class_agnostic, int max_detections)
 {
   std::map<int, std::vector<int>> groups;  // class (or -1 for all) -> candidate indices
   for (std::size_t i = 0; i < candidates.size(); ++i)
@@ -118,8 +120,7 @@ std::vector<Candidate> suppress(const std::vector<Candidate>& candidates, float 
     cv::dnn::NMSBoxes(boxes, scores, score_threshold, nms_threshold, indices);
     for (const int k : indices) kept.push_back(candidates[g.second[k]]);
   }
-  std::stable_sort(kept.begin(), kept.end(),
-                   [](const Candidate& a, const Candidate& b) { return a.score > b.score; });
+  std::stable_sort(kept.begin(), kept.end(), [](const Candidate& a, const Candidate& b) { return a.score > b.score; });
   if (static_cast<int>(kept.size()) > max_detections) kept.resize(max_detections);
   return kept;
 }

@@ -27,8 +27,8 @@ std::vector<Candidate> decodeCandidates(const cv::Mat& output, const LayoutInfo&
                                         int input_height, float score_threshold);
 
 /// \brief cv::dnn::NMSBoxes per class (or across classes), then the max_detections best, in descending score.
-std::vector<Candidate> suppress(const std::vector<Candidate>& candidates, float score_threshold,
-                                float nms_threshold, bool class_agnostic, int max_detections);
+std::vector<Candidate> suppress(const std::vector<Candidate>& candidates, float score_threshold, float nms_threshold,
+                                bool class_agnostic, int max_detections);
 
 /// \brief The anchor's nm mask coefficients (seg layouts), into `out`.
 void maskCoefficients(const cv::Mat& output, const LayoutInfo& layout, int anchor, std::vector<float>& out);

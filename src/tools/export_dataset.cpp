@@ -83,7 +83,8 @@ std::string polygons(const std::vector<std::uint16_t>& labels, int width, int he
   for (const sp::SceneObject* o : scene.enclosures())
   {
     cv::Mat mask(height, width, CV_8UC1);
-    for (int i = 0; i < width * height; ++i) mask.data[i] = labels[static_cast<std::size_t>(i)] == o->instance_id ? 255 : 0;
+    for (int i = 0; i < width * height; ++i)
+      mask.data[i] = labels[static_cast<std::size_t>(i)] == o->instance_id ? 255 : 0;
     std::vector<std::vector<cv::Point>> contours;
     cv::findContours(mask, contours, cv::RETR_EXTERNAL, cv::CHAIN_APPROX_SIMPLE);
     for (const auto& c : contours)
@@ -96,7 +97,8 @@ std::string polygons(const std::vector<std::uint16_t>& labels, int width, int he
       char buf[32];
       for (const cv::Point& p : poly)
       {
-        std::snprintf(buf, sizeof(buf), " %.5f %.5f", static_cast<double>(p.x) / width, static_cast<double>(p.y) / height);
+        std::snprintf(buf, sizeof(buf), " %.5f %.5f", static_cast<double>(p.x) / width,
+                      static_cast<double>(p.y) / height);
         out += buf;
       }
       out += "\n";
@@ -135,8 +137,8 @@ int main(int argc, char** argv)
     else
       return usage(argv[0]);
   }
-  if (scene_arg.empty() || out_dir.empty() || frames < 1 || val_every < 1 || vary_colours < 0.0 || vary_lighting < 0.0 ||
-      image_noise < 0.0)
+  if (scene_arg.empty() || out_dir.empty() || frames < 1 || val_every < 1 || vary_colours < 0.0 ||
+      vary_lighting < 0.0 || image_noise < 0.0)
     return usage(argv[0]);
   try
   {
@@ -171,8 +173,8 @@ int main(int argc, char** argv)
       buffers.points = points.data();
       buffers.rgb = rgb.data();
       buffers.labels = labels.data();
-      renderer.render(scene.camera_path.poseAt(scene.camera_path.duration() * k / frames), static_cast<std::uint64_t>(k),
-                      buffers);
+      renderer.render(scene.camera_path.poseAt(scene.camera_path.duration() * k / frames),
+                      static_cast<std::uint64_t>(k), buffers);
       cv::Mat image(camera.height, camera.width, CV_8UC3, rgb.data());
       cv::Mat bgr;
       cv::cvtColor(image, bgr, cv::COLOR_RGB2BGR);

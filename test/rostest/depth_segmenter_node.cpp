@@ -5,8 +5,8 @@
 
 #include <sensor_msgs/image_encodings.h>
 #include <substation_perception/CuboidArray.h>
-#include <substation_perception/ListEnclosures.h>
 #include <substation_perception/InstanceSegmentation.h>
+#include <substation_perception/ListEnclosures.h>
 
 #include "recorder.h"
 
@@ -45,11 +45,12 @@ protected:
     const ros::M_string remap = {{"/perception/points", "/camera/points"},
                                  {"/perception/segmentation", "/perception/depth_segmentation"}};
     ASSERT_TRUE(g_loader->load("/perception/depth_segmenter", "substation_perception/DepthSegmenter", remap, {}));
-    for (const auto& stage : std::vector<std::pair<std::string, std::string>>{{"mask_crop", "MaskCrop"},
-                                                                               {"plane_segmentation", "PlaneSegmentation"},
-                                                                               {"axis_search", "AxisSearch"},
-                                                                               {"cuboid_pose", "CuboidPose"},
-                                                                               {"enclosure_map", "EnclosureMap"}})
+    for (const auto& stage :
+         std::vector<std::pair<std::string, std::string>>{{"mask_crop", "MaskCrop"},
+                                                          {"plane_segmentation", "PlaneSegmentation"},
+                                                          {"axis_search", "AxisSearch"},
+                                                          {"cuboid_pose", "CuboidPose"},
+                                                          {"enclosure_map", "EnclosureMap"}})
       ASSERT_TRUE(g_loader->load("/perception/" + stage.first, "substation_perception/" + stage.second, remap, {}));
     ASSERT_TRUE(g_loader->load("/bad/depth_segmenter", "substation_perception/DepthSegmenter", {}, {}));
     g_cloud.subscribe(cam, "points");
@@ -136,9 +137,10 @@ TEST_F(DepthSegmenterChain, CuboidsThroughItsMasksMatchTheGroundTruth)
   ASSERT_GE(trans.size(), 15u);
   std::sort(trans.begin(), trans.end());
   std::sort(rot.begin(), rot.end());
-  std::printf("chain through DepthSegmenter masks vs ground truth over %zu whole fits: median %.1f mm, %.2f deg; "
-              "%d of another class, %d unknown\n",
-              trans.size(), trans[trans.size() / 2] * 1e3, rot[rot.size() / 2], wrong_class, unknown);
+  std::printf(
+      "chain through DepthSegmenter masks vs ground truth over %zu whole fits: median %.1f mm, %.2f deg; "
+      "%d of another class, %d unknown\n",
+      trans.size(), trans[trans.size() / 2] * 1e3, rot[rot.size() / 2], wrong_class, unknown);
   EXPECT_LT(trans[trans.size() / 2], 0.04);
   EXPECT_LT(rot[rot.size() / 2], 2.0);
   // Class from face sizes alone: right in at least 19 of 20 fits (measured 108 of 112 here, the rest a junction box

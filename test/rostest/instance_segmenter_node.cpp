@@ -122,8 +122,8 @@ TEST(InstanceSegmenter, UnloadableModelIsAnErrorNotACrash)
 {
   nodelet::Loader loader(false);
   // Loaded, but idle: an error naming the file, no segmentation topic.
-  ASSERT_TRUE(loader.load("/missing/instance_segmenter", "substation_perception/InstanceSegmenter", ros::M_string(),
-                          {}));
+  ASSERT_TRUE(
+      loader.load("/missing/instance_segmenter", "substation_perception/InstanceSegmenter", ros::M_string(), {}));
   EXPECT_TRUE(g_log.saw(rosgraph_msgs::Log::ERROR, "/nonexistent/model.onnx", "cannot be read"));
   ros::master::V_TopicInfo topics;
   ASSERT_TRUE(ros::master::getTopics(topics));

@@ -42,8 +42,8 @@ struct OverlapTable
     const auto it = both.find(std::make_pair(p, t));
     if (it == both.end()) return 0.0;
     const auto pp = predicted_pixels.find(p), tp = truth_pixels.find(t);
-    const int uni = (pp == predicted_pixels.end() ? 0 : pp->second) + (tp == truth_pixels.end() ? 0 : tp->second) -
-                    it->second;
+    const int uni =
+        (pp == predicted_pixels.end() ? 0 : pp->second) + (tp == truth_pixels.end() ? 0 : tp->second) - it->second;
     return uni > 0 ? static_cast<double>(it->second) / uni : 0.0;
   }
 

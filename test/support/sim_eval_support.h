@@ -156,9 +156,9 @@ inline Scene buildScene(const ViewSpec& spec, const Catalog& catalog, Eigen::Iso
 
 /// \brief Scores a frame's fit against every ground-truth box with at least min_pixels pixels (fits are matched
 /// to boxes by instance id).
-inline std::vector<ViewResult> scoreFit(const FrameFit& fit,
-                                        const std::vector<GroundTruthBox, Eigen::aligned_allocator<GroundTruthBox>>& truth,
-                                        int min_pixels)
+inline std::vector<ViewResult> scoreFit(
+    const FrameFit& fit, const std::vector<GroundTruthBox, Eigen::aligned_allocator<GroundTruthBox>>& truth,
+    int min_pixels)
 {
   std::vector<ViewResult> out;
   for (const GroundTruthBox& gt : truth)
@@ -210,12 +210,7 @@ inline std::vector<ViewResult> scoreFrame(const SceneRenderer& renderer, const E
   const std::vector<Detection2D> detections =
       makeSegmentation(labels.data(), camera.width, camera.height, truth, degradation, catalog, frame, frame);
   CloudView cloud = CloudView::packedXyz(points.data(), camera.width, camera.height);
-  LabelView label_view;
-  label_view.data = reinterpret_cast<const std::uint8_t*>(labels.data());
-  label_view.width = camera.width;
-  label_view.height = camera.height;
-  label_view.step = 2 * camera.width;
-  label_view.bytes_per_pixel = 2;
+  const LabelView label_view = LabelView::mono16(labels.data(), camera.width, camera.height);
   const FrameFit fit = fitCuboids(cloud, label_view, detections, catalog, config);
   return scoreFit(fit, truth, min_pixels);
 }

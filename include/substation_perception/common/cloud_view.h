@@ -92,6 +92,18 @@ struct LabelView
   int step = 0;             ///< bytes per row
   int bytes_per_pixel = 2;  ///< 1 (mono8) or 2 (mono16, host byte order)
 
+  /// \brief A view of width x height 16-bit labels stored row after row (no padding).
+  static LabelView mono16(const std::uint16_t* labels, int width, int height)
+  {
+    LabelView v;
+    v.data = reinterpret_cast<const std::uint8_t*>(labels);
+    v.width = width;
+    v.height = height;
+    v.step = 2 * width;
+    v.bytes_per_pixel = 2;
+    return v;
+  }
+
   std::string validate() const
   {
     if (data == nullptr) return "no data";

@@ -24,10 +24,10 @@ InstanceSegmentationPtr toMessage(const core::InstanceMasks& masks, const std_ms
 struct OverlayBackground
 {
   const std::uint8_t* data = nullptr;
-  int step = 0;           ///< bytes per row
-  int pixel_step = 3;     ///< bytes per pixel (3 rgb/bgr, 1 grey, 16 for a PointCloud2's rgb field)
-  bool bgr = false;       ///< byte order b, g, r (bgr8, and PCL's packed rgb read as bytes)
-  bool grey = false;      ///< one byte a pixel
+  int step = 0;        ///< bytes per row
+  int pixel_step = 3;  ///< bytes per pixel (3 rgb/bgr, 1 grey, 16 for a PointCloud2's rgb field)
+  bool bgr = false;    ///< byte order b, g, r (bgr8, and PCL's packed rgb read as bytes)
+  bool grey = false;   ///< one byte a pixel
 };
 
 /// \brief The masks as a picture for rviz's Image display (`segmentation_image`, rgb8): each instance in its own

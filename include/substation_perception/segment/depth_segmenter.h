@@ -38,35 +38,35 @@ struct CloudColour
 
 struct DepthSegmenterConfig
 {
-  int cell_px = 3;                      ///< the cloud is read on a grid of cell_px x cell_px blocks (2: slower, no better)
+  int cell_px = 3;  ///< the cloud is read on a grid of cell_px x cell_px blocks (2: slower, no better)
   /// Half-size of the normal window (cells) up to 1.2 m, to 2.5 m and beyond: the stereo noise grows with range^2
   /// and the cell spacing with range, so the window grows to keep the normals' noise near 3 degrees.
   int normal_radius_cells[3] = {1, 2, 4};
   double normal_radius_ranges_m[2] = {1.2, 2.5};
-  double depth_jump_rel = 0.04;         ///< neighbours further apart in depth than this fraction of it are not joined
-  double max_normal_angle_deg = 10.0;   ///< neighbours' normals within this angle join one region
-  double plane_distance_m = 0.008;      ///< a neighbour's offset from the region's tangent plane, at 1 m...
+  double depth_jump_rel = 0.04;          ///< neighbours further apart in depth than this fraction of it are not joined
+  double max_normal_angle_deg = 10.0;    ///< neighbours' normals within this angle join one region
+  double plane_distance_m = 0.008;       ///< a neighbour's offset from the region's tangent plane, at 1 m...
   double plane_distance_per_m2 = 0.005;  ///< ...plus this times range^2 (the stereo noise grows with range^2)
-  int min_face_cells = 35;              ///< smaller planar regions are not faces (35 cells of 3x3 px)
+  int min_face_cells = 35;               ///< smaller planar regions are not faces (35 cells of 3x3 px)
   /// Faces farther than this are not proposed: beyond it the depth noise hides the curvature of a tank or a pipe
   /// (a facet of a 0.7 m tank 0.25 m wide bulges 1 cm, the noise at 5 m is 2 cm) and such facets pass for boxes.
   double max_range_m = 4.5;
-  double max_rms_ratio = 0.5;           ///< a face's plane residual may be this times the plane distance (else curved)
-  double background_margin = 1.25;      ///< a region with a side above this times the catalog's largest dimension,
-                                        ///< or a plane it lies in, is background (floor, wall, rows of panels)
+  double max_rms_ratio = 0.5;       ///< a face's plane residual may be this times the plane distance (else curved)
+  double background_margin = 1.25;  ///< a region with a side above this times the catalog's largest dimension,
+                                    ///< or a plane it lies in, is background (floor, wall, rows of panels)
   double horizontal_tolerance_deg = 15.0;  ///< with `up` known: a face this close to horizontal is floor or a top
   double orthogonal_tolerance_deg = 25.0;  ///< adjacent faces this close to 90 deg (and convex) are one box
-  double class_tolerance = 0.15;        ///< largest relative side error of a catalog match; worse is `unknown`
-  double min_face_coverage = 0.4;       ///< a partly seen face must show this share of the catalog face's area
-  double side_slack_cells = 1.5;        ///< a side may be off by this many cells (at its range) before it counts
+  double class_tolerance = 0.15;           ///< largest relative side error of a catalog match; worse is `unknown`
+  double min_face_coverage = 0.4;          ///< a partly seen face must show this share of the catalog face's area
+  double side_slack_cells = 1.5;           ///< a side may be off by this many cells (at its range) before it counts
   /// With colour: a plane that is no catalog face is cut where a line of colour edges crosses it from side to side
   /// (the seams between flush panels of a row); a cell is on an edge where the grey changes by this much.
   double colour_edge_grey = 6.0;
-  double colour_edge_fill = 0.5;        ///< share of a line's cells that must be on an edge
-  bool publish_unknown = true;          ///< box-like instances that match no class are published as `unknown`...
-  int min_unknown_pixels = 3000;        ///< ...when they have at least this many pixels
-  int rim_growth_px = 2;                ///< labels grow this far into unlabelled pixels on the same surface
-  int min_instance_pixels = 1500;       ///< instances with fewer labelled pixels are dropped
+  double colour_edge_fill = 0.5;   ///< share of a line's cells that must be on an edge
+  bool publish_unknown = true;     ///< box-like instances that match no class are published as `unknown`...
+  int min_unknown_pixels = 3000;   ///< ...when they have at least this many pixels
+  int rim_growth_px = 2;           ///< labels grow this far into unlabelled pixels on the same surface
+  int min_instance_pixels = 1500;  ///< instances with fewer labelled pixels are dropped
   std::string validate() const;
 };
 
@@ -85,11 +85,11 @@ struct DepthSegmenterStats
   int instances = 0;          ///< published instances
   int unknown = 0;            ///< of them, matching no catalog class
   int valid_cells = 0;
-  double ms = 0.0;         ///< the whole call, and its parts:
-  double grid_ms = 0.0;    ///< the grid and its normals
-  double regions_ms = 0.0; ///< growing the planar regions
-  double faces_ms = 0.0;   ///< measuring, splitting and grouping the faces
-  double labels_ms = 0.0;  ///< classes and the label image
+  double ms = 0.0;          ///< the whole call, and its parts:
+  double grid_ms = 0.0;     ///< the grid and its normals
+  double regions_ms = 0.0;  ///< growing the planar regions
+  double faces_ms = 0.0;    ///< measuring, splitting and grouping the faces
+  double labels_ms = 0.0;   ///< classes and the label image
 };
 
 /// \brief Holds its scratch buffers (nothing is allocated per frame once warm); one instance per thread.
@@ -117,8 +117,9 @@ private:
 };
 
 /// \brief Best catalog class for an instance's measured faces (sides in metres, longer first; a side whose end
-/// is cut by the image border or hidden behind something nearer is a lower bound): its name ("unknown" beyond tolerance), the worst relative side error and a score in
-/// (0, 1] that falls to 0.14 at the tolerance. Exposed for tests.
+/// is cut by the image border or hidden behind something nearer is a lower bound): its name ("unknown" beyond
+/// tolerance), the worst relative side error and a score in (0, 1] that falls to 0.14 at the tolerance. Exposed for
+/// tests.
 struct ClassMatch
 {
   std::string class_name = "unknown";

@@ -17,7 +17,7 @@ namespace core
 /// \brief How the network's outputs are laid out (doc/instance_segmenter.md, "Layouts").
 enum class OutputLayout
 {
-  automatic,  ///< decided from the output shapes when the model is loaded
+  automatic,   ///< decided from the output shapes when the model is loaded
   yolov8_seg,  ///< [1, 4+nc+32, N] + prototypes [1, 32, H/4, W/4]
   yolov8_det,  ///< [1, 4+nc, N]
   yolov5_seg,  ///< [1, N, 5+nc+32] + prototypes
@@ -31,17 +31,17 @@ bool parseOutputLayout(const std::string& name, OutputLayout& out);
 
 struct NetworkSegmenterConfig
 {
-  std::string model_file;             ///< .onnx
-  int input_width = 640;              ///< network input (letterbox target), pixels
+  std::string model_file;  ///< .onnx
+  int input_width = 640;   ///< network input (letterbox target), pixels
   int input_height = 640;
   OutputLayout layout = OutputLayout::automatic;
-  float score_threshold = 0.25f;      ///< class score (x objectness where the layout has one)
-  float nms_threshold = 0.45f;        ///< IoU above which the lower-scored box is suppressed
-  bool class_agnostic_nms = false;    ///< suppress across classes too
-  float mask_threshold = 0.5f;        ///< sigmoid of coefficients x prototypes
+  float score_threshold = 0.25f;    ///< class score (x objectness where the layout has one)
+  float nms_threshold = 0.45f;      ///< IoU above which the lower-scored box is suppressed
+  bool class_agnostic_nms = false;  ///< suppress across classes too
+  float mask_threshold = 0.5f;      ///< sigmoid of coefficients x prototypes
   int max_detections = 100;
-  std::vector<std::string> class_names;                 ///< network class index -> name (empty: "class_<k>")
-  std::map<std::string, std::string> class_map;         ///< network class name -> catalog class (unmapped kept)
+  std::vector<std::string> class_names;          ///< network class index -> name (empty: "class_<k>")
+  std::map<std::string, std::string> class_map;  ///< network class name -> catalog class (unmapped kept)
   std::string validate() const;
 };
 

@@ -95,7 +95,7 @@ TEST(SegmentationMessages, OverlayShowsEachInstanceInItsColourOverTheBackground)
   EXPECT_EQ(px(0), (std::vector<int>{200, 100, 0}));  // background, byte order made rgb
   EXPECT_EQ(px(3), (std::vector<int>{200, 100, 30}));
   EXPECT_NE(px(1), (std::vector<int>{200, 100, 10}));  // an instance changes its pixels
-  EXPECT_NE(px(1), px(2));                            // two ids, two colours
+  EXPECT_NE(px(1), px(2));                             // two ids, two colours
   // The same id over the same background looks the same wherever it is.
   EXPECT_EQ(px(5), px(1));
   // No background: grey.

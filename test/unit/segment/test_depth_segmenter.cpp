@@ -17,7 +17,10 @@ namespace sp = substation_perception::core;
 
 namespace
 {
-sp::Catalog catalog() { return sp::Catalog::load(std::string(SP_SOURCE_DIR) + "/config/catalog.yaml"); }
+sp::Catalog catalog()
+{
+  return sp::Catalog::load(std::string(SP_SOURCE_DIR) + "/config/catalog.yaml");
+}
 
 sp::MeasuredFace face(double a, double b, bool long_partial = false, bool short_partial = false)
 {
@@ -128,10 +131,11 @@ TEST(DepthSegmenter, BadCloudsGiveAnEmptyResultOfTheCloudsSize)
 
 TEST(DepthSegmenter, AWallAndAFloorAloneAreBackground)
 {
-  sp::Scene scene = sp::parseScene("frame_id: map\nfloor: {height: 0.0}\nwalls:\n"
-                                   "  - {name: w, from: [-4, 1], to: [4, 1], height: 3.0, thickness: 0.2}\n"
-                                   "camera: {path: [{t: 0.0, position: [0, -2, 1.4]}]}\ncatalog_file: " +
-                                   std::string(SP_SOURCE_DIR) + "/config/catalog.yaml\n");
+  sp::Scene scene = sp::parseScene(
+      "frame_id: map\nfloor: {height: 0.0}\nwalls:\n"
+      "  - {name: w, from: [-4, 1], to: [4, 1], height: 3.0, thickness: 0.2}\n"
+      "camera: {path: [{t: 0.0, position: [0, -2, 1.4]}]}\ncatalog_file: " +
+      std::string(SP_SOURCE_DIR) + "/config/catalog.yaml\n");
   sp::CameraKeyframe k;
   k.position = Eigen::Vector3d(0.0, -2.0, 1.4);
   k.yaw_deg = 90.0;
@@ -180,9 +184,10 @@ TEST(DepthSegmenter, FindsTheCabinetOfSingleBoxAlongItsPath)
 TEST(DepthSegmenter, SplitsARowOfFlushPanelsByTheCatalogWidth)
 {
   // Three cabinets side by side without a gap: their fronts are one plane with no depth step anywhere.
-  sp::Scene scene = sp::parseScene("frame_id: map\nfloor: {height: 0.0}\ncatalog_file: " + std::string(SP_SOURCE_DIR) +
-                                   "/config/catalog.yaml\ncamera: {path: [{t: 0.0, position: [0, -2, 1.4]}]}\nenclosures:\n"
-                                   "  - row: {class: cabinet_large, start: [0.0, 0.0], count: 3, gap_m: [0.0, 0.0]}\n");
+  sp::Scene scene =
+      sp::parseScene("frame_id: map\nfloor: {height: 0.0}\ncatalog_file: " + std::string(SP_SOURCE_DIR) +
+                     "/config/catalog.yaml\ncamera: {path: [{t: 0.0, position: [0, -2, 1.4]}]}\nenclosures:\n"
+                     "  - row: {class: cabinet_large, start: [0.0, 0.0], count: 3, gap_m: [0.0, 0.0]}\n");
   sp::CameraKeyframe k;
   k.position = Eigen::Vector3d(0.8, -3.6, 1.2);
   k.yaw_deg = 90.0;
@@ -207,10 +212,11 @@ TEST(DepthSegmenter, ColourSeamsSplitFlushPanelsThatDepthCannot)
   // A row of three cabinets 2 cm apart, seen obliquely and close: the gaps show no depth step (the rays meet the
   // neighbour's side) and the panels are cut at the top and bottom of the image, so the catalog widths cannot
   // split the plane; the seams are still darker lines in the colour.
-  sp::Scene scene = sp::parseScene("frame_id: map\nfloor: {height: 0.0}\ncatalog_file: " + std::string(SP_SOURCE_DIR) +
-                                   "/config/catalog.yaml\ncamera: {path: [{t: 0.0, position: [0, -2, 1.4]}]}\n"
-                                   "enclosures:\n"
-                                   "  - row: {class: cabinet_large, start: [0.0, 0.0], count: 3, gap_m: [0.02, 0.02]}\n");
+  sp::Scene scene =
+      sp::parseScene("frame_id: map\nfloor: {height: 0.0}\ncatalog_file: " + std::string(SP_SOURCE_DIR) +
+                     "/config/catalog.yaml\ncamera: {path: [{t: 0.0, position: [0, -2, 1.4]}]}\n"
+                     "enclosures:\n"
+                     "  - row: {class: cabinet_large, start: [0.0, 0.0], count: 3, gap_m: [0.02, 0.02]}\n");
   sp::CameraKeyframe k;
   k.position = Eigen::Vector3d(-1.0, -1.4, 1.0);
   k.yaw_deg = 50.0;

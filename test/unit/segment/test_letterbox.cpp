@@ -55,7 +55,10 @@ ImageView view(const std::vector<std::uint8_t>& data, int w, int h, ImageView::E
   v.step = w * v.channels();
   return v;
 }
-float at(const cv::Mat& blob, int p, int y, int x) { return blob.ptr<float>()[(p * blob.size[2] + y) * blob.size[3] + x]; }
+float at(const cv::Mat& blob, int p, int y, int x)
+{
+  return blob.ptr<float>()[(p * blob.size[2] + y) * blob.size[3] + x];
+}
 }  // namespace
 
 TEST(Letterbox, BlobIsRgbUnitNchwWithGreyPadding)
@@ -74,7 +77,7 @@ TEST(Letterbox, BlobIsRgbUnitNchwWithGreyPadding)
   EXPECT_FLOAT_EQ(at(blob, 2, 3, 1), 114.0f / 255.0f);
   EXPECT_FLOAT_EQ(at(blob, 0, 2, 3), 201.0f / 255.0f);  // R of pixel (3, 1)
   EXPECT_FLOAT_EQ(at(blob, 1, 1, 0), 100.0f / 255.0f);
-  EXPECT_FLOAT_EQ(at(blob, 2, 2, 3), 31.0f / 255.0f);   // B of pixel (3, 1)
+  EXPECT_FLOAT_EQ(at(blob, 2, 2, 3), 31.0f / 255.0f);  // B of pixel (3, 1)
 
   // The same pixels as rgb8 keep their order.
   makeBlob(view(data, 4, 2, ImageView::Encoding::rgb8), lb, yoloBlobStyle(), resized, blob);

@@ -27,7 +27,10 @@ using namespace substation_perception::core;
 
 namespace
 {
-std::string fixture(const std::string& name) { return std::string(SP_SOURCE_DIR) + "/test/fixtures/onnx/" + name; }
+std::string fixture(const std::string& name)
+{
+  return std::string(SP_SOURCE_DIR) + "/test/fixtures/onnx/" + name;
+}
 
 NetworkSegmenterConfig configFor(const std::string& name)
 {
@@ -43,7 +46,10 @@ struct Image
   ImageView::Encoding encoding;
   std::vector<std::uint8_t> data;
   Image(int w, int h, ImageView::Encoding e = ImageView::Encoding::bgr8)
-    : width(w), height(h), channels(e == ImageView::Encoding::mono8 ? 1 : 3), encoding(e),
+    : width(w),
+      height(h),
+      channels(e == ImageView::Encoding::mono8 ? 1 : 3),
+      encoding(e),
       data(static_cast<std::size_t>(w) * h * channels, 90)
   {
   }
@@ -125,7 +131,8 @@ void expectDetections(const InstanceMasks& got, const std::vector<Want>& want)
 }
 
 // The seg fixtures' masks (image pixels) and their ROIs: id 2's ROI is its mask's, of which id 1 took a corner.
-const std::vector<Rect> kSegMasks = {{100, 100, 256, 272}, {128, 160, 320, 320}, {432, 40, 560, 176}, {500, 0, 640, 80}};
+const std::vector<Rect> kSegMasks = {
+    {100, 100, 256, 272}, {128, 160, 320, 320}, {432, 40, 560, 176}, {500, 0, 640, 80}};
 const std::vector<Want> kSegDetections = {{"breaker", 0.9f, 100, 100, 156, 172},
                                           {"transformer", 0.7f, 128, 160, 192, 160},
                                           {"transformer", 0.6f, 432, 40, 128, 136},
@@ -153,10 +160,11 @@ std::string loadError(const NetworkSegmenterConfig& c)
 
 TEST(NetworkSegmenter, LayoutsAreDetectedFromTheOutputShapes)
 {
-  const std::vector<std::pair<std::string, OutputLayout>> cases = {
-      {"yolov8_seg.onnx", OutputLayout::yolov8_seg}, {"yolov8_det.onnx", OutputLayout::yolov8_det},
-      {"yolov5_seg.onnx", OutputLayout::yolov5_seg}, {"yolov5_det.onnx", OutputLayout::yolov5_det},
-      {"yolox.onnx", OutputLayout::yolox}};
+  const std::vector<std::pair<std::string, OutputLayout>> cases = {{"yolov8_seg.onnx", OutputLayout::yolov8_seg},
+                                                                   {"yolov8_det.onnx", OutputLayout::yolov8_det},
+                                                                   {"yolov5_seg.onnx", OutputLayout::yolov5_seg},
+                                                                   {"yolov5_det.onnx", OutputLayout::yolov5_det},
+                                                                   {"yolox.onnx", OutputLayout::yolox}};
   for (const auto& c : cases)
   {
     NetworkSegmenter s(configFor(c.first));
@@ -218,7 +226,8 @@ TEST(NetworkSegmenter, ClassAgnosticNmsSuppressesAcrossClasses)
   NetworkSegmenter s(c);
   const InstanceMasks m = s.segment(Image(640, 480).view());
   expectLabels(m, 640, 480, {kSegMasks[0], kSegMasks[2], kSegMasks[3]}, true);
-  expectDetections(m, {{"breaker", 0.9f, 100, 100, 156, 172}, {"transformer", 0.6f, 432, 40, 128, 136},
+  expectDetections(m, {{"breaker", 0.9f, 100, 100, 156, 172},
+                       {"transformer", 0.6f, 432, 40, 128, 136},
                        {"breaker", 0.5f, 500, 0, 140, 80}});
 }
 
@@ -452,7 +461,8 @@ Image tinyConvImage()
   Image image(64, 64);
   for (int y = 0; y < 64; ++y)
     for (int x = 0; x < 64; ++x)
-      for (int c = 0; c < 3; ++c) image.data[(y * 64 + x) * 3 + c] = static_cast<std::uint8_t>((5 * x + 3 * y + 40 * c) % 256);
+      for (int c = 0; c < 3; ++c)
+        image.data[(y * 64 + x) * 3 + c] = static_cast<std::uint8_t>((5 * x + 3 * y + 40 * c) % 256);
   return image;
 }
 }  // namespace
@@ -492,7 +502,8 @@ TEST(NetworkSegmenter, TinyConvNetMatchesNumpy)
   {
     ASSERT_EQ(rows[1 + c].size(), 64u);
     for (int i = 0; i < 64; ++i)
-      worst = std::max(worst, std::abs(out.ptr<float>()[c * 64 + i] - rows[1 + c][i]) / (1.0 + std::abs(rows[1 + c][i])));
+      worst =
+          std::max(worst, std::abs(out.ptr<float>()[c * 64 + i] - rows[1 + c][i]) / (1.0 + std::abs(rows[1 + c][i])));
   }
   EXPECT_LT(worst, 1e-4);
 
