@@ -1,0 +1,92 @@
+/// \file
+/// \brief The DepthSegmenter's inside (private to segment/): the faces it measures and the steps that measure,
+/// split, group and label them, each in its own file (face_measure, face_splits, face_grouping, instance_labels).
+#pragma once
+
+#include "planar_regions.h"
+#include "substation_perception/segment/depth_segmenter.h"
+
+#include <opencv2/core/types.hpp>
+
+#include <algorithm>
+#include <vector>
+
+namespace substation_perception
+{
+namespace core
+{
+namespace depth_segmenter_detail
+{
+/// A face: a planar region that survived, with its measured rectangle and how its rim ends.
+struct Face
+{
+  int region = -1;
+  MeasuredFace size;
+  double area = 0.0;
+  bool background = false;
+  int group = -1;
+  cv::RotatedRect rect;           ///< in the plane's (axis_long, axis_short) coordinates
+  cv::Point2f axis_2d[2];         ///< the rectangle's long and short directions in those coordinates
+  double length[2] = {0.0, 0.0};  ///< its long and short sides (m)
+  bool end_cut[2][2] = {{false, false}, {false, false}};  ///< [axis][towards -axis_2d, +axis_2d] cut or occluded
+};
+
+inline int findRoot(std::vector<int>& parent, int i)
+{
+  while (parent[static_cast<std::size_t>(i)] != i)
+  {
+    parent[static_cast<std::size_t>(i)] = parent[static_cast<std::size_t>(parent[static_cast<std::size_t>(i)])];
+    i = parent[static_cast<std::size_t>(i)];
+  }
+  return i;
+}
+}  // namespace depth_segmenter_detail
+using depth_segmenter_detail::Face;
+using depth_segmenter_detail::findRoot;
+
+struct DepthSegmenter::Impl
+{
+  DepthSegmenterConfig config;
+  Catalog catalog;
+  double max_side = 0.0;       ///< longest side a face of the catalog has, times the margin
+  double max_face_area = 0.0;  ///< largest face area of the catalog, times the margin squared
+  PlanarRegionFinder finder;
+  std::vector<PlanarRegion> regions;
+  std::vector<int> region_of;
+  std::vector<cv::Point2f> projected;
+  std::vector<int> cut_flags;
+
+  Impl(const DepthSegmenterConfig& c, const Catalog& cat) : config(c), catalog(cat), finder(c)
+  {
+    for (const auto& entry : catalog.classes())
+    {
+      const Eigen::Vector3d d = entry.second;
+      max_side = std::max(max_side, d.maxCoeff());
+      max_face_area = std::max({max_face_area, d.x() * d.y(), d.x() * d.z(), d.y() * d.z()});
+    }
+    max_side *= config.background_margin;
+    max_face_area *= config.background_margin * config.background_margin;
+  }
+
+  Face measure(int r);
+  /// A row of identical panels with flush fronts shows as one plane without a depth step between them: a face
+  /// that is k catalog widths long and one catalog height across is split into k panels (doc/depth_segmenter.md).
+  bool splitRow(const Face& face);
+  /// With colour: a face that is no catalog face is cut along lines of colour edges that cross it (the seams
+  /// between flush panels, which show no depth step).
+  bool splitByColour(const Face& face);
+  void splitAlong(const Face& face, const cv::Point2f& dir, const std::vector<double>& cuts);
+  double along(const Face& face, int cell, const cv::Point2f& dir) const;
+  /// Horizontal faces that are alone in their group (no side face joined at a convex edge) are floor, or the
+  /// floor's pieces between boxes: they leave their group. Returns how many.
+  int dropFloor(std::vector<Face>& faces, const Eigen::Vector3d& up);
+  void groupFaces(std::vector<Face>& faces);
+  std::vector<int> countTouching(const std::vector<int>& node_of_region, std::size_t n) const;
+  void absorbSeams(DepthSegmenterStats& stats);
+  InstanceMasks label(const CloudView& cloud, std::vector<Face>& faces, DepthSegmenterStats& stats);
+  void growIntoRims(const CloudView& cloud, InstanceMasks& out);
+  std::vector<int> frontier, next_frontier;
+};
+
+}  // namespace core
+}  // namespace substation_perception
