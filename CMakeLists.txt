@@ -124,7 +124,7 @@ add_custom_target(${PROJECT_NAME}_layout_check
 # so that catkin_lint sees the targets it defines.
 macro(sp_library subsystem)
   cmake_parse_arguments(SP_LIB "PCL;OCTOMAP" "" "USES;LIBS" ${ARGN})
-  file(GLOB SP_LIB_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/${subsystem}/*.cpp)
+  file(GLOB_RECURSE SP_LIB_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/${subsystem}/*.cpp)
   add_library(${PROJECT_NAME}_${subsystem} ${SP_LIB_SOURCES})
   target_compile_options(${PROJECT_NAME}_${subsystem} PRIVATE ${SP_WARNINGS})
   set_property(TARGET ${PROJECT_NAME}_${subsystem} APPEND_STRING PROPERTY LINK_FLAGS " -Wl,--no-undefined")

@@ -1,6 +1,6 @@
 // The letterbox of NetworkSegmenter (a private unit of segment/, included by path): sizes and pads as YOLOv5/v8's
 // letterbox and YOLOX's preproc compute them, and the blob's planes, channel order and units.
-#include "../../../src/segment/letterbox.h"
+#include "../../../src/segment/network/letterbox.h"
 
 #include <gtest/gtest.h>
 

@@ -1,5 +1,5 @@
 /// \file
-/// \brief The DepthSegmenter's first half (private to segment/): the cloud read on a coarse grid, normals from
+/// \brief The DepthSegmenter's first half (private to segment/depth/): the cloud read on a coarse grid, normals from
 /// the mean 3-D gradient over a window, and planar regions grown from seeds under a depth-noise tolerance.
 #pragma once
 

@@ -1,4 +1,4 @@
-// Label painting of NetworkSegmenter (private to segment/): a kept box or mask into the image's label grid,
+// Label painting of NetworkSegmenter (private to segment/network/): a kept box or mask into the image's label grid,
 // higher-scored instances first (a pixel keeps the first id painted on it).
 #pragma once
 

@@ -1,4 +1,4 @@
-// Which YOLO layout a network's outputs have (private to segment/): the rule of doc/instance_segmenter.md,
+// Which YOLO layout a network's outputs have (private to segment/network/): the rule of doc/instance_segmenter.md,
 // "Detecting the layout", and the sizes the decoders need.
 #pragma once
 

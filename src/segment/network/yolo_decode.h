@@ -1,4 +1,4 @@
-// The decoders of NetworkSegmenter (private to segment/): candidate boxes from the network's box output, by
+// The decoders of NetworkSegmenter (private to segment/network/): candidate boxes from the network's box output, by
 // layout, and the non-maximum suppression that keeps the detections.
 #pragma once
 

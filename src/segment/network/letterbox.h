@@ -1,4 +1,4 @@
-// Letterbox pre-processing of NetworkSegmenter (private to segment/): the image scaled into the network input
+// Letterbox pre-processing of NetworkSegmenter (private to segment/network/): the image scaled into the network input
 // with its aspect ratio kept, the rest padded with grey 114, as a float NCHW blob; and the mapping between image
 // and input pixels that the decoders use to undo it.
 #pragma once

@@ -1,5 +1,5 @@
 /// \file
-/// \brief The DepthSegmenter's inside (private to segment/): the faces it measures and the steps that measure,
+/// \brief The DepthSegmenter's inside (private to segment/depth/): the faces it measures and the steps that measure,
 /// split, group and label them, each in its own file (face_measure, face_splits, face_grouping, instance_labels).
 #pragma once
 
