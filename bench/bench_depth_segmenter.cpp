@@ -3,8 +3,9 @@
 //
 //   taskset -c 1 bench_depth_segmenter [--frames N] [--reps R]
 //
-// Prints medians over frames of the per-frame median over R repetitions. A benchmark, not a test: it never fails
-// on time; compare figures from one run on one machine.
+// Prints medians over frames of the per-frame median over R repetitions, and the time ratios of 2-px cells and of
+// no colour to the defaults, alternated with them in the same run. A benchmark, not a test: it never fails on
+// time; compare figures from one run on one machine.
 #include "substation_perception/chain/cuboid_pipeline.h"
 #include "substation_perception/io/catalog.h"
 #include "substation_perception/segment/depth_segmenter.h"
@@ -64,13 +65,23 @@ int main(int argc, char** argv)
   const sp::CameraIntrinsics camera;
   std::printf("bench_depth_segmenter: %dx%d frames, %d per scene, %d repetitions each, %s\n", camera.width,
               camera.height, frames, reps, cpuName().c_str());
-  std::printf("%-16s %8s %8s %8s %8s %8s | %9s %7s %6s\n", "scene", "total", "grid", "regions", "faces", "labels",
-              "chain ms", "share", "inst");
+  std::printf("%-16s %8s %8s %8s %8s %8s | %9s %7s %6s | %8s %8s\n", "scene", "total", "grid", "regions", "faces",
+              "labels", "chain ms", "share", "inst", "2px/3px", "nocol/col");
   for (const char* name : {"cabinet_row", "substation_bay"})
   {
     const sp::Scene scene = sp::loadScene(std::string(SP_SOURCE_DIR) + "/config/scenes/" + name + ".yaml");
     const sp::SceneRenderer renderer(scene, camera, sp::DepthNoiseModel(), 3);
     sp::DepthSegmenter segmenter(sp::DepthSegmenterConfig(), catalog);
+    // The alternatives the defaults were chosen against, run alternately with them on the same frames: 2-px cells
+    // (windows and smallest face kept in pixels) and no colour.
+    sp::DepthSegmenterConfig fine_config;
+    fine_config.cell_px = 2;
+    fine_config.normal_radius_cells[0] = 2;
+    fine_config.normal_radius_cells[1] = 4;
+    fine_config.normal_radius_cells[2] = 7;
+    fine_config.min_face_cells = 80;
+    sp::DepthSegmenter fine(fine_config, catalog);
+    std::vector<double> fine_ratio, plain_ratio;
     std::vector<float> points(4 * static_cast<std::size_t>(camera.width) * camera.height);
     std::vector<double> total, grid, regions, faces, labels, chain, instances;
     for (int f = 0; f < frames; ++f)
@@ -81,12 +92,17 @@ int main(int argc, char** argv)
       renderer.render(T, static_cast<std::uint64_t>(f), buffers);
       const sp::CloudView cloud = sp::CloudView::packedXyz(points.data(), camera.width, camera.height);
       const Eigen::Vector3d up = T.linear().transpose() * Eigen::Vector3d::UnitZ();
-      std::vector<double> t, g, r, fc, l, c;
+      std::vector<double> t, g, r, fc, l, c, t_fine, t_plain;
       sp::InstanceMasks masks;
+      const sp::CloudColour colour = sp::CloudColour::packedRgb(points.data(), camera.width);
       for (int k = 0; k < reps; ++k)
       {
-        sp::DepthSegmenterStats stats;
-        masks = segmenter.segment(cloud, &stats, up, sp::CloudColour::packedRgb(points.data(), camera.width));
+        sp::DepthSegmenterStats stats, other;
+        fine.segment(cloud, &other, up, colour);
+        t_fine.push_back(other.ms);
+        segmenter.segment(cloud, &other, up);
+        t_plain.push_back(other.ms);
+        masks = segmenter.segment(cloud, &stats, up, colour);
         t.push_back(stats.ms);
         g.push_back(stats.grid_ms);
         r.push_back(stats.regions_ms);
@@ -98,6 +114,8 @@ int main(int argc, char** argv)
         c.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count());
       }
       total.push_back(median(t));
+      fine_ratio.push_back(median(t_fine) / median(t));
+      plain_ratio.push_back(median(t_plain) / median(t));
       grid.push_back(median(g));
       regions.push_back(median(r));
       faces.push_back(median(fc));
@@ -106,9 +124,12 @@ int main(int argc, char** argv)
       instances.push_back(static_cast<double>(masks.detections.size()));
     }
     const double seg = median(total), fit = median(chain);
-    std::printf("%-16s %8.2f %8.2f %8.2f %8.2f %8.2f | %9.2f %6.0f%% %6.0f\n", name, seg, median(grid), median(regions),
-                median(faces), median(labels), fit, 100.0 * seg / (seg + fit), median(instances));
+    std::printf("%-16s %8.2f %8.2f %8.2f %8.2f %8.2f | %9.2f %6.0f%% %6.0f | %8.2f %8.2f\n", name, seg, median(grid),
+                median(regions), median(faces), median(labels), fit, 100.0 * seg / (seg + fit), median(instances),
+                median(fine_ratio), median(plain_ratio));
   }
-  std::printf("ms per frame (medians); share = segmenter / (segmenter + chain on its masks)\n");
+  std::printf(
+      "ms per frame (medians); share = segmenter / (segmenter + chain on its masks); 2px/3px and nocol/col:\n"
+      "median over frames of the time ratio to the defaults, each run alternately with them on the same frame\n");
   return 0;
 }

@@ -3,8 +3,11 @@
 // through these masks next to the same frames through the ground-truth masks. On the real scenes of
 // ../shared/data/boxes: IoU per labelled instance.
 //
-//   eval_segmentation [--frames N] [--scene NAME]... [--no-chain] [--no-real]
+//   eval_segmentation [--frames N] [--scene NAME]... [--no-chain] [--no-real] [--no-colour] [--cell-px N]
+//                     [--dump DIR] [--verbose]
 //
+// --dump writes truth and prediction side by side per frame; --verbose prints every prediction, every class
+// given to an enclosure found, and why each enclosure missed was missed.
 // An enclosure counts for recall when it has >= 2000 visible pixels and its centre is within 4 m.
 #include "segmentation_score.h"
 #include "sim_eval_support.h"
@@ -85,7 +88,7 @@ int main(int argc, char** argv)
   int frames = 40;
   bool chain = true, real = true;
   std::string dump_dir;
-  bool use_colour = true;
+  bool use_colour = true, verbose = false;
   sp::DepthSegmenterConfig seg_config;
   std::vector<std::string> scenes;
   for (int i = 1; i < argc; ++i)
@@ -106,6 +109,8 @@ int main(int argc, char** argv)
     }
     else if (!std::strcmp(argv[i], "--dump") && i + 1 < argc)
       dump_dir = argv[++i];
+    else if (!std::strcmp(argv[i], "--verbose"))
+      verbose = true;
     else if (!std::strcmp(argv[i], "--no-colour"))
       use_colour = false;
     else if (!std::strcmp(argv[i], "--no-real"))
@@ -175,21 +180,6 @@ int main(int argc, char** argv)
                             use_colour ? sp::CloudColour::packedRgb(points.data(), camera.width) : sp::CloudColour());
       ++t.frames;
       t.ms.push_back(stats.ms);
-      if (std::getenv("SP_PROBE_ROW"))
-      {
-        const int v = 240;
-        for (int u = 1; u < camera.width; ++u)
-          if (labels[static_cast<std::size_t>(v * camera.width + u)] !=
-              labels[static_cast<std::size_t>(v * camera.width + u - 1)])
-          {
-            std::printf("frame %d u %d labels %u->%u z:", f, u,
-                        labels[static_cast<std::size_t>(v * camera.width + u - 1)],
-                        labels[static_cast<std::size_t>(v * camera.width + u)]);
-            for (int k = std::max(0, u - 6); k < std::min(camera.width, u + 8); ++k)
-              std::printf(" %.3f", points[4 * static_cast<std::size_t>(v * camera.width + k) + 2]);
-            std::printf("\n");
-          }
-      }
       if (!dump_dir.empty())
         dump(dump_dir + "/" + name + "_" + std::to_string(f) + ".png", points, labels, masks.labels, camera.width,
              camera.height);
@@ -197,7 +187,7 @@ int main(int argc, char** argv)
       std::map<std::uint16_t, std::uint16_t> truth_of;  // predicted id -> enclosure id
       for (const auto& m : table.match(0.5))
         if (enclosure_ids.count(m.truth)) truth_of[m.predicted] = m.truth;
-      if (std::getenv("SP_PROBE"))
+      if (verbose)
         for (const sp::Detection2D& d : masks.detections)
           std::printf("frame %d pred %u %s %.2f roi %d %d %d %d match %u\n", f, d.id, d.class_name.c_str(), d.score,
                       d.roi_x, d.roi_y, d.roi_width, d.roi_height, truth_of.count(d.id) ? truth_of[d.id] : 0);
@@ -214,7 +204,7 @@ int main(int argc, char** argv)
       {
         if (gt.visible_pixels < 2000 || gt.T_cam_box.translation().norm() > 4.0) continue;
         ++t.eligible;
-        if (std::getenv("SP_PROBE"))
+        if (verbose)
         {
           bool hit = false;
           for (const auto& entry : truth_of) hit = hit || entry.second == gt.instance_id;
@@ -241,7 +231,7 @@ int main(int argc, char** argv)
             {
               ++t.class_known;
               if (d.class_name == gt.class_name) ++t.class_right;
-              if (std::getenv("SP_PROBE"))
+              if (verbose)
                 std::printf("class %s -> %s (%.2f) px %d cut %d range %.1f\n", gt.class_name.c_str(),
                             d.class_name.c_str(), d.score, gt.visible_pixels, gt.cut_by_border,
                             gt.T_cam_box.translation().norm());

@@ -2,6 +2,7 @@
 // covariance, fit quality), rviz markers and one tf frame per cuboid. Needs no cloud: the rectangles
 // carry all the geometry. Thin glue around core::estimateCuboid; see doc/cuboid_fitting.md.
 #include "substation_perception/chain/cuboid_pose.h"
+#include "substation_perception/common/detection.h"
 #include "substation_perception/ros/chain_conversions.h"
 #include "substation_perception/ros/chain_params.h"
 #include "substation_perception/ros/conversions.h"
@@ -86,8 +87,7 @@ private:
         if (r.status.empty()) faces.push_back(fromFaceRectangleMsg(r));
       if (faces.empty()) continue;
       const Eigen::Vector3d* dims = catalog_.find(obj.class_name);
-      // "unknown" is what the segmenters name objects that match no class: expected, not worth a warning.
-      if (dims == nullptr && obj.class_name != "unknown" &&
+      if (dims == nullptr && obj.class_name != core::kUnknownClass &&
           throttle_.pass("rectangles: unknown class " + obj.class_name))
         NODELET_WARN("rectangles: class '%s' (id %u) is not in the catalog: face pose only", obj.class_name.c_str(),
                      obj.id);

@@ -66,47 +66,27 @@ private:
       return publishEmpty(pub_, toMessage(core::InstanceMasks::empty(0, 0), msg->header),
                           sub_.getTopic() + ": " + problem);
     core::DepthSegmenterStats stats;
-    const OverlayBackground rgb = colourOf(*msg);
-    core::CloudColour colour;  // the seams between flush panels show in colour, not in depth
-    colour.data = rgb.data;
-    colour.row_step = rgb.step;
-    colour.pixel_step = rgb.pixel_step;
-    colour.bgr = rgb.bgr;
+    const core::CloudColour colour = cloudColour(*msg);  // flush panels' seams show in colour, not in depth
     const core::InstanceMasks masks = segmenter_->segment(view, &stats, up(msg->header), colour);
     if (stats.valid_cells == 0)
       return publishEmpty(pub_, toMessage(masks, msg->header), sub_.getTopic() + ": no valid point in the cloud");
     NODELET_DEBUG("DepthSegmenter: %d instances (%d unknown) from %d faces in %.1f ms", stats.instances, stats.unknown,
                   stats.faces, stats.ms);
     pub_.publish(toMessage(masks, msg->header));
-    if (image_pub_.getNumSubscribers() > 0) image_pub_.publish(overlayImage(masks, msg->header, rgb));
-  }
-
-  /// The cloud's packed rgb field (PCL's b, g, r byte order), when it has one: the segmenter's colour and the
-  /// overlay's background.
-  static OverlayBackground colourOf(const sensor_msgs::PointCloud2& cloud)
-  {
-    OverlayBackground bg;
-    for (const sensor_msgs::PointField& f : cloud.fields)
-      if ((f.name == "rgb" || f.name == "rgba") && f.offset + 3 <= cloud.point_step &&
-          cloud.data.size() >= static_cast<std::size_t>(cloud.row_step) * cloud.height)
-      {
-        bg.data = cloud.data.data() + f.offset;
-        bg.step = static_cast<int>(cloud.row_step);
-        bg.pixel_step = static_cast<int>(cloud.point_step);
-        bg.bgr = true;
-      }
-    return bg;
+    if (image_pub_.getNumSubscribers() > 0) image_pub_.publish(overlayImage(masks, msg->header, colour));
   }
 
   /// Up in the cloud's frame, or zero when there is no ~up_frame or tf does not have it (said once a period).
+  /// Never waits for tf in the callback: the cloud's stamp when tf has it, else the newest transform (the
+  /// direction of up changes little between the two; only the floor test uses it).
   Eigen::Vector3d up(const std_msgs::Header& header)
   {
     if (!tf_buffer_) return Eigen::Vector3d::Zero();
+    const ros::Time when =
+        tf_buffer_->canTransform(header.frame_id, up_frame_, header.stamp) ? header.stamp : ros::Time();
     try
     {
-      const Eigen::Isometry3d T_cloud_up = tf2::transformToEigen(
-          tf_buffer_->lookupTransform(header.frame_id, up_frame_, header.stamp, ros::Duration(0.05)));
-      return T_cloud_up.linear().col(2);
+      return tf2::transformToEigen(tf_buffer_->lookupTransform(header.frame_id, up_frame_, when)).linear().col(2);
     }
     catch (const tf2::TransformException& e)
     {

@@ -7,6 +7,7 @@
 // Not lazy: the map must accumulate whether or not anyone watches it. Threading: the manager may run callbacks
 // concurrently; state_->mutex guards the map, the registry and last_stamp_; the parameters are read-only after
 // onInit.
+#include "substation_perception/common/detection.h"
 #include "substation_perception/ros/conversions.h"
 #include "substation_perception/ros/keyed_throttle.h"
 #include "substation_perception/ros/map/messages.h"
@@ -115,7 +116,7 @@ private:
     {
       if (!c.dimensions_known)
       {
-        if (c.class_name != "unknown" && throttle_.pass("cuboids: unknown class " + c.class_name))
+        if (c.class_name != core::kUnknownClass && throttle_.pass("cuboids: unknown class " + c.class_name))
           NODELET_WARN("cuboids: class '%s' has no catalog dimensions: not mapped", c.class_name.c_str());
         continue;
       }

@@ -97,9 +97,9 @@ private:
     pub_.publish(toMessage(masks, msg->header));
     if (image_pub_.getNumSubscribers() > 0)
     {
-      OverlayBackground bg;
+      core::CloudColour bg;
       bg.data = view.data;
-      bg.step = view.step;
+      bg.row_step = view.step;
       bg.pixel_step = view.channels();
       bg.grey = view.encoding == core::ImageView::Encoding::mono8;
       bg.bgr = view.encoding == core::ImageView::Encoding::bgr8;

@@ -37,7 +37,7 @@ InstanceSegmentationPtr toMessage(const core::InstanceMasks& masks, const std_ms
 }
 
 sensor_msgs::ImagePtr overlayImage(const core::InstanceMasks& masks, const std_msgs::Header& header,
-                                   const OverlayBackground& background)
+                                   const core::CloudColour& background)
 {
   sensor_msgs::ImagePtr img = boost::make_shared<sensor_msgs::Image>();
   img->header = header;
@@ -50,7 +50,7 @@ sensor_msgs::ImagePtr overlayImage(const core::InstanceMasks& masks, const std_m
   {
     const std::uint16_t* labels = masks.labels.data() + static_cast<std::size_t>(v) * masks.width;
     const std::uint8_t* bg =
-        background.data ? background.data + static_cast<std::size_t>(v) * background.step : nullptr;
+        background.data ? background.data + static_cast<std::size_t>(v) * background.row_step : nullptr;
     std::uint8_t* out = img->data.data() + static_cast<std::size_t>(v) * img->step;
     for (int u = 0; u < masks.width; ++u, out += 3)
     {
@@ -80,6 +80,21 @@ sensor_msgs::ImagePtr overlayImage(const core::InstanceMasks& masks, const std_m
     }
   }
   return img;
+}
+
+core::CloudColour cloudColour(const sensor_msgs::PointCloud2& cloud)
+{
+  core::CloudColour c;
+  for (const sensor_msgs::PointField& f : cloud.fields)
+    if ((f.name == "rgb" || f.name == "rgba") && f.offset + 3 <= cloud.point_step &&
+        cloud.data.size() >= static_cast<std::size_t>(cloud.row_step) * cloud.height)
+    {
+      c.data = cloud.data.data() + f.offset;
+      c.row_step = static_cast<int>(cloud.row_step);
+      c.pixel_step = static_cast<int>(cloud.point_step);
+      c.bgr = true;  // PCL packs r << 16 | g << 8 | b: little-endian bytes b, g, r
+    }
+  return c;
 }
 
 core::NetworkSegmenterConfig readNetworkSegmenterConfig(const ros::NodeHandle& pnh)

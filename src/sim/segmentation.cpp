@@ -209,7 +209,7 @@ std::vector<Detection2D> detectionsIn(const cv::Mat& image, const std::map<std::
     else
     {
       const auto known = class_of.find(d.id);
-      d.class_name = known != class_of.end() ? known->second : "unknown";
+      d.class_name = known != class_of.end() ? known->second : kUnknownClass;
       d.score = 1.0f;
     }
     d.roi_x = boxes[id].u0;

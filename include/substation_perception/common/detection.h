@@ -10,6 +10,10 @@ namespace substation_perception
 {
 namespace core
 {
+/// \brief The class name of a detection that matches no catalog class (the segmenters' and the simulator's
+/// false positives'): the chain gives it a face pose only, the map leaves it out, neither warns about it.
+constexpr char kUnknownClass[] = "unknown";
+
 /// \brief A detection as the segmenter reports it (core twin of the Detection message).
 struct Detection2D
 {

@@ -17,13 +17,21 @@ namespace substation_perception
 namespace core
 {
 /// \brief The colour registered to the cloud, pixel for pixel (e.g. a PointCloud2's packed rgb field: data at the
-/// field's offset, row_step and point_step of the cloud, bgr byte order as PCL packs it). Optional.
+/// field's offset, row_step and point_step of the cloud, bgr byte order as PCL packs it; or an rgb8, bgr8 or mono8
+/// image). Optional.
 struct CloudColour
 {
-  const std::uint8_t* data = nullptr;  ///< the first pixel's three colour bytes
+  const std::uint8_t* data = nullptr;  ///< the first pixel's colour bytes
   int row_step = 0;
   int pixel_step = 3;
-  bool bgr = false;
+  bool bgr = false;   ///< byte order b, g, r
+  bool grey = false;  ///< one byte of grey a pixel
+
+  float greyAt(const std::uint8_t* p) const
+  {
+    if (grey) return p[0];
+    return bgr ? 0.114f * p[0] + 0.587f * p[1] + 0.299f * p[2] : 0.299f * p[0] + 0.587f * p[1] + 0.114f * p[2];
+  }
   /// \brief The packed rgb field of a packedXyz buffer (4 floats a point, rgb in the 4th, as the simulator writes).
   static CloudColour packedRgb(const float* points, int width)
   {
@@ -117,12 +125,13 @@ private:
 };
 
 /// \brief Best catalog class for an instance's measured faces (sides in metres, longer first; a side whose end
-/// is cut by the image border or hidden behind something nearer is a lower bound): its name ("unknown" beyond
+/// is cut by the image border or hidden behind something nearer is a lower bound): its name (kUnknownClass beyond
 /// tolerance), the worst relative side error and a score in (0, 1] that falls to 0.14 at the tolerance. Exposed for
 /// tests.
 struct ClassMatch
 {
-  std::string class_name = "unknown";
+  std::string class_name = kUnknownClass;
+  bool known() const { return class_name != kUnknownClass; }
   double error = 1e9;
   float score = 0.0f;
 };

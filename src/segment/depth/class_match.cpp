@@ -56,7 +56,7 @@ ClassMatch matchCatalogClass(const std::vector<MeasuredFace>& faces, const Catal
   // score = exp(-2 (e / tol)^2): 1 for an exact match, 0.14 at the tolerance.
   const double x = best.error / tolerance;
   best.score = static_cast<float>(std::exp(-2.0 * x * x));
-  if (best.error > tolerance) best.class_name = "unknown";
+  if (best.error > tolerance) best.class_name = kUnknownClass;
   return best;
 }
 

@@ -96,15 +96,15 @@ InstanceMasks DepthSegmenter::segment(const CloudView& cloud, DepthSegmenterStat
       continue;
     }
     Face f = m.measure(static_cast<int>(r));
-    if (r < grown && m.splitByColour(f))
+    // A plane that is no catalog face may be a row of flush panels: cut along colour seams, else catalog widths.
+    // The first panel keeps index r and is measured again; the others were appended and come later.
+    if (r < grown && !matchCatalogClass({f.size}, m.catalog, m.config.class_tolerance).known())
     {
-      ++stats.colour_splits;
-      f = m.measure(static_cast<int>(r));  // the first panel now; the others were appended and come later
-    }
-    else if (r < grown && m.splitRow(f))
-    {
-      ++stats.rows_split;
-      f = m.measure(static_cast<int>(r));
+      const bool by_colour = m.splitByColour(f);
+      const bool by_width = !by_colour && m.splitRow(f);
+      stats.colour_splits += by_colour ? 1 : 0;
+      stats.rows_split += by_width ? 1 : 0;
+      if (by_colour || by_width) f = m.measure(static_cast<int>(r));
     }
     (f.background ? background : faces).push_back(f);
   }
@@ -118,7 +118,7 @@ InstanceMasks DepthSegmenter::segment(const CloudView& cloud, DepthSegmenterStat
     for (const Face& b : background)
     {
       const PlanarRegion& p = m.regions[static_cast<std::size_t>(b.region)];
-      if (b.area < 3.0 * m.max_face_area) continue;  // only planes far larger than any box, never a row of panels
+      if (b.area() < 3.0 * m.max_face_area) continue;  // only planes far larger than any box, never a row of panels
       if (std::abs(a.normal.dot(p.normal)) > std::cos(5.0 * M_PI / 180.0) &&
           std::abs(p.normal.dot(a.centroid - p.centroid)) < m.finder.planeTolerance(a.mean_range) + 0.02)
         on_background = true;

@@ -22,13 +22,15 @@ struct Face
 {
   int region = -1;
   MeasuredFace size;
-  double area = 0.0;
   bool background = false;
   int group = -1;
-  cv::RotatedRect rect;           ///< in the plane's (axis_long, axis_short) coordinates
-  cv::Point2f axis_2d[2];         ///< the rectangle's long and short directions in those coordinates
-  double length[2] = {0.0, 0.0};  ///< its long and short sides (m)
+  cv::RotatedRect rect;    ///< in the plane's (axis_long, axis_short) coordinates
+  cv::Point2f axis_2d[2];  ///< the rectangle's long and short directions in those coordinates
   bool end_cut[2][2] = {{false, false}, {false, false}};  ///< [axis][towards -axis_2d, +axis_2d] cut or occluded
+
+  /// The side along axis_2d[axis] (m): 0 the long one, 1 the short one.
+  double side(int axis) const { return axis == 0 ? size.long_side : size.short_side; }
+  double area() const { return size.long_side * size.short_side; }
 };
 
 inline int findRoot(std::vector<int>& parent, int i)
@@ -69,12 +71,12 @@ struct DepthSegmenter::Impl
   }
 
   Face measure(int r);
-  /// A row of identical panels with flush fronts shows as one plane without a depth step between them: a face
-  /// that is k catalog widths long and one catalog height across is split into k panels (doc/depth_segmenter.md).
-  bool splitRow(const Face& face);
-  /// With colour: a face that is no catalog face is cut along lines of colour edges that cross it (the seams
-  /// between flush panels, which show no depth step).
+  /// Both for a face that is no catalog face: a row of panels with flush fronts shows as one plane without a depth
+  /// step between them (doc/depth_segmenter.md). With colour, it is cut along lines of colour edges that cross
+  /// it (the seams)...
   bool splitByColour(const Face& face);
+  /// ...else, when it is k catalog widths long and one catalog height across, into k panels.
+  bool splitRow(const Face& face);
   void splitAlong(const Face& face, const cv::Point2f& dir, const std::vector<double>& cuts);
   double along(const Face& face, int cell, const cv::Point2f& dir) const;
   /// Horizontal faces that are alone in their group (no side face joined at a convex edge) are floor, or the

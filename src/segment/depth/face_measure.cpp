@@ -48,7 +48,6 @@ Face DepthSegmenter::Impl::measure(int r)
   face.size.long_side = std::max(face.rect.size.width, face.rect.size.height);
   face.size.short_side = std::min(face.rect.size.width, face.rect.size.height);
   face.size.slack = g.focal_px > 0.0 ? config.side_slack_cells * g.cell_px * region.mean_range / g.focal_px : 0.0;
-  face.area = face.size.long_side * face.size.short_side;
   // Which of the rectangle's four sides each cut rim cell lies on: a side is cut when a sixth of its cells are.
   const double angle = face.rect.angle * M_PI / 180.0;
   const cv::Point2f along_w(static_cast<float>(std::cos(angle)), static_cast<float>(std::sin(angle)));
@@ -72,14 +71,12 @@ Face DepthSegmenter::Impl::measure(int r)
   face.size.short_partial = width_is_long ? height_partial : width_partial;
   face.axis_2d[0] = width_is_long ? along_w : along_h;
   face.axis_2d[1] = width_is_long ? along_h : along_w;
-  face.length[0] = face.size.long_side;
-  face.length[1] = face.size.short_side;
   for (int e = 0; e < 2; ++e)
   {
     face.end_cut[0][e] = width_is_long ? side_cut[e] : side_cut[2 + e];
     face.end_cut[1][e] = width_is_long ? side_cut[2 + e] : side_cut[e];
   }
-  face.background = face.size.long_side > max_side || face.area > max_face_area;
+  face.background = face.size.long_side > max_side || face.area() > max_face_area;
   return face;
 }
 

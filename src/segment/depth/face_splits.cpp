@@ -10,8 +10,6 @@ namespace core
 {
 bool DepthSegmenter::Impl::splitRow(const Face& face)
 {
-  // Only faces that are no catalog face themselves.
-  if (matchCatalogClass({face.size}, catalog, config.class_tolerance).class_name != "unknown") return false;
   const double tol = config.class_tolerance;
   struct Split
   {
@@ -26,7 +24,7 @@ bool DepthSegmenter::Impl::splitRow(const Face& face)
         const double a = entry.second[i], b = entry.second[j];  // a along the row, b across it
         for (int axis = 0; axis < 2; ++axis)
         {
-          const double row = face.length[axis], across = face.length[1 - axis];
+          const double row = face.side(axis), across = face.side(1 - axis);
           const bool row_cut = face.end_cut[axis][0] || face.end_cut[axis][1];
           // The panels' other side must measure their height, cut or not: a plane running out of the image
           // shorter than that (the floor) could be anything.
@@ -52,7 +50,7 @@ bool DepthSegmenter::Impl::splitRow(const Face& face)
       }
   if (best.axis < 0) return false;
   // Strip boundaries along the row direction, from the rectangle's centre (-half at one end, +half at the other).
-  const double half = 0.5 * face.length[best.axis];
+  const double half = 0.5 * face.side(best.axis);
   std::vector<double> cuts;
   for (int k = 1; k < best.count; ++k)
     cuts.push_back(best.from_end == 1 ? half - k * best.width : -half + k * best.width);
@@ -101,7 +99,6 @@ bool DepthSegmenter::Impl::splitByColour(const Face& face)
 {
   const DepthGrid& g = finder.grid();
   if (g.colour_edge.empty() || g.focal_px <= 0.0) return false;
-  if (matchCatalogClass({face.size}, catalog, config.class_tolerance).class_name != "unknown") return false;
   const PlanarRegion& region = regions[static_cast<std::size_t>(face.region)];
   const double cell_m = g.cell_px * region.mean_range / g.focal_px;
   // A seam between two panels is a line of colour edges across the whole face: in bins one cell wide along an
@@ -111,7 +108,7 @@ bool DepthSegmenter::Impl::splitByColour(const Face& face)
   for (const auto& entry : catalog.classes()) min_side = std::min(min_side, entry.second.minCoeff());
   for (int axis = 0; axis < 2; ++axis)
   {
-    const double half = 0.5 * face.length[axis];
+    const double half = 0.5 * face.side(axis);
     const int bins = static_cast<int>(2.0 * half / cell_m) + 1;
     if (bins < 3) continue;
     std::vector<int> count(static_cast<std::size_t>(bins), 0), edges(static_cast<std::size_t>(bins), 0);

@@ -48,7 +48,7 @@ InstanceMasks DepthSegmenter::Impl::label(const CloudView& cloud, std::vector<Fa
     if (inst.cells * g.cell_px * g.cell_px < config.min_instance_pixels) continue;
     // An unknown instance must at least look like an object: slivers along edges and patches of curved surfaces
     // are not worth a detection.
-    if (inst.match.class_name == "unknown" &&
+    if (!inst.match.known() &&
         (!config.publish_unknown || inst.cells * g.cell_px * g.cell_px < config.min_unknown_pixels))
       continue;
     order.push_back(static_cast<int>(i));
@@ -66,7 +66,7 @@ InstanceMasks DepthSegmenter::Impl::label(const CloudView& cloud, std::vector<Fa
     d.class_name = inst.match.class_name;
     d.score = inst.match.score;
     out.detections.push_back(d);
-    if (d.class_name == "unknown") ++stats.unknown;
+    if (!inst.match.known()) ++stats.unknown;
   }
   stats.instances = static_cast<int>(out.detections.size());
 

@@ -48,9 +48,7 @@ bool PlanarRegionFinder::buildGrid(const CloudView& cloud, const CloudColour& co
         {
           const std::uint8_t* q = colour.data + static_cast<std::size_t>(v) * colour.row_step +
                                   static_cast<std::size_t>(i * c) * colour.pixel_step;
-          for (int u = 0; u < c; ++u, q += colour.pixel_step)
-            grey += colour.bgr ? 0.114f * q[0] + 0.587f * q[1] + 0.299f * q[2]
-                               : 0.299f * q[0] + 0.587f * q[1] + 0.114f * q[2];
+          for (int u = 0; u < c; ++u, q += colour.pixel_step) grey += colour.greyAt(q);
         }
         grey_[static_cast<std::size_t>(j * g.width + i)] = grey / static_cast<float>(c * c);
       }

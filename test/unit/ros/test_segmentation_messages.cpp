@@ -80,9 +80,9 @@ TEST(SegmentationMessages, OverlayShowsEachInstanceInItsColourOverTheBackground)
     bgr[3 * i + 1] = 100;
     bgr[3 * i + 2] = 200;
   }
-  sp::OverlayBackground bg;
+  sp::core::CloudColour bg;
   bg.data = bgr.data();
-  bg.step = 12;
+  bg.row_step = 12;
   bg.pixel_step = 3;
   bg.bgr = true;
   const sensor_msgs::ImagePtr img = sp::overlayImage(m, h, bg);
