@@ -9,6 +9,7 @@
 // --dump writes truth and prediction side by side per frame; --verbose prints every prediction, every class
 // given to an enclosure found, and why each enclosure missed was missed.
 // An enclosure counts for recall when it has >= 2000 visible pixels and its centre is within 4 m.
+#include "class_visibility.h"
 #include "segmentation_score.h"
 #include "sim_eval_support.h"
 #include "substation_perception/io/scene_folder.h"
@@ -33,23 +34,27 @@
 namespace sp = substation_perception::core;
 using namespace sp::sim_eval;
 using sp::seg_eval::OverlapTable;
+using sp::seg_eval::otherClassesThatFit;
+using sp::seg_eval::visibleExtent;
 
 namespace
 {
 struct Tally
 {
   int frames = 0, eligible = 0, found = 0, predicted = 0, predicted_catalog = 0, true_positive = 0,
-      true_positive_catalog = 0, class_right = 0, class_known = 0;
+      true_positive_catalog = 0, class_right = 0, class_known = 0,
+      told = 0, told_right = 0;
   std::vector<double> iou, ms;
 };
 
 void printTally(const std::string& name, const Tally& t)
 {
-  std::printf("%-16s %6d %8d %7.1f %9.1f %9.1f %7.1f %8.2f %7.2f\n", name.c_str(), t.frames, t.eligible,
+  std::printf("%-16s %6d %8d %7.1f %9.1f %9.1f %7.1f %7.1f %4d %8.2f %7.2f\n", name.c_str(), t.frames, t.eligible,
               t.eligible ? 100.0 * t.found / t.eligible : 0.0,
               t.predicted_catalog ? 100.0 * t.true_positive_catalog / t.predicted_catalog : 0.0,
               t.predicted ? 100.0 * t.true_positive / t.predicted : 0.0,
-              t.class_known ? 100.0 * t.class_right / t.class_known : 0.0, median(t.iou), median(t.ms));
+              t.class_known ? 100.0 * t.class_right / t.class_known : 0.0, t.told ? 100.0 * t.told_right / t.told : 0.0,
+              t.told, median(t.iou), median(t.ms));
 }
 
 void chainRow(const char* name, const char* masks, const Summary& s)
@@ -130,8 +135,8 @@ int main(int argc, char** argv)
       "DepthSegmenter on the simulated scenes (%d frames each along the camera path; recall over enclosures "
       "with >= 2000 px within 4 m; a match is mask IoU >= 0.5)\n",
       frames);
-  std::printf("%-16s %6s %8s %7s %9s %9s %7s %8s %7s\n", "scene", "frames", "eligible", "recall%", "prec_cat%",
-              "prec_all%", "class%", "IoU_med", "ms_med");
+  std::printf("%-16s %6s %8s %7s %9s %9s %7s %7s %4s %8s %7s\n", "scene", "frames", "eligible", "recall%",
+              "prec_cat%", "prec_all%", "class%", "told%", "told", "IoU_med", "ms_med");
   struct ChainRows
   {
     std::string name;
@@ -231,10 +236,23 @@ int main(int argc, char** argv)
             {
               ++t.class_known;
               if (d.class_name == gt.class_name) ++t.class_right;
+              // Scored as told only where what is visible of it fits no other class (class_visibility.h).
+              const std::vector<std::string> others = otherClassesThatFit(
+                  visibleExtent(points.data(), 4, labels.data(), n, gt.instance_id, gt.T_cam_box, gt.dimensions),
+                  gt.dimensions, full_catalog.classes(), gt.class_name, 0.10);
+              if (others.empty())
+              {
+                ++t.told;
+                if (d.class_name == gt.class_name) ++t.told_right;
+              }
               if (verbose)
-                std::printf("class %s -> %s (%.2f) px %d cut %d range %.1f\n", gt.class_name.c_str(),
-                            d.class_name.c_str(), d.score, gt.visible_pixels, gt.cut_by_border,
-                            gt.T_cam_box.translation().norm());
+              {
+                std::string fits;
+                for (const std::string& o : others) fits += " " + o;
+                std::printf("class %s -> %s (%.2f) pred %u px %d cut %d range %.1f%s%s\n", gt.class_name.c_str(),
+                            d.class_name.c_str(), d.score, d.id, gt.visible_pixels, gt.cut_by_border,
+                            gt.T_cam_box.translation().norm(), others.empty() ? "" : "; the view fits", fits.c_str());
+              }
             }
         }
       }
@@ -282,13 +300,16 @@ int main(int argc, char** argv)
     all.true_positive_catalog += t.true_positive_catalog;
     all.class_right += t.class_right;
     all.class_known += t.class_known;
+    all.told += t.told;
+    all.told_right += t.told_right;
     all.iou.insert(all.iou.end(), t.iou.begin(), t.iou.end());
     all.ms.insert(all.ms.end(), t.ms.begin(), t.ms.end());
   }
   printTally("with enclosures", all);
   std::printf(
       "prec_cat: predictions with a catalog class that match an enclosure; prec_all: with `unknown` ones; "
-      "class%%: right class among the enclosures found; ms: this machine, not a benchmark\n");
+      "class%%: right class among the enclosures found; told%%: among those whose visible extents fit no other class "
+      "within 10 %% (told: how many); ms: this machine, not a benchmark\n");
 
   if (chain)
   {

@@ -141,6 +141,15 @@ struct MeasuredFace
   bool long_partial = false;   ///< the long side is a lower bound (one of its ends is cut or occluded)
   bool short_partial = false;  ///< the short side is a lower bound
   double slack = 0.0;          ///< how far (m) each side's end may be off from the grid alone (a cell or two)
+  /// How the face stands, when the world's up is known. The catalog's boxes are upright (z is their height), so a
+  /// vertical face is a front or a side (its vertical side a height), a horizontal one a top.
+  enum class Orientation
+  {
+    any,          ///< up unknown, or the face oblique: every face of every class is tried
+    long_up,      ///< vertical, its long side vertical
+    short_up,     ///< vertical, its short side vertical
+    horizontal    ///< a top (or a bottom seen from below)
+  } orientation = Orientation::any;
 };
 /// A face must cover at least `min_coverage` of the catalog face it is taken for (a fragment fits in every
 /// larger face).

@@ -24,10 +24,15 @@ double sideError(double measured, double nominal, bool partial, double slack)
 double faceError(const MeasuredFace& f, const Eigen::Vector3d& dims, double min_coverage)
 {
   double best = 1e9;
+  using O = MeasuredFace::Orientation;
   for (int i = 0; i < 3; ++i)
     for (int j = 0; j < 3; ++j)
     {
       if (i == j) continue;
+      // Upright boxes: dims[2] is the height, the vertical side of a standing face, on no top.
+      if ((f.orientation == O::long_up && i != 2) || (f.orientation == O::short_up && j != 2) ||
+          (f.orientation == O::horizontal && (i == 2 || j == 2)))
+        continue;
       // A fragment fits inside every larger face: a partial face must show a good part of the one it is taken for.
       if (f.long_side * f.short_side < min_coverage * dims[i] * dims[j]) continue;
       const double e = std::max(sideError(f.long_side, dims[i], f.long_partial, f.slack),

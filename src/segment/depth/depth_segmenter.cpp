@@ -64,6 +64,7 @@ InstanceMasks DepthSegmenter::segment(const CloudView& cloud, DepthSegmenterStat
     return InstanceMasks::empty(cloud.width, cloud.height);
   }
   stats.valid_cells = m.finder.grid().valid_cells;
+  m.up = up.squaredNorm() > 0.0 ? Eigen::Vector3d(up.normalized()) : Eigen::Vector3d::Zero();
   const auto since = [&start]()
   { return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count(); };
   stats.grid_ms = since();
@@ -128,7 +129,7 @@ InstanceMasks DepthSegmenter::segment(const CloudView& cloud, DepthSegmenterStat
   stats.background_planes = static_cast<int>(background.size() + faces.size() - kept.size());
   stats.faces = static_cast<int>(kept.size());
   m.groupFaces(kept);
-  if (up.squaredNorm() > 0.0) stats.floor = m.dropFloor(kept, up.normalized());
+  if (m.up.squaredNorm() > 0.0) stats.floor = m.dropFloor(kept, m.up);
   stats.faces_ms = since() - stats.grid_ms - stats.regions_ms;
   InstanceMasks out = m.label(cloud, kept, stats);
   stats.ms = since();

@@ -76,6 +76,21 @@ Face DepthSegmenter::Impl::measure(int r)
     face.end_cut[0][e] = width_is_long ? side_cut[e] : side_cut[2 + e];
     face.end_cut[1][e] = width_is_long ? side_cut[2 + e] : side_cut[e];
   }
+  if (up.squaredNorm() > 0.0)
+  {
+    // Which way it stands decides which catalog faces it may be (upright boxes): within the horizontal tolerance.
+    const double tol = std::sin(config.horizontal_tolerance_deg * M_PI / 180.0);
+    const double n_up = std::abs(region.normal.dot(up));
+    const Eigen::Vector3d long_3d = face.axis_2d[0].x * region.axis_long + face.axis_2d[0].y * region.axis_short;
+    const double long_up = std::abs(long_3d.dot(up));
+    using O = MeasuredFace::Orientation;
+    if (n_up > std::cos(config.horizontal_tolerance_deg * M_PI / 180.0))
+      face.size.orientation = O::horizontal;
+    else if (n_up < tol)
+      face.size.orientation = long_up > std::cos(config.horizontal_tolerance_deg * M_PI / 180.0) ? O::long_up
+                              : long_up < tol                                                   ? O::short_up
+                                                                                                : O::any;
+  }
   face.background = face.size.long_side > max_side || face.area() > max_face_area;
   return face;
 }

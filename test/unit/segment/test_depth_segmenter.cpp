@@ -1,4 +1,5 @@
 // DepthSegmenter: catalog matching by face sizes, and whole frames of the simulator scored against its truth.
+#include "class_visibility.h"
 #include "segmentation_score.h"
 #include "substation_perception/common/config_error.h"
 #include "substation_perception/io/catalog.h"
@@ -8,6 +9,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <string>
@@ -95,6 +97,55 @@ TEST(MatchCatalogClass, PartialSidesAreLowerBounds)
   EXPECT_EQ(sp::matchCatalogClass({}, c, 0.15).class_name, "unknown");
 }
 
+TEST(MatchCatalogClass, UprightFacesMatchOnlyFrontsAndSidesAndTopsOnlyTops)
+{
+  const sp::Catalog c = catalog();
+  using O = sp::MeasuredFace::Orientation;
+  sp::MeasuredFace f = face(0.80, 0.60);  // cabinet_large's top, 0.8 x 0.6
+  EXPECT_EQ(sp::matchCatalogClass({f}, c, 0.15).class_name, "cabinet_large");
+  f.orientation = O::horizontal;
+  EXPECT_EQ(sp::matchCatalogClass({f}, c, 0.15).class_name, "cabinet_large");
+  // Standing, 0.8 m tall and 0.6 m wide: no upright class is that tall (a pedestal, say).
+  f.orientation = O::long_up;
+  EXPECT_EQ(sp::matchCatalogClass({f}, c, 0.15).class_name, "unknown");
+  // junction_box's front is 0.4 wide and 0.5 tall: so only when the long side is the vertical one.
+  sp::MeasuredFace j = face(0.50, 0.40);
+  j.orientation = O::long_up;
+  EXPECT_EQ(sp::matchCatalogClass({j}, c, 0.15).class_name, "junction_box");
+  j.orientation = O::short_up;
+  EXPECT_EQ(sp::matchCatalogClass({j}, c, 0.15).class_name, "unknown");
+}
+
+TEST(ClassVisibility, AWholeFrontTellsTheClassAFragmentDoesNot)
+{
+  const sp::Catalog c = catalog();
+  const Eigen::Vector3d dims = c.classes().at("cabinet_large");
+  // Points of the front face (y = -0.3 in the box frame, which is the camera's here), x in [x0, x1], z in [z0, z1].
+  const auto view = [&](double x0, double x1, double z0, double z1)
+  {
+    std::vector<float> points;
+    std::vector<std::uint16_t> labels;
+    for (double x = x0; x <= x1 + 1e-9; x += 0.01)
+      for (double z = z0; z <= z1 + 1e-9; z += 0.01)
+      {
+        points.insert(points.end(), {static_cast<float>(x), -0.3f, static_cast<float>(z), 0.0f});
+        labels.push_back(7);
+      }
+    const sp::seg_eval::VisibleExtent seen =
+        sp::seg_eval::visibleExtent(points.data(), 4, labels.data(), static_cast<int>(labels.size()), 7,
+                                    Eigen::Isometry3d::Identity(), dims);
+    return sp::seg_eval::otherClassesThatFit(seen, dims, c.classes(), "cabinet_large", 0.10);
+  };
+  // Whole front (0.8 x 2.0): switchgear's 0.9 and 1.0 m widths are more than 10 % off, so nothing else fits.
+  EXPECT_TRUE(view(-0.4, 0.4, -1.0, 1.0).empty());
+  // Height cut but the width whole: still told by the width.
+  EXPECT_TRUE(view(-0.4, 0.4, -0.3, 0.5).empty());
+  // Cut both ways, 0.5 x 0.8 m seen: cabinet_small and switchgear contain it too.
+  const std::vector<std::string> others = view(-0.1, 0.4, -0.3, 0.5);
+  EXPECT_NE(std::find(others.begin(), others.end(), "cabinet_small"), others.end());
+  EXPECT_NE(std::find(others.begin(), others.end(), "switchgear"), others.end());
+}
+
 TEST(DepthSegmenter, RejectsBadConfigurationAndAnEmptyCatalog)
 {
   sp::DepthSegmenterConfig bad;
@@ -179,6 +230,29 @@ TEST(DepthSegmenter, FindsTheCabinetOfSingleBoxAlongItsPath)
   }
   EXPECT_GE(frames, 3);
   EXPECT_EQ(found, frames);
+}
+
+TEST(DepthSegmenter, WithUpKnownAStandingFaceIsNoCabinetTop)
+{
+  // A pedestal (no enclosure) seen square on: its 0.6 x 0.8 m front has the size of a cabinet_large's top. With the
+  // world's up the segmenter knows the face stands, and no upright class is 0.8 m tall.
+  sp::Scene scene =
+      sp::parseScene("frame_id: map\nfloor: {height: 0.0}\ncatalog_file: " + std::string(SP_SOURCE_DIR) +
+                     "/config/catalog.yaml\ncamera: {path: [{t: 0.0, position: [0, -2, 1.4]}]}\n"
+                     "clutter:\n  - box: {name: pedestal, dimensions: [0.6, 0.5, 0.8], position: [0.0, 0.0]}\n");
+  sp::CameraKeyframe k;
+  k.position = Eigen::Vector3d(0.0, -1.8, 0.5);
+  k.yaw_deg = 90.0;
+  const Frame f(scene, sp::opticalPose(k));
+  sp::DepthSegmenter segmenter(sp::DepthSegmenterConfig(), catalog());
+  const auto classes = [&](const Eigen::Vector3d& up)
+  {
+    std::vector<std::string> out;
+    for (const sp::Detection2D& d : segmenter.segment(f.cloud(), nullptr, up).detections) out.push_back(d.class_name);
+    return out;
+  };
+  EXPECT_EQ(classes(Eigen::Vector3d::Zero()), std::vector<std::string>{"cabinet_large"});  // up unknown: a top
+  for (const std::string& c : classes(f.up)) EXPECT_EQ(c, "unknown");
 }
 
 TEST(DepthSegmenter, SplitsARowOfFlushPanelsByTheCatalogWidth)
