@@ -255,6 +255,35 @@ TEST(DepthSegmenter, WithUpKnownAStandingFaceIsNoCabinetTop)
   for (const std::string& c : classes(f.up)) EXPECT_EQ(c, "unknown");
 }
 
+TEST(DepthSegmenter, AWallPieceBetweenACabinetAndTheBorderIsNoCatalogBox)
+{
+  // Close to a cabinet with the wall behind it: the wall shows as a strip cut by the image border above, below and
+  // on one side and under the nearer cabinet on the other, of a cabinet side's size. It has no outline of its own.
+  sp::Scene scene = sp::parseScene(
+      "frame_id: map\nfloor: {height: 0.0}\ncatalog_file: " + std::string(SP_SOURCE_DIR) +
+      "/config/catalog.yaml\ncamera: {path: [{t: 0.0, position: [0, -2, 1.4]}]}\n"
+      "walls:\n  - {from: [-4.0, 1.2], to: [4.0, 1.2], height: 3.0, thickness: 0.2}\n"
+      "enclosures:\n  - {class: cabinet_large, position: [0.0, 0.0]}\n");
+  sp::CameraKeyframe k;
+  k.position = Eigen::Vector3d(0.2, -1.2, 1.5);
+  k.yaw_deg = 90.0;
+  const Frame f(scene, sp::opticalPose(k));
+  sp::DepthSegmenter segmenter(sp::DepthSegmenterConfig(), catalog());
+  const sp::InstanceMasks m = segmenter.segment(f.cloud(), nullptr, f.up);
+  const auto found = matches(m, f);
+  int wall_pieces = 0;
+  for (const sp::Detection2D& d : m.detections)
+  {
+    bool matched = false;
+    for (const auto& entry : found) matched = matched || entry.second.first.id == d.id;
+    if (matched) continue;
+    ++wall_pieces;
+    EXPECT_EQ(d.class_name, "unknown") << "instance " << d.id << " roi x " << d.roi_x << " w " << d.roi_width;
+  }
+  EXPECT_GE(wall_pieces, 1);  // the strip is there, and box-like; only its class is withheld
+  EXPECT_EQ(found.size(), 1u);  // the cabinet (cut at the top and bottom too, but its sides end against the wall)
+}
+
 TEST(DepthSegmenter, SplitsARowOfFlushPanelsByTheCatalogWidth)
 {
   // Three cabinets side by side without a gap: their fronts are one plane with no depth step anywhere.
