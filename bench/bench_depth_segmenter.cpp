@@ -76,9 +76,7 @@ int main(int argc, char** argv)
     // (windows and smallest face kept in pixels) and no colour.
     sp::DepthSegmenterConfig fine_config;
     fine_config.cell_px = 2;
-    fine_config.normal_radius_cells[0] = 2;
-    fine_config.normal_radius_cells[1] = 4;
-    fine_config.normal_radius_cells[2] = 7;
+    for (int& r : fine_config.normal_radius_cells) r = (3 * r + 1) / 2;  // 1, 2, 3 cells of 3 px -> 2, 3, 5 of 2 px
     fine_config.min_face_cells = 80;
     sp::DepthSegmenter fine(fine_config, catalog);
     std::vector<double> fine_ratio, plain_ratio;

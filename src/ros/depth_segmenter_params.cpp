@@ -46,6 +46,7 @@ core::DepthSegmenterConfig readDepthSegmenterConfig(const ros::NodeHandle& pnh)
   pnh.param("min_unknown_pixels", c.min_unknown_pixels, c.min_unknown_pixels);
   pnh.param("min_instance_pixels", c.min_instance_pixels, c.min_instance_pixels);
   pnh.param("rim_growth_px", c.rim_growth_px, c.rim_growth_px);
+  pnh.param("min_outline_cells", c.min_outline_cells, c.min_outline_cells);
   const std::string problem = c.validate();
   if (!problem.empty()) throw core::ConfigError(pnh.getNamespace(), problem);
   return c;

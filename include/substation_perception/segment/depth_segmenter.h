@@ -47,10 +47,12 @@ struct CloudColour
 struct DepthSegmenterConfig
 {
   int cell_px = 3;  ///< the cloud is read on a grid of cell_px x cell_px blocks (2: slower, no better)
-  /// Half-size of the normal window (cells) up to 1.2 m, to 2.5 m and beyond: the stereo noise grows with range^2
-  /// and the cell spacing with range, so the window grows to keep the normals' noise near 3 degrees.
-  int normal_radius_cells[3] = {1, 2, 4};
-  double normal_radius_ranges_m[2] = {1.2, 2.5};
+  /// Half-size of the normal window (cells) up to 1.2 m, to 3.6 m and beyond: the stereo noise grows with range^2,
+  /// so the window grows with range; but a wide window blurs the faces of small boxes (a white box at 3.5 m is 16
+  /// cells wide). Measured in eval_segmentation: {1, 2, 4} from 2.5 m had recall 84.3 %, precision 87.6 %; these
+  /// 90.0 / 91.4 % (89.3 / 91.5 % on 53 other frames); radius 2 beyond 4 m fragments faces (precision 78 %).
+  int normal_radius_cells[3] = {1, 2, 3};
+  double normal_radius_ranges_m[2] = {1.2, 3.6};
   double depth_jump_rel = 0.04;          ///< neighbours further apart in depth than this fraction of it are not joined
   double max_normal_angle_deg = 10.0;    ///< neighbours' normals within this angle join one region
   double plane_distance_m = 0.008;       ///< a neighbour's offset from the region's tangent plane, at 1 m...
@@ -75,6 +77,9 @@ struct DepthSegmenterConfig
   int min_unknown_pixels = 3000;   ///< ...when they have at least this many pixels
   int rim_growth_px = 2;           ///< labels grow this far into unlabelled pixels on the same surface
   int min_instance_pixels = 1500;  ///< instances with fewer labelled pixels are dropped
+  /// An instance gets a class only when one of its faces shows this many rim cells of its own outline (something
+  /// behind it, a fold away from the camera, a seam, no return): not only the border, occluders and concave edges.
+  int min_outline_cells = 12;
   std::string validate() const;
 };
 

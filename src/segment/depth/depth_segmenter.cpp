@@ -31,6 +31,7 @@ std::string DepthSegmenterConfig::validate() const
   if (!(side_slack_cells >= 0.0)) return "side_slack_cells must be >= 0";
   if (!(colour_edge_grey > 0.0) || !(colour_edge_fill > 0.0 && colour_edge_fill <= 1.0))
     return "colour_edge_grey must be > 0 and colour_edge_fill in (0, 1]";
+  if (min_outline_cells < 0) return "min_outline_cells must be >= 0";
   if (min_instance_pixels < 1 || min_unknown_pixels < 1)
     return "min_instance_pixels and min_unknown_pixels must be >= 1";
   return std::string();

@@ -27,6 +27,7 @@ struct Face
   cv::RotatedRect rect;    ///< in the plane's (axis_long, axis_short) coordinates
   cv::Point2f axis_2d[2];  ///< the rectangle's long and short directions in those coordinates
   bool end_cut[2][2] = {{false, false}, {false, false}};  ///< [axis][towards -axis_2d, +axis_2d] cut or occluded
+  int outline_cells = 0;  ///< rim cells neither cut nor occluded nor at a concave edge: the object's own outline
 
   /// The side along axis_2d[axis] (m): 0 the long one, 1 the short one.
   double side(int axis) const { return axis == 0 ? size.long_side : size.short_side; }
@@ -71,6 +72,16 @@ struct DepthSegmenter::Impl
     max_face_area *= config.background_margin * config.background_margin;
   }
 
+  /// What a cell of region r meets across its rim: nothing (inside), the border or an occluder (cut), a concave
+  /// edge (floor, wall behind), or its own outline (something behind, a fold away, a seam, no return).
+  enum class Rim
+  {
+    none,
+    cut,
+    concave,
+    outline
+  };
+  Rim rimAt(int r, int cell) const;
   Face measure(int r);
   /// Both for a face that is no catalog face: a row of panels with flush fronts shows as one plane without a depth
   /// step between them (doc/depth_segmenter.md). With colour, it is cut along lines of colour edges that cross

@@ -8,6 +8,49 @@ namespace substation_perception
 {
 namespace core
 {
+DepthSegmenter::Impl::Rim DepthSegmenter::Impl::rimAt(int r, int cell) const
+{
+  const DepthGrid& g = finder.grid();
+  const PlanarRegion& region = regions[static_cast<std::size_t>(r)];
+  const int u = cell % g.width, v = cell / g.width;
+  if (u == 0 || v == 0 || u + 1 == g.width || v + 1 == g.height) return Rim::cut;  // the image border
+  const int du[4] = {1, -1, 0, 0}, dv[4] = {0, 0, 1, -1};
+  for (int k = 0; k < 4; ++k)
+  {
+    const int n = cell + du[k] + dv[k] * g.width;
+    if (region_of[static_cast<std::size_t>(n)] == r) continue;
+    if (!g.valid[static_cast<std::size_t>(n)]) return Rim::outline;  // no return beyond it
+    const float z = g.points[static_cast<std::size_t>(cell)].z();
+    const float near_limit = z * static_cast<float>(1.0 - config.depth_jump_rel);
+    if (g.points[static_cast<std::size_t>(n)].z() < near_limit) return Rim::cut;  // under an occluder
+    // Outwards past the cells still on its plane that no region has (the blur of the normal window) to what the
+    // face meets. In front of its plane and joined to it is a concave edge: the floor under a wall, a wall a
+    // panel stands against. Behind it, or a flush panel (a seam), is the face's own outline.
+    const double tol = finder.planeTolerance(region.mean_range);
+    for (int step = 1; step <= config.normal_radius_cells[2] + 2; ++step)
+    {
+      const int uu = u + step * du[k], vv = v + step * dv[k];
+      if (uu < 0 || vv < 0 || uu >= g.width || vv >= g.height) break;
+      const int m = vv * g.width + uu;
+      if (!g.valid[static_cast<std::size_t>(m)]) break;
+      const Eigen::Vector3f& p = g.points[static_cast<std::size_t>(m)];
+      const double off = region.normal.dot(p.cast<double>() - region.centroid);
+      if (off > tol && p.z() > near_limit) return Rim::concave;
+      const int other = region_of[static_cast<std::size_t>(m)];
+      if (other >= 0 && other != r)
+      {
+        // Another plane: at an angle, it folds towards the camera (concave) or away (the box's own side).
+        const PlanarRegion& o = regions[static_cast<std::size_t>(other)];
+        const bool folds = std::abs(o.normal.dot(region.normal)) < std::cos(config.max_normal_angle_deg * M_PI / 180.0);
+        return folds && region.normal.dot(o.centroid - region.centroid) > tol ? Rim::concave : Rim::outline;
+      }
+      if (off < -tol) break;
+    }
+    return Rim::outline;
+  }
+  return Rim::none;  // inside the region
+}
+
 Face DepthSegmenter::Impl::measure(int r)
 {
   const DepthGrid& g = finder.grid();
@@ -16,27 +59,14 @@ Face DepthSegmenter::Impl::measure(int r)
   face.region = r;
   // Its rim: cells on the grid border or next to something nearer (an occluder) mean the face goes on beyond
   // what is seen there. The rim cells alone fix the rectangle (the hull is on the rim).
-  const int offsets[4] = {1, -1, g.width, -g.width};
   projected.clear();
   cut_flags.clear();
   for (int cell : region.cells)
   {
-    const int u = cell % g.width, v = cell / g.width;
-    bool on_rim = false, cut = false;
-    if (u == 0 || v == 0 || u + 1 == g.width || v + 1 == g.height)
-      on_rim = cut = true;
-    else
-      for (int k = 0; k < 4; ++k)
-      {
-        const int n = cell + offsets[k];
-        if (region_of[static_cast<std::size_t>(n)] == r) continue;
-        on_rim = true;
-        cut = g.valid[static_cast<std::size_t>(n)] &&
-              g.points[static_cast<std::size_t>(n)].z() <
-                  g.points[static_cast<std::size_t>(cell)].z() * (1.0 - config.depth_jump_rel);
-        break;
-      }
-    if (!on_rim) continue;
+    const Rim rim = rimAt(r, cell);
+    if (rim == Rim::none) continue;
+    if (rim == Rim::outline) ++face.outline_cells;
+    const bool cut = rim == Rim::cut;
     const Eigen::Vector3d d = g.points[static_cast<std::size_t>(cell)].cast<double>() - region.centroid;
     projected.emplace_back(static_cast<float>(d.dot(region.axis_long)), static_cast<float>(d.dot(region.axis_short)));
     cut_flags.push_back(cut ? 1 : 0);
@@ -55,11 +85,13 @@ Face DepthSegmenter::Impl::measure(int r)
   int cells_on[4] = {0, 0, 0, 0}, cut_on[4] = {0, 0, 0, 0};  // -w, +w ends, -h, +h ends
   for (std::size_t k = 0; k < projected.size(); ++k)
   {
+    // The side it is nearest to: by distance, not by the larger coordinate (which gave most of a tall face's long
+    // sides to its short ends, so a border cutting a long side marked the ends cut too).
     const cv::Point2f q = projected[k] - face.rect.center;
-    const float sw = q.dot(along_w) / (0.5f * face.rect.size.width + 1e-6f);
-    const float sh = q.dot(along_h) / (0.5f * face.rect.size.height + 1e-6f);
-    const int side = std::abs(sw) * face.rect.size.width >= std::abs(sh) * face.rect.size.height ? (sw < 0 ? 0 : 1)
-                                                                                                 : (sh < 0 ? 2 : 3);
+    const float qw = q.dot(along_w), qh = q.dot(along_h);
+    const float to_w_end = 0.5f * face.rect.size.width - std::abs(qw);
+    const float to_h_end = 0.5f * face.rect.size.height - std::abs(qh);
+    const int side = to_w_end <= to_h_end ? (qw < 0 ? 0 : 1) : (qh < 0 ? 2 : 3);
     ++cells_on[side];
     cut_on[side] += cut_flags[k];
   }

@@ -26,10 +26,11 @@ bool DepthSegmenter::Impl::splitRow(const Face& face)
         {
           const double row = face.side(axis), across = face.side(1 - axis);
           const bool row_cut = face.end_cut[axis][0] || face.end_cut[axis][1];
-          // The panels' other side must measure their height, cut or not: a plane running out of the image
-          // shorter than that (the floor) could be anything.
+          // The panels' other side must measure their height, and be seen whole: a plane running out of the image
+          // could be anything (splitting those fragmented cut cabinets: eval_segmentation recall 87.7 -> 89.7 %).
           const double e_across = std::abs(across / b - 1.0);
           if (e_across > tol) continue;
+          if (axis == 0 ? face.size.short_partial : face.size.long_partial) continue;
           Split c;
           c.axis = axis;
           if (!row_cut)

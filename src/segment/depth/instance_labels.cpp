@@ -19,7 +19,7 @@ InstanceMasks DepthSegmenter::Impl::label(const CloudView& cloud, std::vector<Fa
     int cells = 0;
     double range = 0.0;
     ClassMatch match;
-    bool true_edge = false;  ///< some side of some face ends against something farther (not the border, no occluder)
+    bool outline = false;  ///< some face shows enough of its own outline (Face::outline_cells)
     std::uint16_t id = 0;
   };
   std::vector<Instance> instances(faces.size());
@@ -39,9 +39,7 @@ InstanceMasks DepthSegmenter::Impl::label(const CloudView& cloud, std::vector<Fa
       instances[static_cast<std::size_t>(f.group)].faces.push_back(f.size);
     instances[static_cast<std::size_t>(f.group)].range = regions[static_cast<std::size_t>(f.region)].mean_range;
     instances[static_cast<std::size_t>(f.group)].cells += cells;
-    for (int axis = 0; axis < 2; ++axis)
-      for (int end = 0; end < 2; ++end)
-        if (!f.end_cut[axis][end]) instances[static_cast<std::size_t>(f.group)].true_edge = true;
+    if (f.outline_cells >= config.min_outline_cells) instances[static_cast<std::size_t>(f.group)].outline = true;
   }
   std::vector<int> order;
   for (std::size_t i = 0; i < instances.size(); ++i)
@@ -49,16 +47,15 @@ InstanceMasks DepthSegmenter::Impl::label(const CloudView& cloud, std::vector<Fa
     Instance& inst = instances[i];
     if (inst.faces.empty()) continue;
     inst.match = matchCatalogClass(inst.faces, catalog, config.class_tolerance, config.min_face_coverage);
-    // Cut by the image border or under something nearer on every side, it shows no outline of its own: as often a
-    // piece of wall between boxes as a box, and its sides are all lower bounds (eval_segmentation: precision 84.7 ->
-    // 87.6 %, recall 84.7 -> 84.3 %; the small ones go with the unknown).
-    if (!inst.true_edge) inst.match = ClassMatch();
     if (inst.cells * g.cell_px * g.cell_px < config.min_instance_pixels) continue;
     // An unknown instance must at least look like an object: slivers along edges and patches of curved surfaces
-    // are not worth a detection.
-    if (!inst.match.known() &&
-        (!config.publish_unknown || inst.cells * g.cell_px * g.cell_px < config.min_unknown_pixels))
+    // are not worth a detection, nor is what matches no class and shows no outline of its own (a strip of wall).
+    if (!inst.match.known() && (!config.publish_unknown || !inst.outline ||
+                                inst.cells * g.cell_px * g.cell_px < config.min_unknown_pixels))
       continue;
+    // Cut by the image border, under something nearer or at a concave edge all round, it shows no outline of its
+    // own: as often a piece of wall between boxes and the floor as a box, and its sides are lower bounds.
+    if (!inst.outline) inst.match = ClassMatch();
     order.push_back(static_cast<int>(i));
   }
   std::sort(order.begin(), order.end(),

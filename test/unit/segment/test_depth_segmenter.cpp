@@ -195,7 +195,7 @@ TEST(DepthSegmenter, AWallAndAFloorAloneAreBackground)
   sp::DepthSegmenter segmenter(sp::DepthSegmenterConfig(), catalog());
   sp::DepthSegmenterStats stats;
   const sp::InstanceMasks m = segmenter.segment(f.cloud(), &stats, f.up);
-  EXPECT_TRUE(m.detections.empty()) << m.detections.size() << " instances, first " << m.detections[0].class_name;
+  EXPECT_TRUE(m.detections.empty()) << m.detections.size() << " instances, first " << m.detections[0].class_name << " roi " << m.detections[0].roi_x << " " << m.detections[0].roi_y << " " << m.detections[0].roi_width << " " << m.detections[0].roi_height;
   EXPECT_GE(stats.background_planes + stats.floor, 2);
 }
 
