@@ -67,7 +67,8 @@ struct DepthSegmenterConfig
   double horizontal_tolerance_deg = 15.0;  ///< with `up` known: a face this close to horizontal is floor or a top
   double orthogonal_tolerance_deg = 25.0;  ///< adjacent faces this close to 90 deg (and convex) are one box
   double class_tolerance = 0.15;           ///< largest relative side error of a catalog match; worse is `unknown`
-  double min_face_coverage = 0.4;          ///< a partly seen face must show this share of the catalog face's area
+  double min_face_coverage = 0.15;  ///< a partly seen face must show this share of the catalog face's area (0.4: class
+                                    ///< right where the view tells 84.4 %, 0.15: 87.2 %, precision alike)
   double side_slack_cells = 1.5;           ///< a side may be off by this many cells (at its range) before it counts
   /// With colour: a plane that is no catalog face is cut where a line of colour edges crosses it from side to side
   /// (the seams between flush panels of a row); a cell is on an edge where the grey changes by this much.
@@ -157,9 +158,9 @@ struct MeasuredFace
   } orientation = Orientation::any;
 };
 /// A face must cover at least `min_coverage` of the catalog face it is taken for (a fragment fits in every
-/// larger face).
+/// larger face). A partial side's shortfall costs a quarter of its relative size, at most a third of `tolerance`.
 ClassMatch matchCatalogClass(const std::vector<MeasuredFace>& faces, const Catalog& catalog, double tolerance,
-                             double min_coverage = 0.4);
+                             double min_coverage = 0.15);
 
 }  // namespace core
 }  // namespace substation_perception
