@@ -82,6 +82,8 @@ struct DepthSegmenter::Impl
     outline
   };
   Rim rimAt(int r, int cell) const;
+  /// A cell's coordinates in its region's plane (axis_long, axis_short from the centroid), along its ray.
+  cv::Point2f planeCoords(const PlanarRegion& region, int cell) const;
   Face measure(int r);
   /// Both for a face that is no catalog face: a row of panels with flush fronts shows as one plane without a depth
   /// step between them (doc/depth_segmenter.md). With colour, it is cut along lines of colour edges that cross

@@ -51,6 +51,15 @@ DepthSegmenter::Impl::Rim DepthSegmenter::Impl::rimAt(int r, int cell) const
   return Rim::none;  // inside the region
 }
 
+cv::Point2f DepthSegmenter::Impl::planeCoords(const PlanarRegion& region, int cell) const
+{
+  // Orthogonal projection. Along the cell's ray instead (the depth noise runs along it) measured oblique fronts in
+  // the simulator 3 % better but the real scenes' masks worse (median IoU 0.91 -> 0.84 from depth alone): small
+  // faces' plane normals are not good enough for it.
+  const Eigen::Vector3d d = finder.grid().points[static_cast<std::size_t>(cell)].cast<double>() - region.centroid;
+  return cv::Point2f(static_cast<float>(d.dot(region.axis_long)), static_cast<float>(d.dot(region.axis_short)));
+}
+
 Face DepthSegmenter::Impl::measure(int r)
 {
   const DepthGrid& g = finder.grid();
@@ -67,11 +76,32 @@ Face DepthSegmenter::Impl::measure(int r)
     if (rim == Rim::none) continue;
     if (rim == Rim::outline) ++face.outline_cells;
     const bool cut = rim == Rim::cut;
-    const Eigen::Vector3d d = g.points[static_cast<std::size_t>(cell)].cast<double>() - region.centroid;
-    projected.emplace_back(static_cast<float>(d.dot(region.axis_long)), static_cast<float>(d.dot(region.axis_short)));
+    projected.push_back(planeCoords(region, cell));
     cut_flags.push_back(cut ? 1 : 0);
   }
   face.rect = cv::minAreaRect(projected);
+  // A standing face of an upright box has vertical sides: with up known, its rectangle is the rim's extent along
+  // the plane's vertical and horizontal. minAreaRect turns with a slanted outline (a bar across a cabinet seen
+  // obliquely, a cut by the image border) and widens the face (eval_segmentation: recall 89.7 -> 92.7 %).
+  const bool standing = up.squaredNorm() > 0.0 &&
+                        std::abs(region.normal.dot(up)) < std::sin(config.horizontal_tolerance_deg * M_PI / 180.0);
+  if (standing)
+  {
+    cv::Point2f vertical(static_cast<float>(up.dot(region.axis_long)), static_cast<float>(up.dot(region.axis_short)));
+    vertical *= 1.0f / std::max(1e-6f, std::sqrt(vertical.dot(vertical)));
+    const cv::Point2f horizontal(vertical.y, -vertical.x);
+    float h0 = 1e30f, h1 = -1e30f, v0 = 1e30f, v1 = -1e30f;
+    for (const cv::Point2f& p : projected)
+    {
+      h0 = std::min(h0, p.dot(horizontal));
+      h1 = std::max(h1, p.dot(horizontal));
+      v0 = std::min(v0, p.dot(vertical));
+      v1 = std::max(v1, p.dot(vertical));
+    }
+    face.rect = cv::RotatedRect(0.5f * (h0 + h1) * horizontal + 0.5f * (v0 + v1) * vertical,
+                                cv::Size2f(h1 - h0, v1 - v0),
+                                static_cast<float>(std::atan2(horizontal.y, horizontal.x) * 180.0 / M_PI));
+  }
   // The rim cells' centres sit half a cell inside the outline, but the rims also collect flying pixels on the
   // plane: adding the cell's footprint made sides ~3 % long and the classes worse (eval_segmentation), so not.
   const bool width_is_long = face.rect.size.width >= face.rect.size.height;

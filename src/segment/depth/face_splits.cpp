@@ -63,11 +63,7 @@ bool DepthSegmenter::Impl::splitRow(const Face& face)
 /// Coordinate of a region's cell along `dir` in the face rectangle's plane coordinates, from its centre.
 double DepthSegmenter::Impl::along(const Face& face, int cell, const cv::Point2f& dir) const
 {
-  const PlanarRegion& region = regions[static_cast<std::size_t>(face.region)];
-  const Eigen::Vector3d d = finder.grid().points[static_cast<std::size_t>(cell)].cast<double>() - region.centroid;
-  const cv::Point2f q(static_cast<float>(d.dot(region.axis_long)) - face.rect.center.x,
-                      static_cast<float>(d.dot(region.axis_short)) - face.rect.center.y);
-  return q.dot(dir);
+  return (planeCoords(regions[static_cast<std::size_t>(face.region)], cell) - face.rect.center).dot(dir);
 }
 
 void DepthSegmenter::Impl::splitAlong(const Face& face, const cv::Point2f& dir, const std::vector<double>& cuts)
