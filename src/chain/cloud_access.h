@@ -11,6 +11,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <cstring>
+#include <limits>
 
 namespace substation_perception
 {
@@ -36,8 +37,10 @@ private:
   double inv_width_;
 };
 
-/// Reads x, y, z of a CloudView point by organized index. Clouds whose rows are packed
-/// (row_step == width * point_step, as drivers publish them) need no row arithmetic at all.
+/// Reads x, y, z of a CloudView point by organized index, from a cloud or a depth image alike. Clouds whose rows
+/// are packed (row_step == width * point_step, as drivers publish them) need no row arithmetic at all; a depth
+/// image's point is made from (u, v, depth) with the intrinsics' inverses (one branch a point, the same for the
+/// whole frame, so predicted).
 /// The layout is copied, not referenced: through a reference every int store of a caller's loop (an index
 /// written to an output) may alias the CloudView's int fields, and the compiler reloads all of them per point.
 class PointReader
@@ -52,9 +55,16 @@ public:
       yo_(cloud.y_offset),
       zo_(cloud.z_offset),
       pixel_(cloud.width > 0 ? cloud.width : 1),
-      dense_(cloud.row_step == cloud.width * cloud.point_step)
+      dense_(cloud.row_step == cloud.width * cloud.point_step),
+      encoding_(cloud.encoding),
+      scale_(cloud.depth_scale),
+      inv_fx_(cloud.fx > 0.0f ? 1.0f / cloud.fx : 0.0f),
+      inv_fy_(cloud.fy > 0.0f ? 1.0f / cloud.fy : 0.0f),
+      cx_(cloud.cx),
+      cy_(cloud.cy)
   {
   }
+  bool depthImage() const { return encoding_ != CloudView::Encoding::xyz_float32; }
 
   const std::uint8_t* pointBytes(int index) const
   {
@@ -74,13 +84,42 @@ public:
     std::memcpy(&f, p, sizeof(float));
     return f;
   }
-  Eigen::Vector3f fromBytes(const std::uint8_t* p) const
+  /// The depth (m) in a depth image's pixel bytes; NaN where invalid (0 in 16UC1; NaN, inf, <= 0 in 32FC1).
+  float depthFromBytes(const std::uint8_t* p) const
   {
+    if (encoding_ == CloudView::Encoding::depth_u16)
+    {
+      std::uint16_t d;
+      std::memcpy(&d, p, sizeof(d));
+      return d != 0 ? static_cast<float>(d) * scale_ : std::numeric_limits<float>::quiet_NaN();
+    }
+    const float z = readFloat(p);
+    return z > 0.0f && z < std::numeric_limits<float>::infinity() ? z : std::numeric_limits<float>::quiet_NaN();
+  }
+  /// The point whose bytes start at p, at pixel (u, v) (the pixel makes a depth image's x and y).
+  Eigen::Vector3f fromBytes(const std::uint8_t* p, int u, int v) const
+  {
+    if (depthImage())
+    {
+      const float z = depthFromBytes(p);
+      return Eigen::Vector3f((static_cast<float>(u) - cx_) * z * inv_fx_, (static_cast<float>(v) - cy_) * z * inv_fy_,
+                             z);
+    }
     return Eigen::Vector3f(readFloat(p + xo_), readFloat(p + yo_), readFloat(p + zo_));
   }
-  Eigen::Vector3f point(int index) const { return fromBytes(pointBytes(index)); }
-  Eigen::Vector3f pixel(int u, int v) const { return fromBytes(pixelBytes(u, v)); }
-  float z(int index) const { return readFloat(pointBytes(index) + zo_); }
+  Eigen::Vector3f point(int index) const
+  {
+    if (!depthImage()) return fromBytes(pointBytes(index), 0, 0);
+    int u, v;
+    pixel_(index, u, v);
+    return fromBytes(pixelBytes(u, v), u, v);
+  }
+  Eigen::Vector3f pixel(int u, int v) const { return fromBytes(pixelBytes(u, v), u, v); }
+  float z(int index) const
+  {
+    const std::uint8_t* p = pointBytes(index);
+    return depthImage() ? depthFromBytes(p) : readFloat(p + zo_);
+  }
 
   const CloudView& cloud() const { return *cloud_; }
   const PixelOf& pixelOf() const { return pixel_; }
@@ -92,6 +131,8 @@ private:
   int xo_, yo_, zo_;
   PixelOf pixel_;
   bool dense_;
+  CloudView::Encoding encoding_;
+  float scale_, inv_fx_, inv_fy_, cx_, cy_;
 };
 
 /// True when all of p is finite and z is in front of the camera.

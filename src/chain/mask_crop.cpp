@@ -450,7 +450,7 @@ KeptPoints keepErodedPoints(const CloudView& cloud, const RowRuns& runs, const L
         // hardware prefetchers pick up late (as in BoxDepth).
         __builtin_prefetch(points + static_cast<std::size_t>(u) * point_step + ahead);
         ++eroded_pixels;
-        const Eigen::Vector3f p = reader.fromBytes(points + static_cast<std::size_t>(u) * point_step);
+        const Eigen::Vector3f p = reader.fromBytes(points + static_cast<std::size_t>(u) * point_step, u, v);
         if (!detail::usable(p)) continue;
         out_index[kept] = v * cloud_width + u;
         out_z[kept++] = p.z();

@@ -573,7 +573,8 @@ int gatherPoints(const CloudView& cloud, const std::vector<int>& indices, Worksp
     hi_index = std::max(hi_index, idx[i]);
     descents += idx[i] <= idx[i - 1];
   }
-  if (dense && m > 0 && lo_index >= 0 && hi_index < n_cloud) return gatherDense(cloud, idx, m, descents, ws, ascending);
+  if (dense && !cloud.isDepthImage() && m > 0 && lo_index >= 0 && hi_index < n_cloud)
+    return gatherDense(cloud, idx, m, descents, ws, ascending);
   return gatherChecked(cloud, indices, ws, ascending);
 }
 

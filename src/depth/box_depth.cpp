@@ -111,13 +111,59 @@ inline __m128 labelMask4(const std::uint8_t* label_row, int u, std::uint16_t id)
 }
 #endif
 
+/// A depth image's rows: the range of pixel (u, v) at depth z is z * sqrt(1 + ((u - cx) / fx)^2 + ((v - cy) / fy)^2),
+/// and x, y follow from z and the pixel; the image's row of `row` is (row - data) / row_step.
+struct DepthRow
+{
+  const CloudView& c;
+  int v;
+  float inv_fx, bb;
+  DepthRow(const CloudView& cloud, const std::uint8_t* row)
+    : c(cloud),
+      v(static_cast<int>((row - cloud.data) / cloud.row_step)),
+      inv_fx(1.0f / cloud.fx),
+      bb(1.0f + ((static_cast<float>(v) - cloud.cy) / cloud.fy) * ((static_cast<float>(v) - cloud.cy) / cloud.fy))
+  {
+  }
+  float depth(const std::uint8_t* row, int u) const
+  {
+    return c.depthFromBytes(row + static_cast<std::size_t>(u) * c.point_step);
+  }
+  float range(float z, int u) const
+  {
+    const float a = (static_cast<float>(u) - c.cx) * inv_fx;
+    return z * std::sqrt(a * a + bb);
+  }
+};
+
+template <int kLabelBytes>
+int rangesRowDepth(const CloudView& c, const std::uint8_t* row, const std::uint8_t* label_row, std::uint16_t id,
+                   int u0, int nu, int ds, float* r)
+{
+  const DepthRow d(c, row);
+  const float nan = std::numeric_limits<float>::quiet_NaN();
+  int n = 0;
+  for (int j = 0; j < nu; ++j)
+  {
+    const int u = u0 + j * ds;
+    const float z = d.depth(row, u);  // NaN where invalid
+    bool ok = z == z;
+    if (kLabelBytes != 0) ok = ok && labelAt(label_row, kLabelBytes, u) == id;
+    r[j] = ok ? d.range(z, u) : nan;
+    n += ok;
+  }
+  return n;
+}
+
 /// One row of samples: r[j] = the range of the point at pixel u0 + j * ds of the row, NaN where the range is
-/// not finite (a coordinate is not, or the square overflows) or (kLabelBytes 1 or 2) the label is not id. Returns how
+/// not finite (a coordinate is not, or the square overflows), z <= 0 (no return in realsense clouds) or (kLabelBytes 1
+/// or 2) the label is not id. Returns how
 /// many are valid.
 template <bool kPacked, int kLabelBytes>
 int rangesRow(const CloudView& c, const std::uint8_t* row, const std::uint8_t* label_row, std::uint16_t id, int u0,
               int nu, int ds, float* r, std::ptrdiff_t ahead, bool avx2)
 {
+  if (!kPacked && c.isDepthImage()) return rangesRowDepth<kLabelBytes>(c, row, label_row, id, u0, nu, ds, r);
   const std::size_t step = kPacked ? 16u : static_cast<std::size_t>(c.point_step) * ds;
   const std::uint8_t* p = row + static_cast<std::size_t>(u0) * (kPacked ? 16u : c.point_step);
   const int xo = kPacked ? 0 : c.x_offset, yo = kPacked ? 4 : c.y_offset, zo = kPacked ? 8 : c.z_offset;
@@ -140,6 +186,7 @@ int rangesRow(const CloudView& c, const std::uint8_t* row, const std::uint8_t* l
       // The squared range is NaN or +Inf when a coordinate is (or is beyond 1.8e19 m): one test for all.
       const __m128 rr = _mm_add_ps(_mm_add_ps(_mm_mul_ps(x, x), _mm_mul_ps(y, y)), _mm_mul_ps(z, z));
       __m128 bad = _mm_cmpnlt_ps(rr, inf);  // all ones (a NaN) where not valid
+      bad = _mm_or_ps(bad, _mm_cmpngt_ps(z, _mm_setzero_ps()));  // z <= 0: realsense's 0, 0, 0 is no return
       if (kLabelBytes != 0) bad = _mm_or_ps(bad, _mm_xor_ps(labelMask4<kLabelBytes>(label_row, u0 + j, id), ones));
       _mm_storeu_ps(r + j, _mm_or_ps(_mm_sqrt_ps(rr), bad));
       invalid = _mm_sub_epi32(invalid, _mm_castps_si128(bad));
@@ -157,7 +204,7 @@ int rangesRow(const CloudView& c, const std::uint8_t* row, const std::uint8_t* l
     const std::uint8_t* q = p + j * step;
     const float x = loadFloat(q + xo), y = loadFloat(q + yo), z = loadFloat(q + zo);
     const float rr = x * x + y * y + z * z;
-    bool ok = rr < std::numeric_limits<float>::infinity();
+    bool ok = rr < std::numeric_limits<float>::infinity() && z > 0.0f;  // 0, 0, 0 (realsense) is no return
     if (kLabelBytes != 0) ok = ok && labelAt(label_row, kLabelBytes, u0 + j * ds) == id;
     r[j] = ok ? std::sqrt(rr) : nan;
     n += ok;
@@ -299,6 +346,24 @@ void layerRow(const CloudView& c, const std::uint8_t* row, int u0, int nu, int d
   double sx = 0.0, sy = 0.0, sz = 0.0, sr = 0.0, srr = 0.0;
   int count = 0;
   int j = 0;
+  if (!kPacked && c.isDepthImage())
+  {
+    const DepthRow d(c, row);
+    for (; j < nu; ++j)
+    {
+      if (!(r[j] >= lo && r[j] <= hi)) continue;
+      if (kFineHist) ++fine[1 + std::min(kFine - 1, static_cast<int>((r[j] - lo) * fine_scale))];
+      const int u = u0 + j * ds;
+      const Eigen::Vector3f q = c.unproject(u, d.v, d.depth(row, u));
+      sx += static_cast<double>(q.x()) - ref[0];
+      sy += static_cast<double>(q.y()) - ref[1];
+      sz += static_cast<double>(q.z()) - ref[2];
+      const double e = static_cast<double>(r[j]) - ref[3];
+      sr += e;
+      srr += e * e;
+      ++count;
+    }
+  }
 #if SP_BOX_DEPTH_SSE2
   if (kPacked && nu >= 4)
   {
@@ -407,6 +472,14 @@ void referencePoint(const CloudView& c, const float* ranges, int u0, int v0, int
     const std::size_t at = k < total - start ? start + k : k - (total - start);
     if (!(ranges[at] >= lo && ranges[at] <= hi)) continue;
     const int i = static_cast<int>(at / nu), j = static_cast<int>(at % nu);
+    if (c.isDepthImage())
+    {
+      const Eigen::Vector3f q = c.point((v0 + i * ds) * c.width + u0 + j * ds);
+      ref[0] = q.x();
+      ref[1] = q.y();
+      ref[2] = q.z();
+      return;
+    }
     const std::uint8_t* q = c.data + static_cast<std::size_t>(v0 + i * ds) * c.row_step +
                             static_cast<std::size_t>(u0 + j * ds) * c.point_step;
     ref[0] = loadFloat(q + c.x_offset);

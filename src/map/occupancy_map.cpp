@@ -265,13 +265,21 @@ int endpointKeys(const octomap::OcTree& tree, const CloudView& cloud, const Eige
     for (int u = 0; u < cloud.width; u += step)
     {
       const std::uint8_t* p = row + static_cast<std::size_t>(u) * cloud.point_step;
-      float xyz[3];
-      std::memcpy(&xyz[0], p + cloud.x_offset, 4);
-      std::memcpy(&xyz[1], p + cloud.y_offset, 4);
-      std::memcpy(&xyz[2], p + cloud.z_offset, 4);
-      if (!std::isfinite(xyz[0]) || !std::isfinite(xyz[1]) || !std::isfinite(xyz[2])) continue;
+      Eigen::Vector3f cam;
+      if (cloud.isDepthImage())
+        cam = cloud.unproject(u, v, cloud.depthFromBytes(p));
+      else
+      {
+        float xyz[3];
+        std::memcpy(&xyz[0], p + cloud.x_offset, 4);
+        std::memcpy(&xyz[1], p + cloud.y_offset, 4);
+        std::memcpy(&xyz[2], p + cloud.z_offset, 4);
+        cam = Eigen::Vector3f(xyz[0], xyz[1], xyz[2]);
+      }
+      // Not finite, or z <= 0: realsense2_camera's ordered clouds mark "no return" as 0, 0, 0, which would
+      // otherwise be a hit at the camera.
+      if (!std::isfinite(cam.x()) || !std::isfinite(cam.y()) || !std::isfinite(cam.z()) || !(cam.z() > 0.0f)) continue;
       ++valid_points;
-      const Eigen::Vector3f cam(xyz[0], xyz[1], xyz[2]);
       const float range = cam.norm();
       Eigen::Vector3f m;
       bool clip = false;

@@ -100,7 +100,10 @@ InstanceMasks DepthSegmenter::Impl::label(const CloudView& cloud, std::vector<Fa
       for (int u = 0; u < c; ++u, p += cloud.point_step)
       {
         float z;
-        std::memcpy(&z, p, sizeof(float));
+        if (cloud.isDepthImage())
+          z = cloud.depthFromBytes(p);
+        else
+          std::memcpy(&z, p, sizeof(float));
         if (z > 0.0f && std::abs(z - zc) < jump) labels[u] = id;
       }
     }
@@ -117,11 +120,13 @@ void DepthSegmenter::Impl::growIntoRims(const CloudView& cloud, InstanceMasks& o
   const int w = cloud.width, h = cloud.height;
   const auto depthAt = [&](int i)
   {
+    const std::uint8_t* p = cloud.data + static_cast<std::size_t>(i / w) * cloud.row_step +
+                            static_cast<std::size_t>(i % w) * cloud.point_step;
     float z;
-    std::memcpy(&z,
-                cloud.data + static_cast<std::size_t>(i / w) * cloud.row_step +
-                    static_cast<std::size_t>(i % w) * cloud.point_step + cloud.z_offset,
-                sizeof(float));
+    if (cloud.isDepthImage())
+      z = cloud.depthFromBytes(p);
+    else
+      std::memcpy(&z, p + cloud.z_offset, sizeof(float));
     return z > 0.0f ? z : std::numeric_limits<float>::quiet_NaN();
   };
   const float jump = static_cast<float>(config.depth_jump_rel);

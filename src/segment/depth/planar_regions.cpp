@@ -58,9 +58,12 @@ bool PlanarRegionFinder::buildGrid(const CloudView& cloud, const CloudColour& co
                                 static_cast<std::size_t>(i * c) * cloud.point_step;
         for (int u = 0; u < c; ++u, p += cloud.point_step)
         {
-          const float z = readFloat(p + cloud.z_offset);
+          const bool depth_image = cloud.isDepthImage();
+          const float z = depth_image ? cloud.depthFromBytes(p) : readFloat(p + cloud.z_offset);
           if (!(z > 0.0f) || !(z < 1e6f)) continue;  // NaN, inf, and the 0,0,0 of drivers that mark no return so
-          const float x = readFloat(p + cloud.x_offset), y = readFloat(p + cloud.y_offset);
+          const Eigen::Vector3f q = depth_image ? cloud.unproject(i * c + u, v, z) : Eigen::Vector3f::Zero();
+          const float x = depth_image ? q.x() : readFloat(p + cloud.x_offset);
+          const float y = depth_image ? q.y() : readFloat(p + cloud.y_offset);
           if (!(std::abs(x) < 1e6f) || !(std::abs(y) < 1e6f)) continue;
           bx[n] = x;
           by[n] = y;

@@ -193,6 +193,7 @@ DepthResult ReferenceEstimator::estimateOne(const CloudView& cloud, const LabelV
       readPoint(cloud, row, u, &x, &y, &z);
       const float r = std::sqrt(x * x + y * y + z * z);
       if (!(r < std::numeric_limits<float>::infinity())) continue;  // a coordinate NaN or Inf, or r beyond float
+      if (!(z > 0.0f)) continue;                                     // 0, 0, 0: realsense's "no return"
       Sample& s = samples_[n];
       s.x = x;
       s.y = y;
@@ -550,6 +551,8 @@ struct RandomCloud
           xyz[static_cast<int>(drop * 300) % 3] = -std::numeric_limits<float>::infinity();
         else if (drop < 0.053)  // far outliers up to 5e6 m, and some whose range overflows float
           for (float& c : xyz) c *= drop < 0.0525 ? static_cast<float>(std::pow(10.0, 1.0 + 6.0 * uni(*rng))) : 1e20f;
+        else if (drop < 0.063)  // realsense2_camera's ordered clouds mark no return as 0, 0, 0
+          xyz[0] = xyz[1] = xyz[2] = 0.0f;
         std::uint8_t* p = bytes.data() + static_cast<std::size_t>(v * width + u) * point_step;
         std::memcpy(p + x_offset, &xyz[0], 4);
         std::memcpy(p + y_offset, &xyz[1], 4);
