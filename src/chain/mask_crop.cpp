@@ -433,6 +433,7 @@ KeptPoints keepErodedPoints(const CloudView& cloud, const RowRuns& runs, const L
   // Locals: the int stores below would otherwise make the compiler reload the result's and cloud's fields.
   const std::size_t point_step = static_cast<std::size_t>(cloud.point_step);
   const int cloud_width = cloud.width;
+  const bool depth_image = cloud.isDepthImage();
   const std::size_t ahead = static_cast<std::size_t>(stride) * static_cast<std::size_t>(cloud.row_step);
   for (int v = first_v; v <= r.y1; v += stride)
   {
@@ -450,12 +451,23 @@ KeptPoints keepErodedPoints(const CloudView& cloud, const RowRuns& runs, const L
         // hardware prefetchers pick up late (as in BoxDepth).
         __builtin_prefetch(points + static_cast<std::size_t>(u) * point_step + ahead);
         ++eroded_pixels;
-        const Eigen::Vector3f p = reader.fromBytes(points + static_cast<std::size_t>(u) * point_step, u, v);
-        if (!detail::usable(p)) continue;
+        // Only z is kept: a depth image's point needs no x, y here.
+        float z;
+        if (depth_image)
+        {
+          z = reader.depthFromBytes(points + static_cast<std::size_t>(u) * point_step);
+          if (!(z > 0.0f) || !(z < 1e6f)) continue;
+        }
+        else
+        {
+          const Eigen::Vector3f p = reader.fromBytes(points + static_cast<std::size_t>(u) * point_step, u, v);
+          if (!detail::usable(p)) continue;
+          z = p.z();
+        }
         out_index[kept] = v * cloud_width + u;
-        out_z[kept++] = p.z();
-        zmin = std::min(zmin, p.z());
-        zmax = std::max(zmax, p.z());
+        out_z[kept++] = z;
+        zmin = std::min(zmin, z);
+        zmax = std::max(zmax, z);
       }
     }
   }

@@ -531,6 +531,29 @@ int gatherDense(const CloudView& cloud, const int* const idx, const int m, const
   return n;
 }
 
+/// A depth image, indices in range: each point made from its pixel and depth (2 bytes read, not 12).
+int gatherDepth(const CloudView& cloud, const int* const idx, const int m, Workspace& ws, bool& ascending)
+{
+  const detail::PointReader reader(cloud);
+  float *const xs = ws.x, *const ys = ws.y, *const zs = ws.z;
+  int* const organized = ws.organized;
+  int n = 0, previous = -1;
+  ascending = true;
+  for (int i = 0; i < m; ++i)
+  {
+    const Eigen::Vector3f q = reader.point(idx[i]);
+    xs[n] = q.x();
+    ys[n] = q.y();
+    zs[n] = q.z();
+    organized[n] = idx[i];
+    const bool ok = detail::usable(q);
+    ascending = ascending && (!ok || idx[i] > previous);
+    previous = ok ? idx[i] : previous;
+    n += ok ? 1 : 0;
+  }
+  return n;
+}
+
 /// Indices outside the cloud or a cloud with padded rows: the gather with a test per point. Returns the
 /// number of valid points and whether their indices ascend.
 int gatherChecked(const CloudView& cloud, const std::vector<int>& indices, Workspace& ws, bool& ascending)
@@ -573,8 +596,9 @@ int gatherPoints(const CloudView& cloud, const std::vector<int>& indices, Worksp
     hi_index = std::max(hi_index, idx[i]);
     descents += idx[i] <= idx[i - 1];
   }
-  if (dense && !cloud.isDepthImage() && m > 0 && lo_index >= 0 && hi_index < n_cloud)
-    return gatherDense(cloud, idx, m, descents, ws, ascending);
+  const bool in_range = m > 0 && lo_index >= 0 && hi_index < n_cloud;
+  if (in_range && cloud.isDepthImage()) return gatherDepth(cloud, idx, m, ws, ascending);
+  if (dense && in_range) return gatherDense(cloud, idx, m, descents, ws, ascending);
   return gatherChecked(cloud, indices, ws, ascending);
 }
 

@@ -143,7 +143,42 @@ int rangesRowDepth(const CloudView& c, const std::uint8_t* row, const std::uint8
   const DepthRow d(c, row);
   const float nan = std::numeric_limits<float>::quiet_NaN();
   int n = 0;
-  for (int j = 0; j < nu; ++j)
+  int j = 0;
+#if SP_BOX_DEPTH_SSE2
+  // 16UC1, every pixel: eight depths a load (16 bytes, where the cloud needs 128), ranges four at a time.
+  if (c.encoding == CloudView::Encoding::depth_u16 && ds == 1 && (kLabelBytes != 1 || id < 256))
+  {
+    const __m128 scale = _mm_set1_ps(c.depth_scale), cx = _mm_set1_ps(c.cx), inv_fx = _mm_set1_ps(d.inv_fx),
+                 bb = _mm_set1_ps(d.bb), ones = _mm_castsi128_ps(_mm_set1_epi32(-1)), zero = _mm_setzero_ps();
+    const __m128 lane = _mm_set_ps(3.0f, 2.0f, 1.0f, 0.0f);
+    const __m128i zeros = _mm_setzero_si128();
+    __m128i invalid = _mm_setzero_si128();
+    const std::uint8_t* p = row + 2 * static_cast<std::size_t>(u0);
+    for (; j + 8 <= nu; j += 8)
+    {
+      const __m128i raw = _mm_loadu_si128(reinterpret_cast<const __m128i*>(p + 2 * j));
+      for (int half = 0; half < 2; ++half)
+      {
+        const __m128i wide = half == 0 ? _mm_unpacklo_epi16(raw, zeros) : _mm_unpackhi_epi16(raw, zeros);
+        const __m128 z = _mm_mul_ps(_mm_cvtepi32_ps(wide), scale);
+        const __m128 u = _mm_add_ps(_mm_set1_ps(static_cast<float>(u0 + j + 4 * half)), lane);
+        const __m128 a = _mm_mul_ps(_mm_sub_ps(u, cx), inv_fx);
+        const __m128 r4 = _mm_mul_ps(z, _mm_sqrt_ps(_mm_add_ps(_mm_mul_ps(a, a), bb)));
+        __m128 bad = _mm_cmpeq_ps(z, zero);  // 0: no return
+        if (kLabelBytes != 0)
+          bad = _mm_or_ps(bad, _mm_xor_ps(labelMask4<kLabelBytes>(label_row, u0 + j + 4 * half, id), ones));
+        _mm_storeu_ps(r + j + 4 * half, _mm_or_ps(r4, bad));
+        invalid = _mm_sub_epi32(invalid, _mm_castps_si128(bad));
+      }
+    }
+    alignas(16) std::int32_t v[4];
+    _mm_store_si128(reinterpret_cast<__m128i*>(v), invalid);
+    n += j - (v[0] + v[1] + v[2] + v[3]);
+  }
+#else
+  (void)id;
+#endif
+  for (; j < nu; ++j)
   {
     const int u = u0 + j * ds;
     const float z = d.depth(row, u);  // NaN where invalid
@@ -349,15 +384,82 @@ void layerRow(const CloudView& c, const std::uint8_t* row, int u0, int nu, int d
   if (!kPacked && c.isDepthImage())
   {
     const DepthRow d(c, row);
+    const float inv_fy = 1.0f / c.fy, yv = (static_cast<float>(d.v) - c.cy) * inv_fy;
+#if SP_BOX_DEPTH_SSE2
+    if (c.encoding == CloudView::Encoding::depth_u16 && ds == 1 && nu >= 4)
+    {
+      // As the packed cloud's SSE2 loop below, with x, y, z made from the depths: blocks of float sums flushed
+      // to double.
+      constexpr int kBlock = 32;
+      constexpr std::size_t kStride = kFine + 1;
+      const __m128 lo4 = _mm_set1_ps(lo), hi4 = _mm_set1_ps(hi), fs4 = _mm_set1_ps(fine_scale);
+      const __m128 fmax4 = _mm_set1_ps(static_cast<float>(kFine - 1));
+      const __m128 x04 = _mm_set1_ps(ref[0]), y04 = _mm_set1_ps(ref[1]), z04 = _mm_set1_ps(ref[2]),
+                   r04 = _mm_set1_ps(ref[3]);
+      const __m128 scale = _mm_set1_ps(c.depth_scale), cx = _mm_set1_ps(c.cx), inv_fx = _mm_set1_ps(d.inv_fx),
+                   yv4 = _mm_set1_ps(yv), lane = _mm_set_ps(3.0f, 2.0f, 1.0f, 0.0f);
+      const std::uint8_t* p16 = row + 2 * static_cast<std::size_t>(u0);
+      alignas(16) std::uint32_t idx[4];
+      __m128d dx = _mm_setzero_pd(), dy = dx, dz = dx, dr = dx, drr = dx;
+      __m128i cnt = _mm_setzero_si128();
+      const int end4 = nu & ~3;
+      while (j < end4)
+      {
+        const int end = std::min(end4, j + kBlock);
+        __m128 ax = _mm_setzero_ps(), ay = ax, az = ax, ar = ax, arr = ax;
+        for (; j < end; j += 4)
+        {
+          const __m128 rv = _mm_loadu_ps(r + j);
+          const __m128 in = _mm_and_ps(_mm_cmpge_ps(rv, lo4), _mm_cmple_ps(rv, hi4));
+          if (_mm_movemask_ps(in) == 0) continue;
+          const __m128i ini = _mm_castps_si128(in);
+          if (kFineHist)
+          {
+            const __m128 t = _mm_min_ps(_mm_mul_ps(_mm_sub_ps(rv, lo4), fs4), fmax4);
+            _mm_store_si128(reinterpret_cast<__m128i*>(idx),
+                            _mm_sub_epi32(_mm_and_si128(_mm_cvttps_epi32(t), ini), ini));
+            ++fine[idx[0]];
+            ++fine[kStride + idx[1]];
+            ++fine[2 * kStride + idx[2]];
+            ++fine[3 * kStride + idx[3]];
+          }
+          const __m128i raw = _mm_loadl_epi64(reinterpret_cast<const __m128i*>(p16 + 2 * j));
+          const __m128 z = _mm_mul_ps(_mm_cvtepi32_ps(_mm_unpacklo_epi16(raw, _mm_setzero_si128())), scale);
+          const __m128 u = _mm_add_ps(_mm_set1_ps(static_cast<float>(u0 + j)), lane);
+          const __m128 x = _mm_mul_ps(_mm_mul_ps(_mm_sub_ps(u, cx), z), inv_fx);
+          const __m128 y = _mm_mul_ps(z, yv4);
+          ax = _mm_add_ps(ax, _mm_and_ps(in, _mm_sub_ps(x, x04)));
+          ay = _mm_add_ps(ay, _mm_and_ps(in, _mm_sub_ps(y, y04)));
+          az = _mm_add_ps(az, _mm_and_ps(in, _mm_sub_ps(z, z04)));
+          const __m128 e = _mm_and_ps(in, _mm_sub_ps(rv, r04));
+          ar = _mm_add_ps(ar, e);
+          arr = _mm_add_ps(arr, _mm_mul_ps(e, e));
+          cnt = _mm_sub_epi32(cnt, ini);
+        }
+        flush(&dx, ax);
+        flush(&dy, ay);
+        flush(&dz, az);
+        flush(&dr, ar);
+        flush(&drr, arr);
+      }
+      sx += hsum(dx);
+      sy += hsum(dy);
+      sz += hsum(dz);
+      sr += hsum(dr);
+      srr += hsum(drr);
+      _mm_store_si128(reinterpret_cast<__m128i*>(idx), cnt);
+      count += static_cast<int>(idx[0] + idx[1] + idx[2] + idx[3]);
+    }
+#endif
     for (; j < nu; ++j)
     {
       if (!(r[j] >= lo && r[j] <= hi)) continue;
       if (kFineHist) ++fine[1 + std::min(kFine - 1, static_cast<int>((r[j] - lo) * fine_scale))];
       const int u = u0 + j * ds;
-      const Eigen::Vector3f q = c.unproject(u, d.v, d.depth(row, u));
-      sx += static_cast<double>(q.x()) - ref[0];
-      sy += static_cast<double>(q.y()) - ref[1];
-      sz += static_cast<double>(q.z()) - ref[2];
+      const float z = d.depth(row, u);
+      sx += static_cast<double>((static_cast<float>(u) - c.cx) * z * d.inv_fx) - ref[0];
+      sy += static_cast<double>(z * yv) - ref[1];
+      sz += static_cast<double>(z) - ref[2];
       const double e = static_cast<double>(r[j]) - ref[3];
       sr += e;
       srr += e * e;

@@ -1,0 +1,176 @@
+// The chain and BoxDepth through a 16UC1 depth image against through the XYZ cloud of the same depths, on the same
+// frames, run alternately. A robot's stream brings every frame new from memory, so the frames are many and distinct
+// (32 frames of 4.9 MB clouds are far beyond the caches) and each is read once per pass, as a nodelet would.
+//
+//   bench_depth_image [--frames N] [--passes P] [--scene NAME]
+//
+// Prints per path the median ms per frame over frames and passes, and the median over frames of the ratio of the
+// cloud's time to the depth image's on the same frame in the same pass.
+#include "substation_perception/chain/cuboid_pipeline.h"
+#include "substation_perception/depth/box_depth.h"
+#include "substation_perception/sim/renderer.h"
+#include "substation_perception/sim/scene.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <limits>
+#include <string>
+#include <vector>
+
+namespace sp = substation_perception::core;
+
+namespace
+{
+struct Frame
+{
+  std::vector<std::uint16_t> mm, labels;
+  std::vector<float> cloud;
+  std::vector<sp::Detection2D> detections;
+};
+
+double median(std::vector<double> v)
+{
+  if (v.empty()) return 0.0;
+  std::nth_element(v.begin(), v.begin() + static_cast<long>(v.size() / 2), v.end());
+  return v[v.size() / 2];
+}
+
+template <typename F>
+double timeMs(F&& f)
+{
+  const auto t0 = std::chrono::steady_clock::now();
+  f();
+  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+}
+}  // namespace
+
+int main(int argc, char** argv)
+{
+  int frames = 32, passes = 5;
+  std::string scene_name = "substation_bay";
+  for (int i = 1; i < argc; ++i)
+  {
+    const std::string a = argv[i];
+    if (a == "--frames" && i + 1 < argc)
+      frames = std::max(2, std::atoi(argv[++i]));
+    else if (a == "--passes" && i + 1 < argc)
+      passes = std::max(1, std::atoi(argv[++i]));
+    else if (a == "--scene" && i + 1 < argc)
+      scene_name = argv[++i];
+    else
+    {
+      std::fprintf(stderr, "usage: bench_depth_image [--frames N] [--passes P] [--scene NAME]\n");
+      return 2;
+    }
+  }
+  const sp::Scene scene = sp::loadScene(std::string(SP_SOURCE_DIR) + "/config/scenes/" + scene_name + ".yaml");
+  const sp::CameraIntrinsics camera;
+  const sp::SceneRenderer renderer(scene, camera, sp::DepthNoiseModel(), 3);
+  const int n = camera.width * camera.height;
+  std::vector<Frame> all(static_cast<std::size_t>(frames));
+  std::vector<float> rendered(4 * static_cast<std::size_t>(n));
+  for (int f = 0; f < frames; ++f)
+  {
+    Frame& fr = all[static_cast<std::size_t>(f)];
+    fr.labels.resize(static_cast<std::size_t>(n));
+    sp::FrameBuffers buffers;
+    buffers.points = rendered.data();
+    buffers.labels = fr.labels.data();
+    const Eigen::Isometry3d T = scene.camera_path.poseAt(scene.camera_path.duration() * f / frames);
+    renderer.render(T, static_cast<std::uint64_t>(f), buffers);
+    for (const sp::GroundTruthBox& gt : renderer.groundTruth(T, fr.labels.data()))
+    {
+      if (gt.visible_pixels < 2000) continue;
+      sp::Detection2D d;
+      d.id = gt.instance_id;
+      d.class_name = gt.class_name;
+      d.score = 1.0f;
+      d.roi_x = gt.roi_x;
+      d.roi_y = gt.roi_y;
+      d.roi_width = gt.roi_width;
+      d.roi_height = gt.roi_height;
+      fr.detections.push_back(d);
+    }
+    // 16UC1 as a driver publishes it, and the cloud depth_image_proc would make of it.
+    fr.mm.assign(static_cast<std::size_t>(n), 0);
+    fr.cloud.assign(4 * static_cast<std::size_t>(n), std::numeric_limits<float>::quiet_NaN());
+    const sp::CloudView depth =
+        sp::CloudView::depthImage(fr.mm.data(), camera.width, camera.height, 2 * camera.width,
+                                  sp::CloudView::Encoding::depth_u16, static_cast<float>(camera.fx),
+                                  static_cast<float>(camera.fy), static_cast<float>(camera.cx),
+                                  static_cast<float>(camera.cy));
+    for (int i = 0; i < n; ++i)
+    {
+      const float z = rendered[4 * static_cast<std::size_t>(i) + 2];
+      if (!(z > 0.0f) || !(z < 65.0f)) continue;
+      fr.mm[static_cast<std::size_t>(i)] = static_cast<std::uint16_t>(std::lround(z * 1000.0f));
+      const Eigen::Vector3f p = depth.point(i);
+      std::memcpy(&fr.cloud[4 * static_cast<std::size_t>(i)], p.data(), 3 * sizeof(float));
+    }
+  }
+  const auto depthView = [&](const Frame& fr)
+  {
+    return sp::CloudView::depthImage(fr.mm.data(), camera.width, camera.height, 2 * camera.width,
+                                     sp::CloudView::Encoding::depth_u16, static_cast<float>(camera.fx),
+                                     static_cast<float>(camera.fy), static_cast<float>(camera.cx),
+                                     static_cast<float>(camera.cy));
+  };
+  const sp::CuboidPipelineConfig chain_config;
+  sp::BoxDepthEstimator box_depth{sp::BoxDepthConfig()};
+  // [path][frame][pass]: 0 chain/cloud, 1 chain/depth, 2 BoxDepth/cloud, 3 BoxDepth/depth
+  std::vector<double> ms[4], ratio_chain, ratio_box;
+  double sink = 0.0;
+  int instances = 0;
+  for (int pass = 0; pass < passes + 1; ++pass)  // pass 0 warms up
+    for (int f = 0; f < frames; ++f)
+    {
+      const Frame& fr = all[static_cast<std::size_t>(f)];
+      const sp::CloudView cloud = sp::CloudView::packedXyz(fr.cloud.data(), camera.width, camera.height);
+      const sp::CloudView depth = depthView(fr);
+      const sp::LabelView labels = sp::LabelView::mono16(fr.labels.data(), camera.width, camera.height);
+      // Alternate which goes first, so neither always finds the other's lines in the cache.
+      double t[4];
+      const bool depth_first = (f + pass) % 2 == 1;
+      for (int k = 0; k < 2; ++k)
+      {
+        const bool use_depth = (k == 0) == depth_first;
+        t[use_depth ? 1 : 0] = timeMs(
+            [&]
+            {
+              const sp::FrameFit fit =
+                  sp::fitCuboids(use_depth ? depth : cloud, labels, fr.detections, scene.catalog, chain_config);
+              for (const sp::InstanceFit& i : fit.instances) sink += i.cuboid.position.x();
+              if (pass == 1 && !use_depth) instances += static_cast<int>(fit.instances.size());
+            });
+      }
+      for (int k = 0; k < 2; ++k)
+      {
+        const bool use_depth = (k == 0) == depth_first;
+        t[use_depth ? 3 : 2] = timeMs(
+            [&]
+            {
+              for (const sp::DepthResult& r : box_depth.estimate(use_depth ? depth : cloud, nullptr, fr.detections))
+                sink += r.distance;
+            });
+      }
+      if (pass == 0) continue;
+      for (int k = 0; k < 4; ++k) ms[k].push_back(t[k]);
+      ratio_chain.push_back(t[0] / t[1]);
+      ratio_box.push_back(t[2] / t[3]);
+    }
+  std::printf("bench_depth_image: %s, %d frames of 640x480 (16UC1 %zu KB against XYZ cloud %zu KB a frame), %d "
+              "passes, %d instances a pass, one thread\n",
+              scene_name.c_str(), frames, static_cast<std::size_t>(2 * n) / 1024,
+              static_cast<std::size_t>(16 * n) / 1024, passes, instances);
+  std::printf("%-10s %12s %12s %14s\n", "stage", "cloud ms", "depth ms", "cloud/depth");
+  std::printf("%-10s %12.3f %12.3f %14.2f\n", "chain", median(ms[0]), median(ms[1]), median(ratio_chain));
+  std::printf("%-10s %12.3f %12.3f %14.2f\n", "BoxDepth", median(ms[2]), median(ms[3]), median(ratio_box));
+  std::printf("medians over frames and passes; cloud/depth: median over frames of the ratio on the same frame and "
+              "pass (sink %g)\n",
+              sink);
+  return 0;
+}
