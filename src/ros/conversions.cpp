@@ -45,6 +45,33 @@ std::string makeCloudView(const sensor_msgs::PointCloud2& msg, core::CloudView* 
   return std::string();
 }
 
+std::string makeDepthView(const sensor_msgs::Image& msg, const sensor_msgs::CameraInfo& info, core::CloudView* view)
+{
+  namespace enc = sensor_msgs::image_encodings;
+  core::CloudView::Encoding encoding;
+  if (msg.encoding == enc::TYPE_16UC1 || msg.encoding == enc::MONO16)
+    encoding = core::CloudView::Encoding::depth_u16;
+  else if (msg.encoding == enc::TYPE_32FC1)
+    encoding = core::CloudView::Encoding::depth_f32;
+  else
+    return "depth encoding '" + msg.encoding + "' is not 16UC1 (mm) or 32FC1 (m)";
+  if (msg.is_bigendian) return "big-endian depth images are not supported";
+  if (info.K[0] <= 0.0 || info.K[4] <= 0.0) return "camera_info K has no focal length (fx, fy must be > 0)";
+  // camera_info of a binned or cropped stream still describes the full sensor: K applies to width x height only.
+  if (info.width != 0 && (info.width != msg.width || info.height != msg.height))
+    return "camera_info is " + std::to_string(info.width) + "x" + std::to_string(info.height) + ", the depth image " +
+           std::to_string(msg.width) + "x" + std::to_string(msg.height);
+  if (msg.data.size() < static_cast<std::size_t>(msg.step) * msg.height) return "data is shorter than step * height";
+  const core::CloudView v = core::CloudView::depthImage(
+      msg.data.data(), static_cast<int>(msg.width), static_cast<int>(msg.height), static_cast<int>(msg.step), encoding,
+      static_cast<float>(info.K[0]), static_cast<float>(info.K[4]), static_cast<float>(info.K[2]),
+      static_cast<float>(info.K[5]));
+  const std::string problem = v.validate();
+  if (!problem.empty()) return problem;
+  *view = v;
+  return std::string();
+}
+
 std::string makeLabelView(const sensor_msgs::Image& msg, core::LabelView* view)
 {
   core::LabelView v;

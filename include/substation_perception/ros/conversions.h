@@ -10,6 +10,7 @@
 #include <substation_perception/Detection.h>
 
 #include <geometry_msgs/Pose.h>
+#include <sensor_msgs/CameraInfo.h>
 #include <sensor_msgs/Image.h>
 #include <sensor_msgs/PointCloud2.h>
 
@@ -22,6 +23,12 @@ namespace substation_perception
 /// \brief A view of the cloud's x/y/z bytes, no copy. Empty string on success, else the problem
 /// ("cloud is not organized", "field 'z' missing", "x is not FLOAT32", ...). The view is valid while msg lives.
 std::string makeCloudView(const sensor_msgs::PointCloud2& msg, core::CloudView* view);
+
+/// \brief A view of a depth image (16UC1 / mono16 millimetres, 0 = invalid; 32FC1 metres, NaN / inf invalid) with
+/// the pinhole of its camera_info (K; the image must be rectified, as drivers' image_raw of aligned or registered
+/// depth is), no copy. Empty string on success, else the problem (encoding, K of zeros, sizes that differ, ...).
+/// The view is valid while msg lives.
+std::string makeDepthView(const sensor_msgs::Image& msg, const sensor_msgs::CameraInfo& info, core::CloudView* view);
 
 /// \brief A view of a mono8/mono16 label image, no copy. Empty string on success, else the problem.
 std::string makeLabelView(const sensor_msgs::Image& msg, core::LabelView* view);

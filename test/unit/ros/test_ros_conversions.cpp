@@ -95,6 +95,70 @@ TEST(Conversions, CloudViewNamesWhatIsWrong)
   EXPECT_NE(sp::makeCloudView(short_data, &v).find("shorter"), std::string::npos);
 }
 
+TEST(Conversions, DepthViewReadsDriversDepthImagesInPlace)
+{
+  // realsense2_camera's aligned depth: 16UC1 millimetres, its colour camera_info.
+  sensor_msgs::Image depth;
+  depth.width = 4;
+  depth.height = 2;
+  depth.encoding = "16UC1";
+  depth.step = 8;
+  depth.data.assign(16, 0);
+  const std::uint16_t mm = 1500;
+  std::memcpy(&depth.data[2 * 6], &mm, 2);  // pixel (2, 1)
+  sensor_msgs::CameraInfo info;
+  info.width = 4;
+  info.height = 2;
+  info.K = {500.0, 0.0, 1.5, 0.0, 500.0, 0.5, 0.0, 0.0, 1.0};
+  substation_perception::core::CloudView view;
+  ASSERT_EQ(substation_perception::makeDepthView(depth, info, &view), "");
+  EXPECT_EQ(view.data, depth.data.data());  // in place
+  const Eigen::Vector3f p = view.point(6);
+  EXPECT_NEAR(p.x(), 0.5f * 1.5f / 500.0f, 1e-7f);
+  EXPECT_NEAR(p.y(), 0.5f * 1.5f / 500.0f, 1e-7f);
+  EXPECT_FLOAT_EQ(p.z(), 1.5f);
+  EXPECT_FALSE(view.isValid(0));  // 0 mm
+  // openni's 32FC1 metres.
+  sensor_msgs::Image metres = depth;
+  metres.encoding = "32FC1";
+  metres.step = 16;
+  metres.data.assign(32, 0);
+  const float z = 2.25f;
+  std::memcpy(&metres.data[4 * 6], &z, 4);
+  ASSERT_EQ(substation_perception::makeDepthView(metres, info, &view), "");
+  EXPECT_FLOAT_EQ(view.point(6).z(), 2.25f);
+}
+
+TEST(Conversions, DepthViewNamesWhatIsWrong)
+{
+  sensor_msgs::Image depth;
+  depth.width = 4;
+  depth.height = 2;
+  depth.encoding = "16UC1";
+  depth.step = 8;
+  depth.data.assign(16, 0);
+  sensor_msgs::CameraInfo info;
+  info.width = 4;
+  info.height = 2;
+  info.K = {500.0, 0.0, 1.5, 0.0, 500.0, 0.5, 0.0, 0.0, 1.0};
+  substation_perception::core::CloudView view;
+  const auto problem = [&](const sensor_msgs::Image& d, const sensor_msgs::CameraInfo& i)
+  { return substation_perception::makeDepthView(d, i, &view); };
+  sensor_msgs::Image bgr = depth;
+  bgr.encoding = "bgr8";
+  EXPECT_NE(problem(bgr, info).find("'bgr8' is not 16UC1"), std::string::npos);
+  sensor_msgs::CameraInfo no_k = info;
+  no_k.K = {};
+  EXPECT_NE(problem(depth, no_k).find("K has no focal length"), std::string::npos);
+  sensor_msgs::CameraInfo other = info;
+  other.width = 640;
+  other.height = 480;
+  EXPECT_NE(problem(depth, other).find("camera_info is 640x480, the depth image 4x2"), std::string::npos);
+  sensor_msgs::Image shorter = depth;
+  shorter.data.resize(10);
+  EXPECT_NE(problem(shorter, info).find("shorter"), std::string::npos);
+}
+
 TEST(Conversions, LabelViewAcceptsMono8AndMono16Only)
 {
   sensor_msgs::Image img;
