@@ -24,6 +24,10 @@ namespace core
 {
 CloudView SceneFolder::cloud() const
 {
+  if (!depth_mm.empty())
+    return CloudView::depthImage(depth_mm.data(), width, height, 2 * width, CloudView::Encoding::depth_u16,
+                                 static_cast<float>(camera.fx), static_cast<float>(camera.fy),
+                                 static_cast<float>(camera.cx), static_cast<float>(camera.cy));
   return CloudView::packedXyz(points.data(), width, height);
 }
 
@@ -97,7 +101,7 @@ std::vector<double> numbers(const YAML::Node& node, const std::string& path, con
 
 void readCloud(const std::string& path, SceneFolder& scene)
 {
-  if (!fileExists(path)) throw ConfigError(path, "missing");
+  if (!fileExists(path)) throw ConfigError(path, "missing (and no depth.png either)");
   // The header first: PCL 1.13's PCDReader::read crashes on a file whose header it could not parse.
   pcl::PCDReader reader;
   pcl::PCLPointCloud2 header;
@@ -126,6 +130,7 @@ void readCloud(const std::string& path, SceneFolder& scene)
   }
   for (int k = 0; k < 3; ++k)
     if (offset[k] < 0) throw ConfigError(path, std::string("has no field ") + names[k]);
+  scene.has_colour = offset[3] >= 0;
   scene.width = static_cast<int>(cloud.width);
   scene.height = static_cast<int>(cloud.height);
   const std::size_t n = static_cast<std::size_t>(scene.width) * scene.height;
@@ -143,6 +148,53 @@ void readCloud(const std::string& path, SceneFolder& scene)
         if (offset[k] >= 0) std::memcpy(out + k, p + offset[k], sizeof(float));
     }
   }
+}
+
+void readDepthPng(const std::string& path, SceneFolder& scene)
+{
+  const cv::Mat image = cv::imread(path, cv::IMREAD_UNCHANGED);
+  if (image.empty()) throw ConfigError(path, "cannot be read as an image");
+  if (image.channels() != 1 || image.depth() != CV_16U)
+    throw ConfigError(path, "must be a single-channel 16-bit PNG of millimetres");
+  if (image.rows <= 1) throw ConfigError(path, "is not organized (one row)");
+  scene.width = image.cols;
+  scene.height = image.rows;
+  scene.depth_mm.resize(static_cast<std::size_t>(scene.width) * scene.height);
+  for (int v = 0; v < image.rows; ++v)
+    for (int u = 0; u < image.cols; ++u)
+      scene.depth_mm[static_cast<std::size_t>(v) * scene.width + u] = image.at<std::uint16_t>(v, u);
+}
+
+/// depth.png's points (with camera_info's K) into points, and color.png's rgb when the folder has one.
+void depthToPoints(const std::string& directory, SceneFolder& scene)
+{
+  const std::size_t n = static_cast<std::size_t>(scene.width) * scene.height;
+  scene.points.assign(4 * n, 0.0f);
+  const CloudView view = scene.cloud();
+  for (std::size_t i = 0; i < n; ++i)
+  {
+    const Eigen::Vector3f p = view.point(static_cast<int>(i));
+    std::memcpy(&scene.points[4 * i], p.data(), 3 * sizeof(float));
+  }
+  const std::string color = join(directory, "color.png");
+  if (!fileExists(color)) return;
+  const cv::Mat image = cv::imread(color, cv::IMREAD_COLOR);  // BGR
+  if (image.empty()) throw ConfigError(color, "cannot be read as an image");
+  if (image.cols != scene.width || image.rows != scene.height)
+  {
+    std::ostringstream s;
+    s << "is " << image.cols << "x" << image.rows << " but depth.png is " << scene.width << "x" << scene.height;
+    throw ConfigError(color, s.str());
+  }
+  for (int v = 0; v < image.rows; ++v)
+    for (int u = 0; u < image.cols; ++u)
+    {
+      const cv::Vec3b bgr = image.at<cv::Vec3b>(v, u);
+      const std::uint32_t rgb = (static_cast<std::uint32_t>(bgr[2]) << 16) | (static_cast<std::uint32_t>(bgr[1]) << 8) |
+                                static_cast<std::uint32_t>(bgr[0]);
+      std::memcpy(&scene.points[4 * (static_cast<std::size_t>(v) * scene.width + u) + 3], &rgb, sizeof(rgb));
+    }
+  scene.has_colour = true;
 }
 
 void readLabels(const std::string& path, SceneFolder& scene)
@@ -259,10 +311,16 @@ SceneFolder readSceneFolder(const std::string& directory)
   SceneFolder scene;
   scene.path = directory;
   scene.name = baseName(directory);
-  readCloud(join(directory, "cloud.pcd"), scene);
+  const std::string pcd = join(directory, "cloud.pcd"), depth = join(directory, "depth.png");
+  const bool from_depth = !fileExists(pcd) && fileExists(depth);
+  if (from_depth)
+    readDepthPng(depth, scene);
+  else
+    readCloud(pcd, scene);
   readLabels(join(directory, "labels.png"), scene);
   readInstances(join(directory, "instances.yaml"), scene);
   readCameraInfo(join(directory, "camera_info.yaml"), scene);
+  if (from_depth) depthToPoints(directory, scene);
   const std::string gt = join(directory, "gt.yaml");
   if (fileExists(gt)) readGroundTruth(gt, scene);
   return scene;

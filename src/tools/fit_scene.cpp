@@ -208,7 +208,8 @@ int main(int argc, char** argv)
       sp::InstanceMasks masks;
       if (depth)
         masks = depth->segment(scene.cloud(), nullptr, Eigen::Vector3d::Zero(),
-                               sp::CloudColour::packedRgb(scene.points.data(), scene.width));
+                               scene.has_colour ? sp::CloudColour::packedRgb(scene.points.data(), scene.width)
+                                                : sp::CloudColour());
       if (network)
       {
         const cv::Mat rgb = sceneColour(scene);

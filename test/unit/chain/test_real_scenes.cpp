@@ -4,13 +4,18 @@
 #include "substation_perception/io/scene_folder.h"
 
 #include <gtest/gtest.h>
+#include <opencv2/core.hpp>
+#include <opencv2/imgcodecs.hpp>
 
 #include <dirent.h>
+#include <ftw.h>
 #include <sys/stat.h>
 
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
+#include <fstream>
 #include <map>
 #include <string>
 #include <vector>
@@ -242,4 +247,74 @@ TEST(RealScenes, StackedBoxesShareAPlane)
     std::printf("%s: box %d stands %.1f mm from box %d's top plane\n", s.scene, s.upper, 1000.0 * best, s.lower);
     EXPECT_LT(best, 0.012);
   }
+}
+
+namespace
+{
+void copyFile(const std::string& from, const std::string& to)
+{
+  std::ifstream in(from, std::ios::binary);
+  std::ofstream out(to, std::ios::binary);
+  out << in.rdbuf();
+}
+}  // namespace
+
+TEST(RealScenes, ADepthPngTwinFitsTheSameCuboids)
+{
+  // Robots' people export depth.png (16-bit mm) + color.png from bags instead of clouds: each scene's twin, made
+  // here from its cloud, must fit within what the millimetres change.
+  SKIP_WITHOUT_DATA();
+  char tmpl[] = "/tmp/sp_depth_twin_XXXXXX";
+  const char* tmp = ::mkdtemp(tmpl);
+  ASSERT_NE(tmp, nullptr);
+  static const sp::Catalog catalog = sp::Catalog::load(kRoot + "/catalog.yaml");
+  double worst_t = 0.0, worst_r = 0.0;
+  int compared = 0;
+  for (const std::string& name : sceneDirs())
+  {
+    const Fitted& f = fitted(name);
+    const std::string twin = std::string(tmp) + "/" + name;
+    ASSERT_EQ(::mkdir(twin.c_str(), 0755), 0);
+    cv::Mat depth(f.scene.height, f.scene.width, CV_16UC1, cv::Scalar(0)), bgr(f.scene.height, f.scene.width, CV_8UC3);
+    for (int v = 0; v < f.scene.height; ++v)
+      for (int u = 0; u < f.scene.width; ++u)
+      {
+        const float* p = &f.scene.points[4 * (static_cast<std::size_t>(v) * f.scene.width + u)];
+        if (p[2] > 0.0f && p[2] < 65.0f) depth.at<std::uint16_t>(v, u) = static_cast<std::uint16_t>(std::lround(p[2] * 1000.0f));
+        std::uint32_t rgb;
+        std::memcpy(&rgb, &p[3], 4);
+        bgr.at<cv::Vec3b>(v, u) = cv::Vec3b(rgb & 0xff, (rgb >> 8) & 0xff, (rgb >> 16) & 0xff);
+      }
+    ASSERT_TRUE(cv::imwrite(twin + "/depth.png", depth));
+    ASSERT_TRUE(cv::imwrite(twin + "/color.png", bgr));
+    for (const char* file : {"labels.png", "instances.yaml", "camera_info.yaml"})
+      copyFile(kRoot + "/" + name + "/" + file, twin + "/" + file);
+    const sp::SceneFolder s = sp::readSceneFolder(twin);
+    ASSERT_FALSE(s.depth_mm.empty()) << name;
+    EXPECT_TRUE(s.cloud().isDepthImage());
+    EXPECT_TRUE(s.has_colour);
+    EXPECT_EQ(std::memcmp(&s.points[3], &f.scene.points[3], sizeof(float)), 0);  // the rgb came through
+    const sp::FrameFit fit = sp::fitCuboids(s.cloud(), s.labelView(), s.instances, catalog, sp::CuboidPipelineConfig());
+    ASSERT_EQ(fit.instances.size(), f.fit.instances.size()) << name;
+    for (std::size_t i = 0; i < fit.instances.size(); ++i)
+    {
+      const sp::InstanceFit& a = f.fit.instances[i];
+      const sp::InstanceFit& b = fit.instances[i];
+      SCOPED_TRACE(name + " instance " + std::to_string(a.id));
+      ASSERT_EQ(a.ok(), b.ok()) << b.message;
+      if (!a.ok() || a.cuboid.face != b.cuboid.face) continue;
+      ++compared;
+      const double t = (a.cuboid.position - b.cuboid.position).norm();
+      const double r = Eigen::AngleAxisd(a.cuboid.rotation.transpose() * b.cuboid.rotation).angle() * 180.0 / M_PI;
+      worst_t = std::max(worst_t, t);
+      worst_r = std::max(worst_r, r);
+      EXPECT_LT(t, 0.003);
+      EXPECT_LT(r, 1.0);
+    }
+  }
+  std::printf("depth.png twins: %d cuboids compared, largest differences %.2f mm, %.3f deg\n", compared,
+              1000.0 * worst_t, worst_r);
+  EXPECT_GE(compared, 20);
+  ::nftw(tmp, [](const char* p, const struct stat*, int, struct FTW*) { return ::remove(p); }, 16,
+         FTW_DEPTH | FTW_PHYS);
 }

@@ -167,6 +167,42 @@ TEST(SceneFolder, ErrorsNameTheFile)
   sp::writeSceneFolder(garbage, s);
   std::ofstream(garbage + "/cloud.pcd") << "not a pcd\n";
   expectErrorNaming(garbage, "cloud.pcd");
+
+  // depth.png folders (no cloud.pcd): 8-bit depth, and a color.png of another size.
+  const std::string eight = root + "/eight";
+  sp::writeSceneFolder(eight, s);
+  ASSERT_EQ(std::remove((eight + "/cloud.pcd").c_str()), 0);
+  ASSERT_TRUE(cv::imwrite(eight + "/depth.png", cv::Mat(s.height, s.width, CV_8UC1, cv::Scalar(7))));
+  expectErrorNaming(eight, "depth.png");
+  const std::string small = root + "/small";
+  sp::writeSceneFolder(small, s);
+  ASSERT_EQ(std::remove((small + "/cloud.pcd").c_str()), 0);
+  ASSERT_TRUE(cv::imwrite(small + "/depth.png", cv::Mat(s.height, s.width, CV_16UC1, cv::Scalar(1500))));
+  ASSERT_TRUE(cv::imwrite(small + "/color.png", cv::Mat(4, 4, CV_8UC3, cv::Scalar(0, 0, 0))));
+  expectErrorNaming(small, "color.png");
+}
+
+TEST(SceneFolder, ReadsADepthPngFolderInPlace)
+{
+  const TempDir tmp;
+  const sp::SceneFolder s = sampleScene();
+  const std::string dir = tmp.path() + "/depth";
+  sp::writeSceneFolder(dir, s);
+  ASSERT_EQ(std::remove((dir + "/cloud.pcd").c_str()), 0);
+  cv::Mat depth(s.height, s.width, CV_16UC1, cv::Scalar(0));
+  depth.at<std::uint16_t>(3, 5) = 2345;
+  ASSERT_TRUE(cv::imwrite(dir + "/depth.png", depth));
+  const sp::SceneFolder d = sp::readSceneFolder(dir);
+  ASSERT_EQ(d.width, s.width);
+  EXPECT_FALSE(d.has_colour);  // no color.png
+  const sp::CloudView view = d.cloud();
+  ASSERT_TRUE(view.isDepthImage());
+  EXPECT_EQ(view.validate(), "");
+  const int i = 3 * s.width + 5;
+  EXPECT_FLOAT_EQ(view.z(i), 2.345f);
+  EXPECT_NEAR(view.x(i), (5 - d.camera.cx) * 2.345 / d.camera.fx, 1e-6);
+  EXPECT_FLOAT_EQ(d.points[4 * static_cast<std::size_t>(i) + 2], 2.345f);  // points holds the same, back-projected
+  EXPECT_FALSE(view.isValid(0));                                           // 0 mm
 }
 
 TEST(SceneFolder, WriterRejectsInconsistentBuffers)
