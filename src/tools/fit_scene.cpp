@@ -1,7 +1,7 @@
 // fit_scene: runs the cuboid-fitting chain on recorded scene folders and prints one JSON line per instance.
 //
 //   fit_scene --catalog CATALOG.yaml [--segmenter labels|depth|onnx] [--model FILE.onnx]
-//             [--class-names FILE] [--input-size N] SCENE_DIR...
+//             [--class-names FILE] [--input-size N] [--distances] SCENE_DIR...
 //
 // --segmenter picks where the masks come from: `labels` (default) the scene's labels.png and instances.yaml;
 // `depth` the DepthSegmenter on the cloud; `onnx` the NetworkSegmenter on the scene's colour (color.png when the
@@ -10,11 +10,14 @@
 //
 // {"scene": <dir name>, "id": k, "class": "...", "pose": [16 numbers, T_cam_box row-major, metres],
 //  "dims": [x, y, z], "face": "...", "partial": bool, "n_points": n, "n_inliers": n, "t_ms": t}
+// --distances adds per instance {"scene", "id", "class", "distance": m, "n_points": n, "method", "status", "t_ms"}
+// (BoxDepth, robust, through the instance's mask).
 // A class without catalog dimensions gets the face pose and its measured sides (dims [long, short, 0],
 // face "measured"). An instance the chain could not fit gets pose and dims null plus "error". Errors
 // reading a scene go to stderr naming the file; the exit code is 0 only when every scene was read.
 #include "substation_perception/chain/cuboid_pipeline.h"
 #include "substation_perception/common/config_error.h"
+#include "substation_perception/depth/box_depth.h"
 #include "substation_perception/io/catalog.h"
 #include "substation_perception/io/scene_folder.h"
 #include "substation_perception/segment/depth_segmenter.h"
@@ -23,6 +26,8 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -95,14 +100,48 @@ std::string line(const std::string& scene, const sp::InstanceFit& fit)
   return o.str();
 }
 
+/// --distances: BoxDepth's distance of one detection (the robust method, through its mask).
+std::string distanceLine(const std::string& scene, const sp::Detection2D& d, const sp::DepthResult& r, double ms)
+{
+  std::ostringstream o;
+  o << "{\"scene\": " << jsonString(scene) << ", \"id\": " << d.id << ", \"class\": " << jsonString(d.class_name)
+    << ", \"distance\": " << (r.valid ? jsonNumber(r.distance) : "null") << ", \"n_points\": " << r.n_points
+    << ", \"method\": " << jsonString(r.used_mask ? "robust_mask" : "robust_box")
+    << ", \"status\": " << jsonString(sp::toString(r.status)) << ", \"t_ms\": " << jsonNumber(ms) << "}";
+  return o.str();
+}
+
+/// Detection ROIs from the label image (instances.yaml gives none): BoxDepth reads the box.
+void roisFromLabels(const sp::SceneFolder& scene, std::vector<sp::Detection2D>& detections)
+{
+  for (sp::Detection2D& d : detections)
+  {
+    int u0 = scene.width, v0 = scene.height, u1 = -1, v1 = -1;
+    for (int v = 0; v < scene.height; ++v)
+      for (int u = 0; u < scene.width; ++u)
+        if (scene.labels[static_cast<std::size_t>(v) * scene.width + u] == d.id)
+        {
+          u0 = std::min(u0, u);
+          v0 = std::min(v0, v);
+          u1 = std::max(u1, u);
+          v1 = std::max(v1, v);
+        }
+    d.roi_x = u1 >= 0 ? u0 : 0;
+    d.roi_y = u1 >= 0 ? v0 : 0;
+    d.roi_width = u1 >= 0 ? u1 - u0 + 1 : 0;
+    d.roi_height = u1 >= 0 ? v1 - v0 + 1 : 0;
+  }
+}
+
 int usage(const char* argv0)
 {
   std::cerr << "usage: " << argv0
             << " --catalog CATALOG.yaml [--segmenter labels|depth|onnx] [--model FILE.onnx] [--class-names FILE]"
-               " SCENE_DIR...\n"
-            << "Fits the cuboids of every instance of each scene folder (cloud.pcd, labels.png, instances.yaml,\n"
-            << "camera_info.yaml) and prints one JSON line per instance. --segmenter depth or onnx makes the masks\n"
-            << "from the cloud or the colour image instead of labels.png.\n";
+               " [--distances] SCENE_DIR...\n"
+            << "Fits the cuboids of every instance of each scene folder (cloud.pcd or depth.png, labels.png,\n"
+            << "instances.yaml, camera_info.yaml) and prints one JSON line per instance. --segmenter depth or onnx\n"
+            << "makes the masks from the cloud or the colour image instead of labels.png. --distances adds one line\n"
+            << "per instance with BoxDepth's distance.\n";
   return 2;
 }
 
@@ -134,6 +173,7 @@ int main(int argc, char** argv)
 {
   std::string catalog_path, segmenter = "labels", model, class_names;
   int input_size = 640;
+  bool distances = false;
   std::vector<std::string> scenes;
   for (int i = 1; i < argc; ++i)
   {
@@ -148,6 +188,8 @@ int main(int argc, char** argv)
       class_names = argv[++i];
     else if (arg == "--input-size" && i + 1 < argc)
       input_size = std::atoi(argv[++i]);
+    else if (arg == "--distances")
+      distances = true;
     else if (arg == "-h" || arg == "--help")
       return usage(argv[0]);
     else if (!arg.empty() && arg[0] == '-')
@@ -189,6 +231,7 @@ int main(int argc, char** argv)
     return 1;
   }
   const sp::CuboidPipelineConfig config;
+  sp::BoxDepthEstimator box_depth{sp::BoxDepthConfig()};
   bool all_read = true;
   for (const std::string& dir : scenes)
   {
@@ -237,6 +280,17 @@ int main(int argc, char** argv)
     {
       std::cout << line(scene.name, fit) << "\n";
       if (!fit.ok()) std::cerr << "fit_scene: " << scene.name << ": instance " << fit.id << ": " << fit.message << "\n";
+    }
+    if (!distances) continue;
+    std::vector<sp::Detection2D> detections = scene.instances;
+    roisFromLabels(scene, detections);
+    const sp::LabelView labels = scene.labelView();
+    for (const sp::Detection2D& d : detections)
+    {
+      const auto t0 = std::chrono::steady_clock::now();
+      const sp::DepthResult r = box_depth.estimateOne(scene.cloud(), &labels, d);
+      const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+      std::cout << distanceLine(scene.name, d, r, ms) << "\n";
     }
   }
   std::cout.flush();
