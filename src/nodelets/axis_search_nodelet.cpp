@@ -37,16 +37,16 @@ private:
     c->mask_erode_px = rc.erode_px;
   }
 
-  void process(const CloudConstPtr& cloud, const UpstreamConstPtr& faces) override
+  void process(const CameraFrame& frame, const UpstreamConstPtr& faces) override
   {
-    NODELET_DEBUG("AxisSearch: received cloud %p stamp %.6f", static_cast<const void*>(cloud.get()),
-                  cloud->header.stamp.toSec());
+    NODELET_DEBUG("AxisSearch: received %s %p stamp %.6f", frame.kind(), frame.address(),
+                  frame.header().stamp.toSec());
     RectangleArrayPtr out = boost::make_shared<RectangleArray>();
-    out->header = cloud->header;
-    out->cloud_width = cloud->width;
-    out->cloud_height = cloud->height;
+    out->header = frame.header();
+    out->cloud_width = frame.width();
+    out->cloud_height = frame.height();
     core::CloudView view;
-    const std::string problem = checkFrame(*cloud, faces->cloud_width, faces->cloud_height, "faces", &view);
+    const std::string problem = checkFrame(frame, faces->cloud_width, faces->cloud_height, "faces", &view);
     if (!problem.empty()) return publishEmpty(pub_, out, problem);
     const core::AxisSearchConfig config = config_.get();
     for (const SegmentFaces& f : faces->objects)
@@ -61,7 +61,7 @@ private:
       for (const FacePlane& plane : f.planes)
       {
         if (!obj.status.empty()) break;
-        obj.status = checkIndices(plane.inlier_indices, *cloud);
+        obj.status = checkIndices(plane.inlier_indices, frame.width(), frame.height());
         if (!obj.status.empty()) break;
         const core::FaceRectangle r = core::searchAxes(view, fromFacePlaneMsg(plane), config);
         obj.rectangles.push_back(toFaceRectangleMsg(r));

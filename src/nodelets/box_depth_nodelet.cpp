@@ -49,16 +49,17 @@ private:
     onInitPostProcess();
   }
 
-  void process(const CloudConstPtr& cloud, const UpstreamConstPtr& seg) override
+  void process(const CameraFrame& frame, const UpstreamConstPtr& seg) override
   {
     ObjectDistanceArrayPtr out = boost::make_shared<ObjectDistanceArray>();
-    out->header = cloud->header;
+    out->header = frame.header();
     core::CloudView cloud_view;
     std::string problem;
-    if (!acceptStamp(cloud->header.stamp, "points"))
-      problem = "points: stamp older than the last one: out of order";
-    else if (!(problem = makeCloudView(*cloud, &cloud_view)).empty())
-      problem = "points: " + problem;
+    const std::string topic = frame.topic();
+    if (!acceptStamp(frame.header().stamp, topic))
+      problem = topic + ": stamp older than the last one: out of order";
+    else if (!(problem = frame.view(&cloud_view)).empty())
+      problem = topic + ": " + problem;
     if (!problem.empty()) return publishEmpty(distances_pub_, out, problem);
 
     core::LabelView label_view;
@@ -136,7 +137,7 @@ private:
       else
         NODELET_INFO("proximity alert cleared: %s %u at %.2f m%s", e.class_name.c_str(), e.id, e.distance,
                      e.lost ? " (not seen any more)" : "");
-      alerts_pub_.publish(toProximityAlertMsg(e, cloud->header));
+      alerts_pub_.publish(toProximityAlertMsg(e, frame.header()));
     }
     if (markers_pub_.getNumSubscribers() > 0) markers_pub_.publish(makeDistanceMarkers(*out, alert_active));
     distances_pub_.publish(out);

@@ -44,19 +44,18 @@ private:
     c->depth_gap_rel = rc.depth_gap_rel;
   }
 
-  void process(const CloudConstPtr& cloud, const UpstreamConstPtr& seg) override
+  void process(const CameraFrame& frame, const UpstreamConstPtr& seg) override
   {
-    NODELET_DEBUG("MaskCrop: received cloud %p stamp %.6f", static_cast<const void*>(cloud.get()),
-                  cloud->header.stamp.toSec());
+    NODELET_DEBUG("MaskCrop: received %s %p stamp %.6f", frame.kind(), frame.address(), frame.header().stamp.toSec());
     SegmentArrayPtr out = boost::make_shared<SegmentArray>();
-    out->header = cloud->header;
-    out->cloud_width = cloud->width;
-    out->cloud_height = cloud->height;
-    const std::string frame_problem = check(*cloud, *seg);
+    out->header = frame.header();
+    out->cloud_width = frame.width();
+    out->cloud_height = frame.height();
+    const std::string frame_problem = check(frame, *seg);
     if (!frame_problem.empty()) return publishEmpty(pub_, out, frame_problem);
     core::CloudView cloud_view;
     core::LabelView label_view;
-    makeCloudView(*cloud, &cloud_view);
+    frame.view(&cloud_view);
     makeLabelView(seg->labels, &label_view);
     std::vector<core::Detection2D> detections;
     detections.reserve(seg->detections.size());
@@ -76,18 +75,20 @@ private:
   }
 
   /// Frame-level checks, each naming the topic; "" when the pair is usable.
-  std::string check(const sensor_msgs::PointCloud2& cloud, const InstanceSegmentation& seg)
+  std::string check(const CameraFrame& frame, const InstanceSegmentation& seg)
   {
-    if (!acceptStamp(cloud.header.stamp, "points")) return "points: stamp older than the last one: out of order";
+    const std::string topic = frame.topic();
+    if (!acceptStamp(frame.header().stamp, topic)) return topic + ": stamp older than the last one: out of order";
     core::CloudView cv;
-    std::string problem = makeCloudView(cloud, &cv);
-    if (!problem.empty()) return "points: " + problem;
+    std::string problem = frame.view(&cv);
+    if (!problem.empty()) return topic + ": " + problem;
     core::LabelView lv;
     problem = makeLabelView(seg.labels, &lv);
     if (!problem.empty()) return "segmentation: " + problem;
-    if (seg.labels.width != cloud.width || seg.labels.height != cloud.height)
+    if (seg.labels.width != frame.width() || seg.labels.height != frame.height())
       return "segmentation: label image " + std::to_string(seg.labels.width) + "x" + std::to_string(seg.labels.height) +
-             " differs from the cloud's " + std::to_string(cloud.width) + "x" + std::to_string(cloud.height);
+             " differs from the cloud's " + std::to_string(frame.width()) + "x" + std::to_string(frame.height()) +
+             " (" + topic + "; the labels must be in its grid: register the depth to the colour image)";
     return std::string();
   }
 

@@ -43,16 +43,16 @@ private:
     c->orthogonality_tolerance_deg = rc.orthogonality_tolerance_deg;
   }
 
-  void process(const CloudConstPtr& cloud, const UpstreamConstPtr& segments) override
+  void process(const CameraFrame& frame, const UpstreamConstPtr& segments) override
   {
-    NODELET_DEBUG("PlaneSegmentation: received cloud %p stamp %.6f", static_cast<const void*>(cloud.get()),
-                  cloud->header.stamp.toSec());
+    NODELET_DEBUG("PlaneSegmentation: received %s %p stamp %.6f", frame.kind(), frame.address(),
+                  frame.header().stamp.toSec());
     FaceArrayPtr out = boost::make_shared<FaceArray>();
-    out->header = cloud->header;
-    out->cloud_width = cloud->width;
-    out->cloud_height = cloud->height;
+    out->header = frame.header();
+    out->cloud_width = frame.width();
+    out->cloud_height = frame.height();
     core::CloudView view;
-    const std::string problem = checkFrame(*cloud, segments->cloud_width, segments->cloud_height, "segments", &view);
+    const std::string problem = checkFrame(frame, segments->cloud_width, segments->cloud_height, "segments", &view);
     if (!problem.empty()) return publishEmpty(pub_, out, problem);
     const core::PlaneSegmentationConfig config = config_.get();
     for (const Segment& s : segments->segments)
@@ -64,7 +64,7 @@ private:
       faces.touches_border = s.touches_border;
       faces.n_points = static_cast<std::uint32_t>(s.indices.size());
       faces.status = s.status;
-      if (faces.status.empty()) faces.status = checkIndices(s.indices, *cloud);
+      if (faces.status.empty()) faces.status = checkIndices(s.indices, frame.width(), frame.height());
       if (faces.status.empty())
       {
         const core::PlaneSegmentationResult r = core::segmentPlanes(view, toIndices(s.indices), config);

@@ -52,6 +52,9 @@ private:
     cloud_pub_ = nh.advertise<sensor_msgs::PointCloud2>("points", 2);
     image_pub_ = nh.advertise<sensor_msgs::Image>("color/image_raw", 2);
     info_pub_ = nh.advertise<sensor_msgs::CameraInfo>("color/camera_info", 2);
+    // As realsense2_camera's aligned depth: 16UC1 millimetres (0 = no return) in the colour image's grid, the
+    // cloud's depths (made only while subscribed).
+    depth_pub_ = nh.advertise<sensor_msgs::Image>("aligned_depth_to_color/image_raw", 2);
     seg_pub_ = nh.advertise<InstanceSegmentation>("segmentation", 2);
     gt_cam_pub_ = nh.advertise<CuboidArray>("ground_truth/cuboids", 2);
     gt_map_pub_ = nh.advertise<CuboidArray>("ground_truth/cuboids_map", 2);
@@ -171,6 +174,7 @@ private:
       tf_.sendTransform(
           makeBodyTransforms(T_map_cam, renderer_->scene().floor_height, stamp, map_frame_, base_frame_, body_frame_));
     info_pub_.publish(makeCameraInfo(intrinsics_, cloud->header));
+    if (depth_pub_.getNumSubscribers() > 0) depth_pub_.publish(makeDepthImage(*cloud));
     cloud_pub_.publish(cloud);
     image_pub_.publish(image);
     seg_pub_.publish(seg);
@@ -219,7 +223,7 @@ private:
   int equipment_truth_stride_ = 4;
   std::string camera_frame_, body_frame_, base_frame_, map_frame_;
 
-  ros::Publisher cloud_pub_, image_pub_, info_pub_, seg_pub_, gt_cam_pub_, gt_map_pub_, gt_marker_pub_;
+  ros::Publisher cloud_pub_, image_pub_, info_pub_, depth_pub_, seg_pub_, gt_cam_pub_, gt_map_pub_, gt_marker_pub_;
   ros::Publisher equipment_pub_, gt_distance_pub_;
   tf2_ros::TransformBroadcaster tf_;
   tf2_ros::StaticTransformBroadcaster static_tf_;

@@ -45,6 +45,27 @@ sensor_msgs::ImagePtr makeRgbImage(const std_msgs::Header& header, int width, in
   return image;
 }
 
+sensor_msgs::ImagePtr makeDepthImage(const sensor_msgs::PointCloud2& cloud)
+{
+  sensor_msgs::ImagePtr image = boost::make_shared<sensor_msgs::Image>();
+  image->header = cloud.header;
+  image->width = cloud.width;
+  image->height = cloud.height;
+  image->encoding = sensor_msgs::image_encodings::TYPE_16UC1;
+  image->step = 2 * cloud.width;
+  image->data.assign(static_cast<std::size_t>(image->step) * image->height, 0);
+  const std::size_t n = static_cast<std::size_t>(cloud.width) * cloud.height;
+  for (std::size_t i = 0; i < n; ++i)
+  {
+    float z;
+    std::memcpy(&z, cloud.data.data() + 16 * i + 8, sizeof(z));
+    if (!(z > 0.0f) || !(z < 65.0f)) continue;  // beyond 65.535 m a 16UC1 cannot hold it: no return
+    const std::uint16_t mm = static_cast<std::uint16_t>(std::lround(z * 1000.0f));
+    std::memcpy(image->data.data() + 2 * i, &mm, sizeof(mm));
+  }
+  return image;
+}
+
 void initLabelImage(const std_msgs::Header& header, int width, int height, sensor_msgs::Image* image)
 {
   image->header = header;

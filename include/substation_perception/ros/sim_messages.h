@@ -31,6 +31,10 @@ sensor_msgs::PointCloud2Ptr makeOrganizedCloud(const std_msgs::Header& header, i
 /// \brief An RGB8 image, its data allocated.
 sensor_msgs::ImagePtr makeRgbImage(const std_msgs::Header& header, int width, int height);
 
+/// \brief The 16UC1 depth image (millimetres, 0 = no return) of a 16-byte x, y, z, rgb cloud from
+/// makeOrganizedCloud, with its header: what realsense2_camera publishes as aligned depth.
+sensor_msgs::ImagePtr makeDepthImage(const sensor_msgs::PointCloud2& cloud);
+
 /// \brief Makes *image a MONO16 label image (little endian), its data allocated and zeroed.
 void initLabelImage(const std_msgs::Header& header, int width, int height, sensor_msgs::Image* image);
 

@@ -1,13 +1,15 @@
 /// \file
-/// \brief Base of the chain's stages that need the camera cloud next to an upstream result:
+/// \brief Base of the chain's stages that need the camera's points next to an upstream result:
 /// lazy subscription (NodeletLazy), message_filters ExactTime or ApproximateTime sync,
-/// and the one-output-per-accepted-input rule.
+/// and the one-output-per-accepted-input rule. The points are the organized cloud `points`, or with
+/// `~depth_input` a driver's depth image `depth` (16UC1 mm / 32FC1 m) and its `camera_info`, read in place.
 ///
 /// Threading: NodeletLazy runs callbacks on the multi-threaded queue by default; the synchronizer
 /// calls process() for one pair at a time per stage only if callbacks are serialised, so subclasses
 /// keep their mutable state guarded (the reconfigurable config in a ReconfigurableConfig).
 #pragma once
 
+#include "substation_perception/ros/camera_frame.h"
 #include "substation_perception/ros/conversions.h"
 #include "substation_perception/ros/index_check.h"
 #include "substation_perception/ros/stage_nodelet.h"
@@ -17,6 +19,8 @@
 #include <message_filters/sync_policies/exact_time.h>
 #include <message_filters/synchronizer.h>
 #include <nodelet_topic_tools/nodelet_lazy.h>
+#include <sensor_msgs/CameraInfo.h>
+#include <sensor_msgs/Image.h>
 #include <sensor_msgs/PointCloud2.h>
 
 #include <boost/bind/bind.hpp>
@@ -34,11 +38,13 @@ protected:
   using CloudConstPtr = sensor_msgs::PointCloud2ConstPtr;
   using UpstreamConstPtr = boost::shared_ptr<const Upstream>;
 
-  /// \brief Reads ~approximate_sync (false) and ~queue_size (10); call from onInit after NodeletLazy::onInit().
+  /// \brief Reads ~approximate_sync (false), ~queue_size (10) and ~depth_input (false); call from onInit after
+  /// NodeletLazy::onInit().
   void readSyncParams(const std::string& upstream_topic)
   {
     upstream_topic_ = upstream_topic;
     pnh_->param("approximate_sync", approximate_sync_, false);
+    pnh_->param("depth_input", depth_input_, false);
     pnh_->param("queue_size", queue_size_, 10);
     if (queue_size_ < 1)
     {
@@ -49,8 +55,26 @@ protected:
 
   void subscribe() override
   {
-    cloud_sub_.subscribe(*nh_, "points", queue_size_);
     upstream_sub_.subscribe(*nh_, upstream_topic_, queue_size_);
+    if (depth_input_)
+    {
+      depth_sub_.subscribe(*nh_, "depth", queue_size_);
+      info_sub_.subscribe(*nh_, "camera_info", queue_size_);
+      if (approximate_sync_)
+      {
+        depth_approx_.reset(new DepthApproxSync(DepthApproxPolicy(queue_size_), depth_sub_, info_sub_, upstream_sub_));
+        depth_approx_->registerCallback(boost::bind(&SyncedCloudStage::onDepth, this, boost::placeholders::_1,
+                                                    boost::placeholders::_2, boost::placeholders::_3));
+      }
+      else
+      {
+        depth_exact_.reset(new DepthExactSync(DepthExactPolicy(queue_size_), depth_sub_, info_sub_, upstream_sub_));
+        depth_exact_->registerCallback(boost::bind(&SyncedCloudStage::onDepth, this, boost::placeholders::_1,
+                                                   boost::placeholders::_2, boost::placeholders::_3));
+      }
+      return;
+    }
+    cloud_sub_.subscribe(*nh_, "points", queue_size_);
     if (approximate_sync_)
     {
       approx_.reset(new ApproxSync(ApproxPolicy(queue_size_), cloud_sub_, upstream_sub_));
@@ -70,12 +94,16 @@ protected:
     // The synchronizers hold connections to the subscribers: destroy them first.
     exact_.reset();
     approx_.reset();
+    depth_exact_.reset();
+    depth_approx_.reset();
     cloud_sub_.unsubscribe();
+    depth_sub_.unsubscribe();
+    info_sub_.unsubscribe();
     upstream_sub_.unsubscribe();
   }
 
-  /// \brief One synchronised (cloud, upstream) pair; must publish exactly one output.
-  virtual void process(const CloudConstPtr& cloud, const UpstreamConstPtr& upstream) = 0;
+  /// \brief One synchronised (points, upstream) pair; must publish exactly one output.
+  virtual void process(const CameraFrame& frame, const UpstreamConstPtr& upstream) = 0;
 
   /// \brief False when the stamp is older than the last one processed; the caller then warns and publishes
   /// an empty result. A jump back of more than a second is a clock reset (bag loop,
@@ -96,33 +124,58 @@ protected:
   /// \brief The frame checks of a stage fed by an upstream stage: the cloud can be read in place, it has
   /// the size the upstream result was made for, and its stamp is in order. "" (and *view set) when usable,
   /// else the problem naming the topic.
-  std::string checkFrame(const sensor_msgs::PointCloud2& cloud, std::uint32_t made_for_width,
-                         std::uint32_t made_for_height, const std::string& upstream_topic, core::CloudView* view)
+  std::string checkFrame(const CameraFrame& frame, std::uint32_t made_for_width, std::uint32_t made_for_height,
+                         const std::string& upstream_topic, core::CloudView* view)
   {
-    std::string problem = makeCloudView(cloud, view);
-    if (!problem.empty()) return "points: " + problem;
-    problem = checkCloudSize(made_for_width, made_for_height, cloud);
+    const std::string topic = frame.topic();
+    std::string problem = frame.view(view);
+    if (!problem.empty()) return topic + ": " + problem;
+    problem = checkCloudSize(made_for_width, made_for_height, frame.width(), frame.height());
     if (!problem.empty()) return upstream_topic + ": " + problem;
-    if (!acceptStamp(cloud.header.stamp, "points")) return "points: stamp older than the last one: out of order";
+    if (!acceptStamp(frame.header().stamp, topic)) return topic + ": stamp older than the last one: out of order";
     return std::string();
   }
 
   bool approximate_sync_ = false;
+  bool depth_input_ = false;
   int queue_size_ = 10;
 
 private:
-  void onPair(const CloudConstPtr& cloud, const UpstreamConstPtr& upstream) { process(cloud, upstream); }
+  void onPair(const CloudConstPtr& cloud, const UpstreamConstPtr& upstream)
+  {
+    CameraFrame frame;
+    frame.cloud = cloud;
+    process(frame, upstream);
+  }
+  void onDepth(const sensor_msgs::ImageConstPtr& depth, const sensor_msgs::CameraInfoConstPtr& info,
+               const UpstreamConstPtr& upstream)
+  {
+    CameraFrame frame;
+    frame.depth = depth;
+    frame.info = info;
+    process(frame, upstream);
+  }
 
   using ExactPolicy = message_filters::sync_policies::ExactTime<sensor_msgs::PointCloud2, Upstream>;
   using ApproxPolicy = message_filters::sync_policies::ApproximateTime<sensor_msgs::PointCloud2, Upstream>;
   using ExactSync = message_filters::Synchronizer<ExactPolicy>;
   using ApproxSync = message_filters::Synchronizer<ApproxPolicy>;
+  using DepthExactPolicy =
+      message_filters::sync_policies::ExactTime<sensor_msgs::Image, sensor_msgs::CameraInfo, Upstream>;
+  using DepthApproxPolicy =
+      message_filters::sync_policies::ApproximateTime<sensor_msgs::Image, sensor_msgs::CameraInfo, Upstream>;
+  using DepthExactSync = message_filters::Synchronizer<DepthExactPolicy>;
+  using DepthApproxSync = message_filters::Synchronizer<DepthApproxPolicy>;
 
   std::string upstream_topic_;
   message_filters::Subscriber<sensor_msgs::PointCloud2> cloud_sub_;
+  message_filters::Subscriber<sensor_msgs::Image> depth_sub_;
+  message_filters::Subscriber<sensor_msgs::CameraInfo> info_sub_;
   message_filters::Subscriber<Upstream> upstream_sub_;
   std::unique_ptr<ExactSync> exact_;
   std::unique_ptr<ApproxSync> approx_;
+  std::unique_ptr<DepthExactSync> depth_exact_;
+  std::unique_ptr<DepthApproxSync> depth_approx_;
   boost::mutex stamp_mutex_;
   ros::Time last_stamp_;
 };
