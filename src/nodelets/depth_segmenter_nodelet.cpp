@@ -3,7 +3,9 @@
 // doc/depth_segmenter.md.
 //
 // Threading: the cloud subscription is served one message at a time (queue 1, newest wins); the segmenter's
-// scratch buffers belong to that callback.
+// scratch buffers belong to that callback. With ~depth_input the depth image and camera_info pairs come from one
+// ExactTime synchroniser, one at a time as well.
+#include "substation_perception/ros/camera_frame.h"
 #include "substation_perception/ros/chain_params.h"
 #include "substation_perception/ros/conversions.h"
 #include "substation_perception/ros/depth_segmenter_params.h"
@@ -11,6 +13,10 @@
 #include "substation_perception/ros/stage_nodelet.h"
 #include "substation_perception/segment/depth_segmenter.h"
 
+#include <message_filters/subscriber.h>
+#include <message_filters/sync_policies/exact_time.h>
+#include <message_filters/synchronizer.h>
+#include <sensor_msgs/CameraInfo.h>
 #include <sensor_msgs/Image.h>
 #include <sensor_msgs/PointCloud2.h>
 #include <substation_perception/InstanceSegmentation.h>
@@ -19,6 +25,8 @@
 #include <tf2_ros/buffer.h>
 #include <tf2_ros/transform_listener.h>
 #include <pluginlib/class_list_macros.hpp>
+
+#include <boost/bind/bind.hpp>
 
 #include <memory>
 #include <string>
@@ -42,6 +50,8 @@ private:
                      });
     // ~up_frame: a frame whose +z is up (map, odom, base_footprint). With it, floor planes are told from box tops.
     pnh_->param<std::string>("up_frame", up_frame_, "");
+    // ~depth_input: a driver's depth image and camera_info instead of the cloud (no colour then: depth alone).
+    pnh_->param("depth_input", depth_input_, false);
     if (!up_frame_.empty())
     {
       tf_buffer_.reset(new tf2_ros::Buffer(ros::Duration(10.0)));
@@ -55,25 +65,56 @@ private:
     onInitPostProcess();
   }
 
-  void subscribe() override { sub_ = nh_->subscribe("points", 1, &DepthSegmenterNodelet::cloudCallback, this); }
-  void unsubscribe() override { sub_.shutdown(); }
+  void subscribe() override
+  {
+    if (!depth_input_)
+    {
+      sub_ = nh_->subscribe("points", 1, &DepthSegmenterNodelet::cloudCallback, this);
+      return;
+    }
+    depth_sub_.subscribe(*nh_, "depth", 2);
+    info_sub_.subscribe(*nh_, "camera_info", 2);
+    sync_.reset(new Sync(Policy(5), depth_sub_, info_sub_));
+    sync_->registerCallback(
+        boost::bind(&DepthSegmenterNodelet::depthCallback, this, boost::placeholders::_1, boost::placeholders::_2));
+  }
+  void unsubscribe() override
+  {
+    sync_.reset();
+    depth_sub_.unsubscribe();
+    info_sub_.unsubscribe();
+    sub_.shutdown();
+  }
 
   void cloudCallback(const sensor_msgs::PointCloud2ConstPtr& msg)
   {
+    CameraFrame frame;
+    frame.cloud = msg;
+    segmentFrame(frame, cloudColour(*msg));  // flush panels' seams show in colour, not in depth
+  }
+  void depthCallback(const sensor_msgs::ImageConstPtr& depth, const sensor_msgs::CameraInfoConstPtr& info)
+  {
+    CameraFrame frame;
+    frame.depth = depth;
+    frame.info = info;
+    segmentFrame(frame, core::CloudColour());
+  }
+
+  void segmentFrame(const CameraFrame& frame, const core::CloudColour& colour)
+  {
+    const std::string topic = frame.cloud ? sub_.getTopic() : depth_sub_.getTopic();
     core::CloudView view;
-    const std::string problem = makeCloudView(*msg, &view);
-    if (!problem.empty())  // a cloud that cannot be read gives an empty label image (0 x 0) with its header
-      return publishEmpty(pub_, toMessage(core::InstanceMasks::empty(0, 0), msg->header),
-                          sub_.getTopic() + ": " + problem);
+    const std::string problem = frame.view(&view);
+    if (!problem.empty())  // points that cannot be read give an empty label image (0 x 0) with their header
+      return publishEmpty(pub_, toMessage(core::InstanceMasks::empty(0, 0), frame.header()), topic + ": " + problem);
     core::DepthSegmenterStats stats;
-    const core::CloudColour colour = cloudColour(*msg);  // flush panels' seams show in colour, not in depth
-    const core::InstanceMasks masks = segmenter_->segment(view, &stats, up(msg->header), colour);
+    const core::InstanceMasks masks = segmenter_->segment(view, &stats, up(frame.header()), colour);
     if (stats.valid_cells == 0)
-      return publishEmpty(pub_, toMessage(masks, msg->header), sub_.getTopic() + ": no valid point in the cloud");
+      return publishEmpty(pub_, toMessage(masks, frame.header()), topic + ": no valid point in the cloud");
     NODELET_DEBUG("DepthSegmenter: %d instances (%d unknown) from %d faces in %.1f ms", stats.instances, stats.unknown,
                   stats.faces, stats.ms);
-    pub_.publish(toMessage(masks, msg->header));
-    if (image_pub_.getNumSubscribers() > 0) image_pub_.publish(overlayImage(masks, msg->header, colour));
+    pub_.publish(toMessage(masks, frame.header()));
+    if (image_pub_.getNumSubscribers() > 0) image_pub_.publish(overlayImage(masks, frame.header(), colour));
   }
 
   /// Up in the cloud's frame, or zero when there is no ~up_frame or tf does not have it (said once a period).
@@ -101,7 +142,13 @@ private:
   std::string up_frame_;
   std::unique_ptr<tf2_ros::Buffer> tf_buffer_;
   std::unique_ptr<tf2_ros::TransformListener> tf_listener_;
+  bool depth_input_ = false;
   ros::Subscriber sub_;
+  using Policy = message_filters::sync_policies::ExactTime<sensor_msgs::Image, sensor_msgs::CameraInfo>;
+  using Sync = message_filters::Synchronizer<Policy>;
+  message_filters::Subscriber<sensor_msgs::Image> depth_sub_;
+  message_filters::Subscriber<sensor_msgs::CameraInfo> info_sub_;
+  std::unique_ptr<Sync> sync_;
   ros::Publisher pub_, image_pub_;
 };
 

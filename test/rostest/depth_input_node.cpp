@@ -33,6 +33,7 @@ LogCatcher g_log;
 Recorder<sensor_msgs::Image> g_depth;
 Recorder<sp::CuboidArray> g_cuboids, g_truth;
 Recorder<sp::ObjectDistanceArray> g_distances, g_true_distances;
+Recorder<sp::InstanceSegmentation> g_depth_seg;
 
 class DepthInput : public ::testing::Test
 {
@@ -61,6 +62,12 @@ protected:
     ASSERT_TRUE(g_loader->load("/approach/box_depth", "substation_perception/BoxDepth",
                                {{"/approach/depth", "/approach/aligned_depth_to_color/image_raw"},
                                 {"/approach/camera_info", "/approach/color/camera_info"}},
+                               {}));
+    ros::NodeHandle segmenter("/segmenter");
+    g_depth_seg.subscribe(segmenter, "segmentation");
+    ASSERT_TRUE(g_loader->load("/segmenter/depth_segmenter", "substation_perception/DepthSegmenter",
+                               {{"/segmenter/depth", "/camera/aligned_depth_to_color/image_raw"},
+                                {"/segmenter/camera_info", "/camera/color/camera_info"}},
                                {}));
     ASSERT_TRUE(g_loader->load("/camera/simulated_camera", "substation_perception/SimulatedCamera", {}, {}));
     ASSERT_TRUE(g_loader->load("/approach/simulated_camera", "substation_perception/SimulatedCamera", {}, {}));
@@ -141,6 +148,22 @@ TEST_F(DepthInput, BoxDepthThroughTheDepthImageMeasuresTheTrueDistances)
               g_distances.snapshot().size(), objects, valid, truth.size(), compared, 100.0 * worst);
   ASSERT_GE(compared, 20);
   EXPECT_LT(worst, 0.1);
+}
+
+TEST_F(DepthInput, TheDepthSegmenterSegmentsTheDepthImage)
+{
+  const auto depth = g_depth.byStamp();
+  const auto segs = g_depth_seg.snapshot();
+  ASSERT_GE(segs.size(), 10u);
+  int catalog = 0;
+  for (const auto& s : segs)
+  {
+    EXPECT_EQ(depth.count(s->header.stamp.toSec()), 1u) << "a segmentation whose stamp no depth image has";
+    EXPECT_EQ(s->labels.width, 640u);
+    EXPECT_EQ(s->labels.height, 480u);
+    for (const sp::Detection& d : s->detections) catalog += d.class_name != "unknown";
+  }
+  EXPECT_GE(catalog, static_cast<int>(segs.size()));  // the bay's cabinets, named from the depth image alone
 }
 
 TEST_F(DepthInput, ADepthImageOfAnotherEncodingGetsOneWarningAndAnEmptyResult)
