@@ -10,6 +10,7 @@
 #include "substation_perception/depth/box_depth.h"
 #include "substation_perception/sim/renderer.h"
 #include "substation_perception/sim/scene.h"
+#include "substation_perception/sim/segmentation.h"
 
 #include <algorithm>
 #include <chrono>
@@ -82,19 +83,9 @@ int main(int argc, char** argv)
     buffers.labels = fr.labels.data();
     const Eigen::Isometry3d T = scene.camera_path.poseAt(scene.camera_path.duration() * f / frames);
     renderer.render(T, static_cast<std::uint64_t>(f), buffers);
-    for (const sp::GroundTruthBox& gt : renderer.groundTruth(T, fr.labels.data()))
-    {
-      if (gt.visible_pixels < 2000) continue;
-      sp::Detection2D d;
-      d.id = gt.instance_id;
-      d.class_name = gt.class_name;
-      d.score = 1.0f;
-      d.roi_x = gt.roi_x;
-      d.roi_y = gt.roi_y;
-      d.roi_width = gt.roi_width;
-      d.roi_height = gt.roi_height;
-      fr.detections.push_back(d);
-    }
+    fr.detections = sp::makeSegmentation(fr.labels.data(), camera.width, camera.height,
+                                         renderer.groundTruth(T, fr.labels.data()), sp::SegmentationDegradation(),
+                                         scene.catalog, 0, 0);
     // 16UC1 as a driver publishes it, and the cloud depth_image_proc would make of it.
     fr.mm.assign(static_cast<std::size_t>(n), 0);
     fr.cloud.assign(4 * static_cast<std::size_t>(n), std::numeric_limits<float>::quiet_NaN());

@@ -366,6 +366,74 @@ inline double hsum(__m128d v)
 }
 #endif
 
+#if SP_BOX_DEPTH_SSE2
+/// layerRow's SSE2 loop from sample *j on, 4 samples a step up to the last multiple of 4: the sums of x, y, z (from
+/// load(k, &x, &y, &z) for samples k..k+3), r and r^2 relative to ref over the samples with lo <= r <= hi, in float
+/// blocks of 32 samples flushed to double, and (kFineHist) their fine histogram; prefetch(k) every step. Shared by
+/// the packed cloud and the 16UC1 depth image, which differ only in how a point is loaded.
+template <bool kFineHist, class Prefetch, class Load>
+void layerSse2(const float* r, int nu, float lo, float hi, const float* ref, std::uint32_t* fine, float fine_scale,
+               int* j_io, double* sx, double* sy, double* sz, double* sr, double* srr, int* count, Prefetch prefetch,
+               Load load)
+{
+  constexpr int kBlock = 32;  // samples per float block: 8 per lane
+  constexpr std::size_t kStride = kFine + 1;
+  const __m128 lo4 = _mm_set1_ps(lo), hi4 = _mm_set1_ps(hi), fs4 = _mm_set1_ps(fine_scale);
+  const __m128 fmax4 = _mm_set1_ps(static_cast<float>(kFine - 1));
+  const __m128 x04 = _mm_set1_ps(ref[0]), y04 = _mm_set1_ps(ref[1]), z04 = _mm_set1_ps(ref[2]),
+               r04 = _mm_set1_ps(ref[3]);
+  alignas(16) std::uint32_t idx[4];  // unsigned: no sign extension for the addressing
+  __m128d dx = _mm_setzero_pd(), dy = dx, dz = dx, dr = dx, drr = dx;
+  __m128i cnt = _mm_setzero_si128();
+  const int end4 = nu & ~3;
+  int j = *j_io;
+  while (j < end4)
+  {
+    const int end = std::min(end4, j + kBlock);
+    __m128 ax = _mm_setzero_ps(), ay = ax, az = ax, ar = ax, arr = ax;
+    for (; j < end; j += 4)
+    {
+      __m128 x, y, z;
+      prefetch(j);
+      const __m128 rv = _mm_loadu_ps(r + j);
+      const __m128 in = _mm_and_ps(_mm_cmpge_ps(rv, lo4), _mm_cmple_ps(rv, hi4));
+      if (_mm_movemask_ps(in) == 0) continue;
+      const __m128i ini = _mm_castps_si128(in);
+      if (kFineHist)
+      {
+        const __m128 t = _mm_min_ps(_mm_mul_ps(_mm_sub_ps(rv, lo4), fs4), fmax4);
+        _mm_store_si128(reinterpret_cast<__m128i*>(idx), _mm_sub_epi32(_mm_and_si128(_mm_cvttps_epi32(t), ini), ini));
+        ++fine[idx[0]];
+        ++fine[kStride + idx[1]];
+        ++fine[2 * kStride + idx[2]];
+        ++fine[3 * kStride + idx[3]];
+      }
+      load(j, &x, &y, &z);
+      ax = _mm_add_ps(ax, _mm_and_ps(in, _mm_sub_ps(x, x04)));
+      ay = _mm_add_ps(ay, _mm_and_ps(in, _mm_sub_ps(y, y04)));
+      az = _mm_add_ps(az, _mm_and_ps(in, _mm_sub_ps(z, z04)));
+      const __m128 d = _mm_and_ps(in, _mm_sub_ps(rv, r04));
+      ar = _mm_add_ps(ar, d);
+      arr = _mm_add_ps(arr, _mm_mul_ps(d, d));
+      cnt = _mm_sub_epi32(cnt, ini);
+    }
+    flush(&dx, ax);
+    flush(&dy, ay);
+    flush(&dz, az);
+    flush(&dr, ar);
+    flush(&drr, arr);
+  }
+  *sx += hsum(dx);
+  *sy += hsum(dy);
+  *sz += hsum(dz);
+  *sr += hsum(dr);
+  *srr += hsum(drr);
+  _mm_store_si128(reinterpret_cast<__m128i*>(idx), cnt);
+  *count += static_cast<int>(idx[0] + idx[1] + idx[2] + idx[3]);
+  *j_io = j;
+}
+#endif
+
 /// Adds the points of one row of samples with lo <= r[j] <= hi to s, reading x, y, z from the cloud
 /// again, and (kFineHist) ++fine[c * (kFine + 1) + 1 + min(kFine - 1, (r - lo) * fine_scale)] for them (bin 0
 /// of each copy: the dump). The sums are relative to a reference point (x0, y0, z0) and range r0 (ref[0..3]), so that
@@ -388,67 +456,19 @@ void layerRow(const CloudView& c, const std::uint8_t* row, int u0, int nu, int d
 #if SP_BOX_DEPTH_SSE2
     if (c.encoding == CloudView::Encoding::depth_u16 && ds == 1 && nu >= 4)
     {
-      // As the packed cloud's SSE2 loop below, with x, y, z made from the depths: blocks of float sums flushed
-      // to double.
-      constexpr int kBlock = 32;
-      constexpr std::size_t kStride = kFine + 1;
-      const __m128 lo4 = _mm_set1_ps(lo), hi4 = _mm_set1_ps(hi), fs4 = _mm_set1_ps(fine_scale);
-      const __m128 fmax4 = _mm_set1_ps(static_cast<float>(kFine - 1));
-      const __m128 x04 = _mm_set1_ps(ref[0]), y04 = _mm_set1_ps(ref[1]), z04 = _mm_set1_ps(ref[2]),
-                   r04 = _mm_set1_ps(ref[3]);
+      // As the packed cloud's loop, with x, y, z made from the depths (16 bytes of depth for 4 points' 64).
       const __m128 scale = _mm_set1_ps(c.depth_scale), cx = _mm_set1_ps(c.cx), inv_fx = _mm_set1_ps(d.inv_fx),
                    yv4 = _mm_set1_ps(yv), lane = _mm_set_ps(3.0f, 2.0f, 1.0f, 0.0f);
       const std::uint8_t* p16 = row + 2 * static_cast<std::size_t>(u0);
-      alignas(16) std::uint32_t idx[4];
-      __m128d dx = _mm_setzero_pd(), dy = dx, dz = dx, dr = dx, drr = dx;
-      __m128i cnt = _mm_setzero_si128();
-      const int end4 = nu & ~3;
-      while (j < end4)
-      {
-        const int end = std::min(end4, j + kBlock);
-        __m128 ax = _mm_setzero_ps(), ay = ax, az = ax, ar = ax, arr = ax;
-        for (; j < end; j += 4)
-        {
-          const __m128 rv = _mm_loadu_ps(r + j);
-          const __m128 in = _mm_and_ps(_mm_cmpge_ps(rv, lo4), _mm_cmple_ps(rv, hi4));
-          if (_mm_movemask_ps(in) == 0) continue;
-          const __m128i ini = _mm_castps_si128(in);
-          if (kFineHist)
-          {
-            const __m128 t = _mm_min_ps(_mm_mul_ps(_mm_sub_ps(rv, lo4), fs4), fmax4);
-            _mm_store_si128(reinterpret_cast<__m128i*>(idx),
-                            _mm_sub_epi32(_mm_and_si128(_mm_cvttps_epi32(t), ini), ini));
-            ++fine[idx[0]];
-            ++fine[kStride + idx[1]];
-            ++fine[2 * kStride + idx[2]];
-            ++fine[3 * kStride + idx[3]];
-          }
-          const __m128i raw = _mm_loadl_epi64(reinterpret_cast<const __m128i*>(p16 + 2 * j));
-          const __m128 z = _mm_mul_ps(_mm_cvtepi32_ps(_mm_unpacklo_epi16(raw, _mm_setzero_si128())), scale);
-          const __m128 u = _mm_add_ps(_mm_set1_ps(static_cast<float>(u0 + j)), lane);
-          const __m128 x = _mm_mul_ps(_mm_mul_ps(_mm_sub_ps(u, cx), z), inv_fx);
-          const __m128 y = _mm_mul_ps(z, yv4);
-          ax = _mm_add_ps(ax, _mm_and_ps(in, _mm_sub_ps(x, x04)));
-          ay = _mm_add_ps(ay, _mm_and_ps(in, _mm_sub_ps(y, y04)));
-          az = _mm_add_ps(az, _mm_and_ps(in, _mm_sub_ps(z, z04)));
-          const __m128 e = _mm_and_ps(in, _mm_sub_ps(rv, r04));
-          ar = _mm_add_ps(ar, e);
-          arr = _mm_add_ps(arr, _mm_mul_ps(e, e));
-          cnt = _mm_sub_epi32(cnt, ini);
-        }
-        flush(&dx, ax);
-        flush(&dy, ay);
-        flush(&dz, az);
-        flush(&dr, ar);
-        flush(&drr, arr);
-      }
-      sx += hsum(dx);
-      sy += hsum(dy);
-      sz += hsum(dz);
-      sr += hsum(dr);
-      srr += hsum(drr);
-      _mm_store_si128(reinterpret_cast<__m128i*>(idx), cnt);
-      count += static_cast<int>(idx[0] + idx[1] + idx[2] + idx[3]);
+      layerSse2<kFineHist>(r, nu, lo, hi, ref, fine, fine_scale, &j, &sx, &sy, &sz, &sr, &srr, &count, [](int) {},
+                           [&](int k, __m128* x, __m128* y, __m128* z)
+                           {
+                             const __m128i raw = _mm_loadl_epi64(reinterpret_cast<const __m128i*>(p16 + 2 * k));
+                             *z = _mm_mul_ps(_mm_cvtepi32_ps(_mm_unpacklo_epi16(raw, _mm_setzero_si128())), scale);
+                             const __m128 u = _mm_add_ps(_mm_set1_ps(static_cast<float>(u0 + k)), lane);
+                             *x = _mm_mul_ps(_mm_mul_ps(_mm_sub_ps(u, cx), *z), inv_fx);
+                             *y = _mm_mul_ps(*z, yv4);
+                           });
     }
 #endif
     for (; j < nu; ++j)
@@ -480,60 +500,14 @@ void layerRow(const CloudView& c, const std::uint8_t* row, int u0, int nu, int d
       sr = sums[3];
       srr = sums[4];
     }
-    constexpr int kBlock = 32;  // samples per float block: 8 per lane
-    constexpr std::size_t kStride = kFine + 1;
-    const __m128 lo4 = _mm_set1_ps(lo), hi4 = _mm_set1_ps(hi), fs4 = _mm_set1_ps(fine_scale);
-    const __m128 fmax4 = _mm_set1_ps(static_cast<float>(kFine - 1));
-    const __m128 x04 = _mm_set1_ps(ref[0]), y04 = _mm_set1_ps(ref[1]), z04 = _mm_set1_ps(ref[2]),
-                 r04 = _mm_set1_ps(ref[3]);
-    alignas(16) std::uint32_t idx[4];  // unsigned: no sign extension for the addressing
-    __m128d dx = _mm_setzero_pd(), dy = dx, dz = dx, dr = dx, drr = dx;
-    __m128i cnt = _mm_setzero_si128();
-    const int end4 = nu & ~3;
-    while (j < end4)
-    {
-      const int end = std::min(end4, j + kBlock);
-      __m128 ax = _mm_setzero_ps(), ay = ax, az = ax, ar = ax, arr = ax;
-      for (; j < end; j += 4)
-      {
-        _mm_prefetch(reinterpret_cast<const char*>(p + 16 * j + ahead), _MM_HINT_T0);
-        _mm_prefetch(reinterpret_cast<const char*>(r + j + r_ahead), _MM_HINT_T0);
-        const __m128 rv = _mm_loadu_ps(r + j);
-        const __m128 in = _mm_and_ps(_mm_cmpge_ps(rv, lo4), _mm_cmple_ps(rv, hi4));
-        if (_mm_movemask_ps(in) == 0) continue;
-        const __m128i ini = _mm_castps_si128(in);
-        if (kFineHist)
+    layerSse2<kFineHist>(
+        r, nu, lo, hi, ref, fine, fine_scale, &j, &sx, &sy, &sz, &sr, &srr, &count,
+        [&](int k)
         {
-          const __m128 t = _mm_min_ps(_mm_mul_ps(_mm_sub_ps(rv, lo4), fs4), fmax4);
-          _mm_store_si128(reinterpret_cast<__m128i*>(idx), _mm_sub_epi32(_mm_and_si128(_mm_cvttps_epi32(t), ini), ini));
-          ++fine[idx[0]];
-          ++fine[kStride + idx[1]];
-          ++fine[2 * kStride + idx[2]];
-          ++fine[3 * kStride + idx[3]];
-        }
-        __m128 x, y, z;
-        load4(p + 16 * j, &x, &y, &z);
-        ax = _mm_add_ps(ax, _mm_and_ps(in, _mm_sub_ps(x, x04)));
-        ay = _mm_add_ps(ay, _mm_and_ps(in, _mm_sub_ps(y, y04)));
-        az = _mm_add_ps(az, _mm_and_ps(in, _mm_sub_ps(z, z04)));
-        const __m128 d = _mm_and_ps(in, _mm_sub_ps(rv, r04));
-        ar = _mm_add_ps(ar, d);
-        arr = _mm_add_ps(arr, _mm_mul_ps(d, d));
-        cnt = _mm_sub_epi32(cnt, ini);
-      }
-      flush(&dx, ax);
-      flush(&dy, ay);
-      flush(&dz, az);
-      flush(&dr, ar);
-      flush(&drr, arr);
-    }
-    sx += hsum(dx);
-    sy += hsum(dy);
-    sz += hsum(dz);
-    sr += hsum(dr);
-    srr += hsum(drr);
-    _mm_store_si128(reinterpret_cast<__m128i*>(idx), cnt);
-    count += static_cast<int>(idx[0] + idx[1] + idx[2] + idx[3]);
+          _mm_prefetch(reinterpret_cast<const char*>(p + 16 * k + ahead), _MM_HINT_T0);
+          _mm_prefetch(reinterpret_cast<const char*>(r + k + r_ahead), _MM_HINT_T0);
+        },
+        [&](int k, __m128* x, __m128* y, __m128* z) { load4(p + 16 * k, x, y, z); });
   }
 #else
   (void)ahead;

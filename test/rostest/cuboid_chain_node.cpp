@@ -9,6 +9,7 @@
 #include <substation_perception/RectangleArray.h>
 #include <substation_perception/SegmentArray.h>
 
+#include "cuboid_errors.h"
 #include "recorder.h"
 
 #include <gtest/gtest.h>
@@ -108,30 +109,9 @@ TEST_F(CuboidChain, EveryAcceptedInputYieldsExactlyOneOutputPerStage)
 
 TEST_F(CuboidChain, FittedCuboidsMatchTheGroundTruth)
 {
-  const auto truth = g_truth.byStamp();
   std::vector<double> trans, rot;
-  for (const auto& fit : g_cuboids.snapshot())
-  {
-    const auto it = truth.find(fit->header.stamp.toSec());
-    if (it == truth.end()) continue;
-    EXPECT_EQ(fit->header.frame_id, it->second->header.frame_id);
-    for (const sp::Cuboid& c : fit->cuboids)
-      for (const sp::Cuboid& t : it->second->cuboids)
-      {
-        if (t.id != c.id || c.partial) continue;
-        EXPECT_EQ(c.class_name, t.class_name);
-        const Eigen::Isometry3d a = sp::fromPoseMsg(c.pose.pose), b = sp::fromPoseMsg(t.pose.pose);
-        double best = M_PI;
-        for (const auto& s :
-             sp::core::boxSymmetries(Eigen::Vector3d(t.dimensions.x, t.dimensions.y, t.dimensions.z), 0.01))
-          best = std::min(best, Eigen::AngleAxisd(b.linear().transpose() * a.linear() * s).angle());
-        trans.push_back((a.translation() - b.translation()).norm());
-        rot.push_back(best * 180.0 / M_PI);
-      }
-  }
+  wholeFitErrors(g_cuboids.snapshot(), g_truth.byStamp(), &trans, &rot);
   ASSERT_GE(trans.size(), 20u);
-  std::sort(trans.begin(), trans.end());
-  std::sort(rot.begin(), rot.end());
   std::printf("chain vs ground truth over %zu whole fits: median %.1f mm, %.2f deg\n", trans.size(),
               trans[trans.size() / 2] * 1e3, rot[rot.size() / 2]);
   EXPECT_LT(trans[trans.size() / 2], 0.02);

@@ -8,6 +8,7 @@
 #include <substation_perception/ObjectDistanceArray.h>
 #include <substation_perception/SegmentArray.h>
 
+#include "cuboid_errors.h"
 #include "recorder.h"
 
 #include <gtest/gtest.h>
@@ -85,34 +86,13 @@ TEST_F(DepthInput, TheCameraPublishesAlignedDepthInMillimetres)
 
 TEST_F(DepthInput, CuboidsThroughTheDepthImageMatchTheGroundTruth)
 {
-  const auto truth = g_truth.byStamp();
   const auto depth = g_depth.byStamp();
-  std::vector<double> trans, rot;
-  int outputs = 0;
   for (const auto& fit : g_cuboids.snapshot())
-  {
-    const auto it = truth.find(fit->header.stamp.toSec());
-    if (it == truth.end()) continue;
-    ++outputs;
     EXPECT_EQ(depth.count(fit->header.stamp.toSec()), 1u) << "a cuboid message whose stamp no depth image has";
-    for (const sp::Cuboid& c : fit->cuboids)
-      for (const sp::Cuboid& t : it->second->cuboids)
-      {
-        if (t.id != c.id || c.partial) continue;
-        EXPECT_EQ(c.class_name, t.class_name);
-        const Eigen::Isometry3d a = sp::fromPoseMsg(c.pose.pose), b = sp::fromPoseMsg(t.pose.pose);
-        double best = M_PI;
-        for (const auto& s :
-             sp::core::boxSymmetries(Eigen::Vector3d(t.dimensions.x, t.dimensions.y, t.dimensions.z), 0.01))
-          best = std::min(best, Eigen::AngleAxisd(b.linear().transpose() * a.linear() * s).angle());
-        trans.push_back((a.translation() - b.translation()).norm());
-        rot.push_back(best * 180.0 / M_PI);
-      }
-  }
+  std::vector<double> trans, rot;
+  const int outputs = wholeFitErrors(g_cuboids.snapshot(), g_truth.byStamp(), &trans, &rot);
   EXPECT_GE(outputs, 20);
   ASSERT_GE(trans.size(), 20u);
-  std::sort(trans.begin(), trans.end());
-  std::sort(rot.begin(), rot.end());
   std::printf("chain through 16UC1 depth vs ground truth over %zu whole fits: median %.1f mm, %.2f deg\n",
               trans.size(), trans[trans.size() / 2] * 1e3, rot[rot.size() / 2]);
   EXPECT_LT(trans[trans.size() / 2], 0.02);

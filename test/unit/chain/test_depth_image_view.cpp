@@ -7,6 +7,7 @@
 #include "substation_perception/segment/depth_segmenter.h"
 #include "substation_perception/sim/renderer.h"
 #include "substation_perception/sim/scene.h"
+#include "substation_perception/sim/segmentation.h"
 
 #include <gtest/gtest.h>
 
@@ -76,23 +77,11 @@ struct DepthFrame
   }
   sp::CloudView xyz() const { return sp::CloudView::packedXyz(cloud.data(), camera.width, camera.height); }
   sp::LabelView labelView() const { return sp::LabelView::mono16(labels.data(), camera.width, camera.height); }
-  std::vector<sp::Detection2D> detections() const
+  /// The simulator's own detections of the frame (perfect masks, ROIs).
+  std::vector<sp::Detection2D> detections()
   {
-    std::vector<sp::Detection2D> out;
-    for (const sp::GroundTruthBox& gt : truth)
-    {
-      if (gt.visible_pixels < 2000) continue;
-      sp::Detection2D d;
-      d.id = gt.instance_id;
-      d.class_name = gt.class_name;
-      d.score = 1.0f;
-      d.roi_x = gt.roi_x;
-      d.roi_y = gt.roi_y;
-      d.roi_width = gt.roi_width;
-      d.roi_height = gt.roi_height;
-      out.push_back(d);
-    }
-    return out;
+    return sp::makeSegmentation(labels.data(), camera.width, camera.height, truth, sp::SegmentationDegradation(),
+                                catalog, 0, 0);
   }
 };
 }  // namespace
@@ -131,7 +120,7 @@ TEST(DepthImageView, RefusesMissingIntrinsicsAndShortRows)
 
 TEST(DepthImageView, TheChainFitsTheSameCuboidsThroughTheDepthImage)
 {
-  const DepthFrame f(2.0);
+  DepthFrame f(2.0);
   const std::vector<sp::Detection2D> detections = f.detections();
   ASSERT_GE(detections.size(), 2u);
   const sp::CuboidPipelineConfig config;
@@ -171,7 +160,7 @@ TEST(DepthImageView, TheChainFitsTheSameCuboidsThroughTheDepthImage)
 
 TEST(DepthImageView, BoxDepthMeasuresTheSameDistances)
 {
-  const DepthFrame f(8.0);
+  DepthFrame f(8.0);
   const std::vector<sp::Detection2D> detections = f.detections();
   ASSERT_FALSE(detections.empty());
   for (const bool robust : {false, true})

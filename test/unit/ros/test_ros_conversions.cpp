@@ -95,21 +95,36 @@ TEST(Conversions, CloudViewNamesWhatIsWrong)
   EXPECT_NE(sp::makeCloudView(short_data, &v).find("shorter"), std::string::npos);
 }
 
-TEST(Conversions, DepthViewReadsDriversDepthImagesInPlace)
+namespace
 {
-  // realsense2_camera's aligned depth: 16UC1 millimetres, its colour camera_info.
+/// A 4 x 2 16UC1 depth image of zeros and its camera_info (fx = fy = 500, cx 1.5, cy 0.5).
+sensor_msgs::Image depthImage()
+{
   sensor_msgs::Image depth;
   depth.width = 4;
   depth.height = 2;
   depth.encoding = "16UC1";
   depth.step = 8;
   depth.data.assign(16, 0);
-  const std::uint16_t mm = 1500;
-  std::memcpy(&depth.data[2 * 6], &mm, 2);  // pixel (2, 1)
+  return depth;
+}
+sensor_msgs::CameraInfo cameraInfo()
+{
   sensor_msgs::CameraInfo info;
   info.width = 4;
   info.height = 2;
   info.K = {500.0, 0.0, 1.5, 0.0, 500.0, 0.5, 0.0, 0.0, 1.0};
+  return info;
+}
+}  // namespace
+
+TEST(Conversions, DepthViewReadsDriversDepthImagesInPlace)
+{
+  // realsense2_camera's aligned depth: 16UC1 millimetres, its colour camera_info.
+  sensor_msgs::Image depth = depthImage();
+  const std::uint16_t mm = 1500;
+  std::memcpy(&depth.data[2 * 6], &mm, 2);  // pixel (2, 1)
+  const sensor_msgs::CameraInfo info = cameraInfo();
   substation_perception::core::CloudView view;
   ASSERT_EQ(substation_perception::makeDepthView(depth, info, &view), "");
   EXPECT_EQ(view.data, depth.data.data());  // in place
@@ -131,16 +146,8 @@ TEST(Conversions, DepthViewReadsDriversDepthImagesInPlace)
 
 TEST(Conversions, DepthViewNamesWhatIsWrong)
 {
-  sensor_msgs::Image depth;
-  depth.width = 4;
-  depth.height = 2;
-  depth.encoding = "16UC1";
-  depth.step = 8;
-  depth.data.assign(16, 0);
-  sensor_msgs::CameraInfo info;
-  info.width = 4;
-  info.height = 2;
-  info.K = {500.0, 0.0, 1.5, 0.0, 500.0, 0.5, 0.0, 0.0, 1.0};
+  const sensor_msgs::Image depth = depthImage();
+  const sensor_msgs::CameraInfo info = cameraInfo();
   substation_perception::core::CloudView view;
   const auto problem = [&](const sensor_msgs::Image& d, const sensor_msgs::CameraInfo& i)
   { return substation_perception::makeDepthView(d, i, &view); };
