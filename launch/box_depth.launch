@@ -9,6 +9,9 @@
   <arg name="ns" default="perception"/>
   <arg name="points" default="/camera/points" doc="organized PointCloud2 (x y z FLOAT32)"/>
   <arg name="detections" default="/camera/detections" doc="substation_perception/InstanceSegmentation (boxes, optional masks)"/>
+  <arg name="depth_input" default="false" doc="read a depth image + camera_info instead of points"/>
+  <arg name="depth" default="/camera/aligned_depth_to_color/image_raw" doc="depth_input: 16UC1 (mm) or 32FC1 (m)"/>
+  <arg name="camera_info" default="/camera/color/camera_info" doc="depth_input: the depth image's camera_info"/>
   <arg name="method" default="robust" doc="robust | paper"/>
   <arg name="downsample" default="1"/>
   <arg name="use_masks" default="true"/>
@@ -23,6 +26,8 @@
   <group ns="$(arg ns)">
     <remap from="points" to="$(arg points)"/>
     <remap from="detections" to="$(arg detections)"/>
+    <remap from="depth" to="$(arg depth)"/>
+    <remap from="camera_info" to="$(arg camera_info)"/>
     <node pkg="nodelet" type="nodelet" name="box_depth" respawn="$(arg respawn)" output="screen"
           args="load substation_perception/BoxDepth /$(arg manager)">
       <rosparam command="load" file="$(arg alerts_file)"/>
@@ -31,6 +36,7 @@
       <param name="use_masks" value="$(arg use_masks)"/>
       <param name="queue_size" value="$(arg queue_size)"/>
       <param name="approximate_sync" value="$(arg approximate_sync)"/>
+      <param name="depth_input" value="$(arg depth_input)"/>
     </node>
   </group>
 </launch>

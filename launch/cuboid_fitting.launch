@@ -10,6 +10,9 @@
   <arg name="ns" default="perception"/>
   <arg name="points" default="/camera/points" doc="organized PointCloud2 (x y z FLOAT32)"/>
   <arg name="segmentation" default="/camera/segmentation" doc="substation_perception/InstanceSegmentation"/>
+  <arg name="depth_input" default="false" doc="read a depth image + camera_info instead of points"/>
+  <arg name="depth" default="/camera/aligned_depth_to_color/image_raw" doc="depth_input: 16UC1 (mm) or 32FC1 (m)"/>
+  <arg name="camera_info" default="/camera/color/camera_info" doc="depth_input: the depth image's camera_info"/>
   <arg name="catalog_file" default="$(find substation_perception)/config/catalog.yaml"/>
   <arg name="queue_size" default="10"/>
   <arg name="approximate_sync" default="false" doc="true when cloud and segmentation stamps differ slightly"/>
@@ -22,22 +25,27 @@
   <group ns="$(arg ns)">
     <remap from="points" to="$(arg points)"/>
     <remap from="segmentation" to="$(arg segmentation)"/>
+    <remap from="depth" to="$(arg depth)"/>
+    <remap from="camera_info" to="$(arg camera_info)"/>
 
     <node pkg="nodelet" type="nodelet" name="mask_crop" respawn="$(arg respawn)" output="screen"
           args="load substation_perception/MaskCrop /$(arg manager)">
       <param name="catalog_file" value="$(arg catalog_file)"/>
       <param name="queue_size" value="$(arg queue_size)"/>
       <param name="approximate_sync" value="$(arg approximate_sync)"/>
+      <param name="depth_input" value="$(arg depth_input)"/>
     </node>
     <node pkg="nodelet" type="nodelet" name="plane_segmentation" respawn="$(arg respawn)" output="screen"
           args="load substation_perception/PlaneSegmentation /$(arg manager)">
       <param name="queue_size" value="$(arg queue_size)"/>
       <param name="approximate_sync" value="$(arg approximate_sync)"/>
+      <param name="depth_input" value="$(arg depth_input)"/>
     </node>
     <node pkg="nodelet" type="nodelet" name="axis_search" respawn="$(arg respawn)" output="screen"
           args="load substation_perception/AxisSearch /$(arg manager)">
       <param name="queue_size" value="$(arg queue_size)"/>
       <param name="approximate_sync" value="$(arg approximate_sync)"/>
+      <param name="depth_input" value="$(arg depth_input)"/>
     </node>
     <node pkg="nodelet" type="nodelet" name="cuboid_pose" respawn="$(arg respawn)" output="screen"
           args="load substation_perception/CuboidPose /$(arg manager)">

@@ -9,6 +9,9 @@
   <arg name="ns" default="perception"/>
   <arg name="points" default="/camera/points" doc="organized PointCloud2 (x y z FLOAT32)"/>
   <arg name="segmentation" default="depth_segmentation" doc="output topic (InstanceSegmentation), in ns"/>
+  <arg name="depth_input" default="false" doc="read a depth image + camera_info instead of points"/>
+  <arg name="depth" default="/camera/aligned_depth_to_color/image_raw" doc="depth_input: 16UC1 (mm) or 32FC1 (m)"/>
+  <arg name="camera_info" default="/camera/color/camera_info" doc="depth_input: the depth image's camera_info"/>
   <arg name="catalog_file" default="$(find substation_perception)/config/catalog.yaml"/>
   <arg name="up_frame" default="" doc="a frame whose +z is up (map, odom, base_link): tells the floor from box tops"/>
 
@@ -19,10 +22,13 @@
     <node pkg="nodelet" type="nodelet" name="depth_segmenter" respawn="$(arg respawn)" output="screen"
           args="load substation_perception/DepthSegmenter /$(arg manager)">
       <remap from="points" to="$(arg points)"/>
+      <remap from="depth" to="$(arg depth)"/>
+      <remap from="camera_info" to="$(arg camera_info)"/>
       <remap from="segmentation" to="$(arg segmentation)"/>
       <remap from="segmentation_image" to="$(arg segmentation)_image"/>
       <param name="catalog_file" value="$(arg catalog_file)"/>
       <param name="up_frame" value="$(arg up_frame)"/>
+      <param name="depth_input" value="$(arg depth_input)"/>
     </node>
   </group>
 </launch>

@@ -1,0 +1,55 @@
+// rostest: robot.launch camera:=realsense on the simulated camera standing in for realsense2_camera.
+#include "cuboid_errors.h"
+#include "recorder.h"
+
+#include <substation_perception/CuboidArray.h>
+
+#include <gtest/gtest.h>
+#include <ros/ros.h>
+#include <sensor_msgs/Image.h>
+
+#include <cstdio>
+#include <vector>
+
+namespace sp = substation_perception;
+
+TEST(RobotLaunch, RealsensePresetFitsCuboidsFromTheAlignedDepth)
+{
+  ros::NodeHandle cam("/camera"), per("/perception");
+  Recorder<sensor_msgs::Image> depth;
+  Recorder<sp::CuboidArray> cuboids, truth, enclosures;
+  depth.subscribe(cam, "aligned_depth_to_color/image_raw");
+  truth.subscribe(cam, "ground_truth/cuboids");
+  cuboids.subscribe(per, "cuboids");
+  enclosures.subscribe(per, "enclosures");
+  ros::WallDuration(8.0).sleep();
+
+  const auto images = depth.byStamp();
+  ASSERT_GE(images.size(), 20u);
+  EXPECT_EQ(images.begin()->second->encoding, "16UC1");
+  const auto fits = cuboids.snapshot();
+  ASSERT_GE(fits.size(), 20u);
+  for (const auto& f : fits) EXPECT_EQ(images.count(f->header.stamp.toSec()), 1u) << "a fit of no depth image";
+  std::vector<double> trans, rot;
+  wholeFitErrors(fits, truth.byStamp(), &trans, &rot);
+  ASSERT_GE(trans.size(), 20u);
+  std::printf("robot.launch camera:=realsense: %zu whole fits, median %.1f mm, %.2f deg\n", trans.size(),
+              trans[trans.size() / 2] * 1e3, rot[rot.size() / 2]);
+  EXPECT_LT(trans[trans.size() / 2], 0.02);
+  EXPECT_LT(rot[rot.size() / 2], 2.0);
+  // The map's registry works from the cuboids and tf alone (no OctoMap without a cloud).
+  const auto e = enclosures.snapshot();
+  ASSERT_FALSE(e.empty());
+  EXPECT_FALSE(e.back()->cuboids.empty());
+}
+
+int main(int argc, char** argv)
+{
+  testing::InitGoogleTest(&argc, argv);
+  ros::init(argc, argv, "robot_launch_test");
+  ros::AsyncSpinner spinner(2);
+  spinner.start();
+  const int rc = RUN_ALL_TESTS();
+  ros::shutdown();
+  return rc;
+}
