@@ -10,6 +10,9 @@
   <arg name="ns" default="perception"/>
   <arg name="cuboids" default="/perception/cuboids" doc="substation_perception/CuboidArray (camera frame)"/>
   <arg name="points" default="/camera/points" doc="organized PointCloud2 for the octree"/>
+  <arg name="depth_input" default="false" doc="build the octree from a depth image + camera_info instead"/>
+  <arg name="depth" default="/camera/aligned_depth_to_color/image_raw" doc="depth_input: 16UC1 (mm) or 32FC1 (m)"/>
+  <arg name="camera_info" default="/camera/color/camera_info" doc="depth_input: the depth image's camera_info"/>
   <arg name="map_frame" default="map"/>
   <arg name="resolution" default="0.05"/>
   <arg name="max_range" default="5.0"/>
@@ -28,6 +31,9 @@
           args="load substation_perception/EnclosureMap /$(arg manager)">
       <remap from="cuboids" to="$(arg cuboids)"/>
       <remap from="points" to="$(arg points)"/>
+      <remap from="depth" to="$(arg depth)"/>
+      <remap from="camera_info" to="$(arg camera_info)"/>
+      <param name="depth_input" value="$(arg depth_input)"/>
       <param name="map_frame" value="$(arg map_frame)"/>
       <param name="resolution" value="$(arg resolution)"/>
       <param name="sensor_model/max_range" value="$(arg max_range)"/>

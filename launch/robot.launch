@@ -11,8 +11,7 @@
      segmentation:= depth (the DepthSegmenter: no network, no training), onnx (InstanceSegmenter, model:=FILE.onnx),
        or topic (your own InstanceSegmentation: segmentation_topic:=TOPIC). The masks must be in the grid of the
        depth image or cloud: use aligned / registered depth.
-     The map needs tf from map_frame to the camera's frame (doc/depth_images.md); with a depth-image preset it keeps
-     the enclosure registry but builds no OctoMap unless map_points:=TOPIC gives it an organized cloud. -->
+     The map needs tf from map_frame to the camera's frame (doc/depth_images.md). -->
 <launch>
   <arg name="camera" default="realsense" doc="realsense | realsense_points | openni | openni_points | cloud"/>
   <arg name="camera_ns" default="/camera" doc="the driver's namespace"/>
@@ -30,7 +29,6 @@
   <arg name="detections" default="$(arg camera_ns)/detections"/>
   <arg name="map" default="true" doc="the EnclosureMap (needs tf map_frame -> camera frame)"/>
   <arg name="map_frame" default="map"/>
-  <arg name="map_points" default="" doc="depth-image presets: an organized cloud for the OctoMap (empty: none)"/>
 
   <!-- The driver's topics per preset. -->
   <arg name="depth_input" value="$(eval camera in ['realsense', 'openni'])"/>
@@ -50,7 +48,6 @@
   <arg if="$(eval segmentation == 'depth')" name="masks" value="/perception/depth_segmentation"/>
   <arg if="$(eval segmentation == 'onnx')" name="masks" value="/perception/network_segmentation"/>
   <arg if="$(eval segmentation == 'topic')" name="masks" value="$(arg segmentation_topic)"/>
-  <arg name="map_cloud" value="$(eval map_points if camera in ['realsense', 'openni'] else cloud)"/>
 
   <node if="$(arg start_manager)" pkg="nodelet" type="nodelet" name="$(arg manager)" args="manager" output="screen"/>
 
@@ -100,7 +97,9 @@
     <arg name="manager" value="$(arg manager)"/>
     <arg name="start_manager" value="false"/>
     <arg name="map_frame" value="$(arg map_frame)"/>
-    <arg name="points" value="$(eval map_cloud if map_cloud else camera_ns + '/points')"/>
-    <arg name="insert_cloud" value="$(eval map_cloud != '')"/>
+    <arg name="points" value="$(arg cloud)"/>
+    <arg name="depth_input" value="$(arg depth_input)"/>
+    <arg name="depth" value="$(arg depth)"/>
+    <arg name="camera_info" value="$(arg camera_info)"/>
   </include>
 </launch>

@@ -19,6 +19,8 @@
 #include <substation_perception/CuboidArray.h>
 
 #include <nodelet/nodelet.h>
+#include <sensor_msgs/CameraInfo.h>
+#include <sensor_msgs/Image.h>
 #include <sensor_msgs/PointCloud2.h>
 #include <tf2_eigen/tf2_eigen.h>
 #include <tf2_ros/buffer.h>
@@ -46,6 +48,8 @@ public:
     publish_timer_.stop();
     cuboids_.shutdown();
     points_.shutdown();
+    depth_.shutdown();
+    info_sub_.shutdown();
     if (services_ && p_.autosave_on_shutdown) services_->saveOnShutdown();
   }
 
@@ -79,9 +83,16 @@ private:
 
     cuboids_.subscribe(nh, "cuboids", p_.queue_size, *tf_buffer_, map_frame,
                        boost::bind(&EnclosureMapNodelet::onCuboids, this, boost::placeholders::_1), getName());
-    if (p_.insert_cloud)  // queue of 2: a slow map drops clouds rather than lagging behind
+    if (p_.insert_cloud && !p_.depth_input)  // queue of 2: a slow map drops clouds rather than lagging behind
       points_.subscribe(nh, "points", 2, *tf_buffer_, map_frame,
                         boost::bind(&EnclosureMapNodelet::onCloud, this, boost::placeholders::_1), getName());
+    if (p_.insert_cloud && p_.depth_input)
+    {
+      // A driver's depth image, with the newest camera_info (it changes only with the camera's mode).
+      info_sub_ = nh.subscribe("camera_info", 2, &EnclosureMapNodelet::onCameraInfo, this);
+      depth_.subscribe(nh, "depth", 2, *tf_buffer_, map_frame,
+                       boost::bind(&EnclosureMapNodelet::onDepth, this, boost::placeholders::_1), getName());
+    }
     publish_timer_ = nh.createTimer(ros::Duration(p_.publish_period), &EnclosureMapNodelet::onPublish, this);
     if (p_.autosave_period > 0.0 && !p_.services.directory.empty())
       autosave_timer_ = nh.createTimer(ros::Duration(p_.autosave_period), &EnclosureMapNodelet::onAutosave, this);
@@ -145,27 +156,62 @@ private:
 
   void onCloud(const sensor_msgs::PointCloud2ConstPtr& msg)
   {
-    // A full 640x480 insertion costs far more than a 30 Hz frame: insert at most every
-    // ~cloud_insert_period seconds (stamp time) so the map never starves the rest of the manager.
+    if (!insertDue(msg->header.stamp)) return;
+    core::CloudView view;
+    insert("points", msg->header, makeCloudView(*msg, &view), view);
+  }
+
+  void onCameraInfo(const sensor_msgs::CameraInfoConstPtr& msg)
+  {
+    boost::mutex::scoped_lock lock(cloud_rate_mutex_);
+    camera_info_ = msg;
+  }
+
+  void onDepth(const sensor_msgs::ImageConstPtr& msg)
+  {
+    if (!insertDue(msg->header.stamp)) return;
+    sensor_msgs::CameraInfoConstPtr info;
     {
       boost::mutex::scoped_lock lock(cloud_rate_mutex_);
-      if (!last_cloud_stamp_.isZero() && msg->header.stamp >= last_cloud_stamp_ &&
-          (msg->header.stamp - last_cloud_stamp_).toSec() < p_.cloud_insert_period)
-        return;
-      last_cloud_stamp_ = msg->header.stamp;
+      info = camera_info_;
+    }
+    if (!info)
+    {
+      if (throttle_.pass("depth: no camera_info"))
+        NODELET_WARN("depth: no camera_info received yet on %s: not inserted", info_sub_.getTopic().c_str());
+      return;
     }
     core::CloudView view;
-    const std::string problem = makeCloudView(*msg, &view);
+    insert("depth", msg->header, makeDepthView(*msg, *info, &view), view);
+  }
+
+  /// A full 640x480 insertion costs far more than a 30 Hz frame: insert at most every ~cloud_insert_period
+  /// seconds (stamp time) so the map never starves the rest of the manager.
+  bool insertDue(const ros::Time& stamp)
+  {
+    boost::mutex::scoped_lock lock(cloud_rate_mutex_);
+    if (!last_cloud_stamp_.isZero() && stamp >= last_cloud_stamp_ &&
+        (stamp - last_cloud_stamp_).toSec() < p_.cloud_insert_period)
+      return false;
+    last_cloud_stamp_ = stamp;
+    return true;
+  }
+
+  void insert(const std::string& topic, const std_msgs::Header& header, const std::string& problem,
+              const core::CloudView& view)
+  {
     if (!problem.empty())
     {
-      if (throttle_.pass("points: " + problem)) NODELET_WARN("points: %s: not inserted", problem.c_str());
+      if (throttle_.pass(topic + ": " + problem))
+        NODELET_WARN("%s: %s: not inserted", topic.c_str(), problem.c_str());
       return;
     }
     Eigen::Isometry3d T;
-    if (!lookup("points", msg->header, &T)) return;
+    if (!lookup(topic, header, &T)) return;
     boost::mutex::scoped_lock lock(state_->mutex);
     const core::InsertStats s = state_->map.insertCloud(view, T);  // reads the message in place
-    NODELET_DEBUG("points: %d points, %d endpoint voxels, %.1f ms", s.valid_points, s.endpoints, s.milliseconds);
+    NODELET_DEBUG("%s: %d points, %d endpoint voxels, %.1f ms", topic.c_str(), s.valid_points, s.endpoints,
+                  s.milliseconds);
   }
 
   void onPublish(const ros::TimerEvent&)
@@ -213,6 +259,9 @@ private:
   std::unique_ptr<tf2_ros::TransformListener> tf_listener_;
   TfFilteredSubscriber<CuboidArray> cuboids_;
   TfFilteredSubscriber<sensor_msgs::PointCloud2> points_;
+  TfFilteredSubscriber<sensor_msgs::Image> depth_;
+  ros::Subscriber info_sub_;
+  sensor_msgs::CameraInfoConstPtr camera_info_;  ///< the newest, under cloud_rate_mutex_
   MapPublishers publishers_;
 #ifdef SP_HAVE_OCTOMAP_MSGS
   ros::Publisher octomap_pub_;

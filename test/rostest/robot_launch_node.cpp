@@ -1,4 +1,5 @@
-// rostest: robot.launch camera:=realsense on the simulated camera standing in for realsense2_camera.
+// rostest: robot.launch camera:=realsense on the simulated camera standing in for realsense2_camera: cuboids
+// through the aligned depth against the ground truth, the map's registry and its OctoMap from the depth images.
 #include "cuboid_errors.h"
 #include "recorder.h"
 
@@ -7,6 +8,7 @@
 #include <gtest/gtest.h>
 #include <ros/ros.h>
 #include <sensor_msgs/Image.h>
+#include <visualization_msgs/MarkerArray.h>
 
 #include <cstdio>
 #include <vector>
@@ -18,6 +20,8 @@ TEST(RobotLaunch, RealsensePresetFitsCuboidsFromTheAlignedDepth)
   ros::NodeHandle cam("/camera"), per("/perception");
   Recorder<sensor_msgs::Image> depth;
   Recorder<sp::CuboidArray> cuboids, truth, enclosures;
+  Recorder<visualization_msgs::MarkerArray> cells;
+  cells.subscribe(per, "occupied_cells_vis_array");
   depth.subscribe(cam, "aligned_depth_to_color/image_raw");
   truth.subscribe(cam, "ground_truth/cuboids");
   cuboids.subscribe(per, "cuboids");
@@ -37,10 +41,17 @@ TEST(RobotLaunch, RealsensePresetFitsCuboidsFromTheAlignedDepth)
               trans[trans.size() / 2] * 1e3, rot[rot.size() / 2]);
   EXPECT_LT(trans[trans.size() / 2], 0.02);
   EXPECT_LT(rot[rot.size() / 2], 2.0);
-  // The map's registry works from the cuboids and tf alone (no OctoMap without a cloud).
+  // The map: its registry from the cuboids and tf, its OctoMap from the depth images.
   const auto e = enclosures.snapshot();
   ASSERT_FALSE(e.empty());
   EXPECT_FALSE(e.back()->cuboids.empty());
+  const auto c = cells.snapshot();
+  ASSERT_FALSE(c.empty());
+  std::size_t voxels = 0;
+  for (const auto& m : c.back()->markers) voxels += m.points.size();
+  std::printf("robot.launch camera:=realsense: %zu enclosures, %zu occupied voxels from the depth images\n",
+              e.back()->cuboids.size(), voxels);
+  EXPECT_GT(voxels, 1000u);
 }
 
 int main(int argc, char** argv)

@@ -25,6 +25,7 @@ EnclosureMapParams readEnclosureMapParams(const ros::NodeHandle& pnh)
   pnh.param("association/min_iou", rc.min_iou, rc.min_iou);
   pnh.param("association/max_rotation_deg", rc.max_rotation_deg, rc.max_rotation_deg);
   pnh.param("insert_cloud", p.insert_cloud, true);
+  pnh.param("depth_input", p.depth_input, false);
   pnh.param("cloud_insert_period", p.cloud_insert_period, 0.5);
   pnh.param("use_partial", p.use_partial, false);
   pnh.param("insert_enclosures", p.insert_enclosures, true);

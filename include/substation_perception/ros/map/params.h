@@ -20,6 +20,7 @@ struct EnclosureMapParams
   core::EnclosureRegistryConfig registry;  ///< ~confirm_sightings, ~tentative_timeout, ~association/*
   MapServicesConfig services;              ///< ~map_frame, ~map_directory, ~map_name, ~inspection/*
   bool insert_cloud = true;                ///< ~insert_cloud: subscribe to points at all
+  bool depth_input = false;                ///< ~depth_input: insert `depth` (+ the latest `camera_info`), not points
   double cloud_insert_period = 0.5;        ///< ~cloud_insert_period (s of stamp time between insertions)
   bool use_partial = false;                ///< ~use_partial: map cuboids cut by the border or hidden too
   bool insert_enclosures = true;           ///< ~insert_enclosures: stamp confirmed boxes into the octree
