@@ -43,6 +43,7 @@
   <exec_depend>tf2_tools</exec_depend>
 
   <test_depend>rostest</test_depend>
+  <exec_depend>rosbag</exec_depend>
   <test_depend>rosunit</test_depend>
   <test_depend>gtest</test_depend>
   <test_depend>roslaunch</test_depend>
