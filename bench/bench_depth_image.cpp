@@ -6,6 +6,7 @@
 //
 // Prints per path the median ms per frame over frames and passes, and the median over frames of the ratio of the
 // cloud's time to the depth image's on the same frame in the same pass.
+#include "depth_twins.h"
 #include "substation_perception/chain/cuboid_pipeline.h"
 #include "substation_perception/depth/box_depth.h"
 #include "substation_perception/sim/renderer.h"
@@ -14,11 +15,8 @@
 
 #include <algorithm>
 #include <chrono>
-#include <cmath>
 #include <cstdio>
 #include <cstdlib>
-#include <cstring>
-#include <limits>
 #include <string>
 #include <vector>
 
@@ -28,8 +26,8 @@ namespace
 {
 struct Frame
 {
-  std::vector<std::uint16_t> mm, labels;
-  std::vector<float> cloud;
+  sp::DepthTwins twins;  ///< the 16UC1 image a driver publishes, and the cloud depth_image_proc would make of it
+  std::vector<std::uint16_t> labels;
   std::vector<sp::Detection2D> detections;
 };
 
@@ -83,33 +81,11 @@ int main(int argc, char** argv)
     buffers.labels = fr.labels.data();
     const Eigen::Isometry3d T = scene.camera_path.poseAt(scene.camera_path.duration() * f / frames);
     renderer.render(T, static_cast<std::uint64_t>(f), buffers);
-    fr.detections = sp::makeSegmentation(fr.labels.data(), camera.width, camera.height,
-                                         renderer.groundTruth(T, fr.labels.data()), sp::SegmentationDegradation(),
-                                         scene.catalog, 0, 0);
-    // 16UC1 as a driver publishes it, and the cloud depth_image_proc would make of it.
-    fr.mm.assign(static_cast<std::size_t>(n), 0);
-    fr.cloud.assign(4 * static_cast<std::size_t>(n), std::numeric_limits<float>::quiet_NaN());
-    const sp::CloudView depth =
-        sp::CloudView::depthImage(fr.mm.data(), camera.width, camera.height, 2 * camera.width,
-                                  sp::CloudView::Encoding::depth_u16, static_cast<float>(camera.fx),
-                                  static_cast<float>(camera.fy), static_cast<float>(camera.cx),
-                                  static_cast<float>(camera.cy));
-    for (int i = 0; i < n; ++i)
-    {
-      const float z = rendered[4 * static_cast<std::size_t>(i) + 2];
-      if (!(z > 0.0f) || !(z < 65.0f)) continue;
-      fr.mm[static_cast<std::size_t>(i)] = static_cast<std::uint16_t>(std::lround(z * 1000.0f));
-      const Eigen::Vector3f p = depth.point(i);
-      std::memcpy(&fr.cloud[4 * static_cast<std::size_t>(i)], p.data(), 3 * sizeof(float));
-    }
+    fr.detections =
+        sp::makeSegmentation(fr.labels.data(), camera.width, camera.height, renderer.groundTruth(T, fr.labels.data()),
+                             sp::SegmentationDegradation(), scene.catalog, 0, 0);
+    fr.twins = sp::makeDepthTwins(rendered.data(), camera);
   }
-  const auto depthView = [&](const Frame& fr)
-  {
-    return sp::CloudView::depthImage(fr.mm.data(), camera.width, camera.height, 2 * camera.width,
-                                     sp::CloudView::Encoding::depth_u16, static_cast<float>(camera.fx),
-                                     static_cast<float>(camera.fy), static_cast<float>(camera.cx),
-                                     static_cast<float>(camera.cy));
-  };
   const sp::CuboidPipelineConfig chain_config;
   sp::BoxDepthEstimator box_depth{sp::BoxDepthConfig()};
   // [path][frame][pass]: 0 chain/cloud, 1 chain/depth, 2 BoxDepth/cloud, 3 BoxDepth/depth
@@ -120,8 +96,8 @@ int main(int argc, char** argv)
     for (int f = 0; f < frames; ++f)
     {
       const Frame& fr = all[static_cast<std::size_t>(f)];
-      const sp::CloudView cloud = sp::CloudView::packedXyz(fr.cloud.data(), camera.width, camera.height);
-      const sp::CloudView depth = depthView(fr);
+      const sp::CloudView cloud = fr.twins.xyz();
+      const sp::CloudView depth = fr.twins.u16();
       const sp::LabelView labels = sp::LabelView::mono16(fr.labels.data(), camera.width, camera.height);
       // Alternate which goes first, so neither always finds the other's lines in the cache.
       double t[4];
@@ -153,15 +129,17 @@ int main(int argc, char** argv)
       ratio_chain.push_back(t[0] / t[1]);
       ratio_box.push_back(t[2] / t[3]);
     }
-  std::printf("bench_depth_image: %s, %d frames of 640x480 (16UC1 %zu KB against XYZ cloud %zu KB a frame), %d "
-              "passes, %d instances a pass, one thread\n",
-              scene_name.c_str(), frames, static_cast<std::size_t>(2 * n) / 1024,
-              static_cast<std::size_t>(16 * n) / 1024, passes, instances);
+  std::printf(
+      "bench_depth_image: %s, %d frames of 640x480 (16UC1 %zu KB against XYZ cloud %zu KB a frame), %d "
+      "passes, %d instances a pass, one thread\n",
+      scene_name.c_str(), frames, static_cast<std::size_t>(2 * n) / 1024, static_cast<std::size_t>(16 * n) / 1024,
+      passes, instances);
   std::printf("%-10s %12s %12s %14s\n", "stage", "cloud ms", "depth ms", "cloud/depth");
   std::printf("%-10s %12.3f %12.3f %14.2f\n", "chain", median(ms[0]), median(ms[1]), median(ratio_chain));
   std::printf("%-10s %12.3f %12.3f %14.2f\n", "BoxDepth", median(ms[2]), median(ms[3]), median(ratio_box));
-  std::printf("medians over frames and passes; cloud/depth: median over frames of the ratio on the same frame and "
-              "pass (sink %g)\n",
-              sink);
+  std::printf(
+      "medians over frames and passes; cloud/depth: median over frames of the ratio on the same frame and "
+      "pass (sink %g)\n",
+      sink);
   return 0;
 }

@@ -33,8 +33,8 @@
 
 namespace sp = substation_perception::core;
 using namespace sp::sim_eval;
-using sp::seg_eval::OverlapTable;
 using sp::seg_eval::otherClassesThatFit;
+using sp::seg_eval::OverlapTable;
 using sp::seg_eval::visibleExtent;
 
 namespace
@@ -42,8 +42,7 @@ namespace
 struct Tally
 {
   int frames = 0, eligible = 0, found = 0, predicted = 0, predicted_catalog = 0, true_positive = 0,
-      true_positive_catalog = 0, class_right = 0, class_known = 0,
-      told = 0, told_right = 0;
+      true_positive_catalog = 0, class_right = 0, class_known = 0, told = 0, told_right = 0;
   std::vector<double> iou, ms;
 };
 
@@ -135,8 +134,8 @@ int main(int argc, char** argv)
       "DepthSegmenter on the simulated scenes (%d frames each along the camera path; recall over enclosures "
       "with >= 2000 px within 4 m; a match is mask IoU >= 0.5)\n",
       frames);
-  std::printf("%-16s %6s %8s %7s %9s %9s %7s %7s %4s %8s %7s\n", "scene", "frames", "eligible", "recall%",
-              "prec_cat%", "prec_all%", "class%", "told%", "told", "IoU_med", "ms_med");
+  std::printf("%-16s %6s %8s %7s %9s %9s %7s %7s %4s %8s %7s\n", "scene", "frames", "eligible", "recall%", "prec_cat%",
+              "prec_all%", "class%", "told%", "told", "IoU_med", "ms_med");
   struct ChainRows
   {
     std::string name;

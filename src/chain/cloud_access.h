@@ -11,7 +11,6 @@
 #include <cstddef>
 #include <cstdint>
 #include <cstring>
-#include <limits>
 
 namespace substation_perception
 {
@@ -87,14 +86,7 @@ public:
   /// The depth (m) in a depth image's pixel bytes; NaN where invalid (0 in 16UC1; NaN, inf, <= 0 in 32FC1).
   float depthFromBytes(const std::uint8_t* p) const
   {
-    if (encoding_ == CloudView::Encoding::depth_u16)
-    {
-      std::uint16_t d;
-      std::memcpy(&d, p, sizeof(d));
-      return d != 0 ? static_cast<float>(d) * scale_ : std::numeric_limits<float>::quiet_NaN();
-    }
-    const float z = readFloat(p);
-    return z > 0.0f && z < std::numeric_limits<float>::infinity() ? z : std::numeric_limits<float>::quiet_NaN();
+    return decodeDepth(p, encoding_ == CloudView::Encoding::depth_u16, scale_);
   }
   /// The point whose bytes start at p, at pixel (u, v) (the pixel makes a depth image's x and y).
   Eigen::Vector3f fromBytes(const std::uint8_t* p, int u, int v) const

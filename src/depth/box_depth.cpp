@@ -137,8 +137,8 @@ struct DepthRow
 };
 
 template <int kLabelBytes>
-int rangesRowDepth(const CloudView& c, const std::uint8_t* row, const std::uint8_t* label_row, std::uint16_t id,
-                   int u0, int nu, int ds, float* r)
+int rangesRowDepth(const CloudView& c, const std::uint8_t* row, const std::uint8_t* label_row, std::uint16_t id, int u0,
+                   int nu, int ds, float* r)
 {
   const DepthRow d(c, row);
   const float nan = std::numeric_limits<float>::quiet_NaN();
@@ -220,7 +220,7 @@ int rangesRow(const CloudView& c, const std::uint8_t* row, const std::uint8_t* l
       load4(p + 16 * j, &x, &y, &z);
       // The squared range is NaN or +Inf when a coordinate is (or is beyond 1.8e19 m): one test for all.
       const __m128 rr = _mm_add_ps(_mm_add_ps(_mm_mul_ps(x, x), _mm_mul_ps(y, y)), _mm_mul_ps(z, z));
-      __m128 bad = _mm_cmpnlt_ps(rr, inf);  // all ones (a NaN) where not valid
+      __m128 bad = _mm_cmpnlt_ps(rr, inf);                       // all ones (a NaN) where not valid
       bad = _mm_or_ps(bad, _mm_cmpngt_ps(z, _mm_setzero_ps()));  // z <= 0: realsense's 0, 0, 0 is no return
       if (kLabelBytes != 0) bad = _mm_or_ps(bad, _mm_xor_ps(labelMask4<kLabelBytes>(label_row, u0 + j, id), ones));
       _mm_storeu_ps(r + j, _mm_or_ps(_mm_sqrt_ps(rr), bad));
@@ -460,15 +460,16 @@ void layerRow(const CloudView& c, const std::uint8_t* row, int u0, int nu, int d
       const __m128 scale = _mm_set1_ps(c.depth_scale), cx = _mm_set1_ps(c.cx), inv_fx = _mm_set1_ps(d.inv_fx),
                    yv4 = _mm_set1_ps(yv), lane = _mm_set_ps(3.0f, 2.0f, 1.0f, 0.0f);
       const std::uint8_t* p16 = row + 2 * static_cast<std::size_t>(u0);
-      layerSse2<kFineHist>(r, nu, lo, hi, ref, fine, fine_scale, &j, &sx, &sy, &sz, &sr, &srr, &count, [](int) {},
-                           [&](int k, __m128* x, __m128* y, __m128* z)
-                           {
-                             const __m128i raw = _mm_loadl_epi64(reinterpret_cast<const __m128i*>(p16 + 2 * k));
-                             *z = _mm_mul_ps(_mm_cvtepi32_ps(_mm_unpacklo_epi16(raw, _mm_setzero_si128())), scale);
-                             const __m128 u = _mm_add_ps(_mm_set1_ps(static_cast<float>(u0 + k)), lane);
-                             *x = _mm_mul_ps(_mm_mul_ps(_mm_sub_ps(u, cx), *z), inv_fx);
-                             *y = _mm_mul_ps(*z, yv4);
-                           });
+      layerSse2<kFineHist>(
+          r, nu, lo, hi, ref, fine, fine_scale, &j, &sx, &sy, &sz, &sr, &srr, &count, [](int) {},
+          [&](int k, __m128* x, __m128* y, __m128* z)
+          {
+            const __m128i raw = _mm_loadl_epi64(reinterpret_cast<const __m128i*>(p16 + 2 * k));
+            *z = _mm_mul_ps(_mm_cvtepi32_ps(_mm_unpacklo_epi16(raw, _mm_setzero_si128())), scale);
+            const __m128 u = _mm_add_ps(_mm_set1_ps(static_cast<float>(u0 + k)), lane);
+            *x = _mm_mul_ps(_mm_mul_ps(_mm_sub_ps(u, cx), *z), inv_fx);
+            *y = _mm_mul_ps(*z, yv4);
+          });
     }
 #endif
     for (; j < nu; ++j)

@@ -94,7 +94,7 @@ SP_AVX2 int rangesOf(const std::uint8_t* p, const std::uint8_t* label_row, std::
     __m256 x, y, z;
     load8(q, &x, &y, &z);
     const __m256 rr = _mm256_add_ps(_mm256_add_ps(_mm256_mul_ps(x, x), _mm256_mul_ps(y, y)), _mm256_mul_ps(z, z));
-    __m256 bad = _mm256_cmp_ps(rr, inf, _CMP_NLT_UQ);  // NaN or +Inf (all ones, a NaN)
+    __m256 bad = _mm256_cmp_ps(rr, inf, _CMP_NLT_UQ);                             // NaN or +Inf (all ones, a NaN)
     bad = _mm256_or_ps(bad, _mm256_cmp_ps(z, _mm256_setzero_ps(), _CMP_NGT_UQ));  // z <= 0: 0,0,0 is no return
     if (kLabelBytes != 0) bad = _mm256_or_ps(bad, _mm256_xor_ps(labelMask8<kLabelBytes>(label_row, u0 + j, id), ones));
     _mm256_storeu_ps(r + j, _mm256_or_ps(_mm256_sqrt_ps(rr), bad));

@@ -39,8 +39,7 @@ private:
 
   void process(const CameraFrame& frame, const UpstreamConstPtr& faces) override
   {
-    NODELET_DEBUG("AxisSearch: received %s %p stamp %.6f", frame.kind(), frame.address(),
-                  frame.header().stamp.toSec());
+    NODELET_DEBUG("AxisSearch: received %s %p stamp %.6f", frame.kind(), frame.address(), frame.header().stamp.toSec());
     RectangleArrayPtr out = boost::make_shared<RectangleArray>();
     out->header = frame.header();
     out->cloud_width = frame.width();

@@ -1,8 +1,9 @@
-// EnclosureMap: cuboids (+ points) + tf -> an OctoMap of the substation in the map frame and a lasting registry
-// of enclosures; voxel / enclosure markers, one tf frame per enclosure, the inspection path; save / load / reset /
-// clear-box / list / inspection-path services; autosave. Thin glue around core::OccupancyMap,
+// EnclosureMap: cuboids (+ points or a depth image) + tf -> an OctoMap of the substation in the map frame and a lasting
+// registry of enclosures; voxel / enclosure markers, one tf frame per enclosure, the inspection path; save / load /
+// reset / clear-box / list / inspection-path services; autosave. Thin glue around core::OccupancyMap,
 // core::EnclosureRegistry, core::inspectionPath and core::saveMap; see doc/enclosure_map.md. The services live in
-// ros/map_services, the periodic outputs in ros/map_publishers, the parameters in ros/map_params.
+// ros/map/services, the periodic outputs in ros/map/publishers, the parameters in ros/map/params, the frames for the
+// octree in ros/map/frame_input.
 //
 // Not lazy: the map must accumulate whether or not anyone watches it. Threading: the manager may run callbacks
 // concurrently; state_->mutex guards the map, the registry and last_stamp_; the parameters are read-only after
@@ -10,6 +11,7 @@
 #include "substation_perception/common/detection.h"
 #include "substation_perception/ros/conversions.h"
 #include "substation_perception/ros/keyed_throttle.h"
+#include "substation_perception/ros/map/frame_input.h"
 #include "substation_perception/ros/map/messages.h"
 #include "substation_perception/ros/map/params.h"
 #include "substation_perception/ros/map/publishers.h"
@@ -19,9 +21,6 @@
 #include <substation_perception/CuboidArray.h>
 
 #include <nodelet/nodelet.h>
-#include <sensor_msgs/CameraInfo.h>
-#include <sensor_msgs/Image.h>
-#include <sensor_msgs/PointCloud2.h>
 #include <tf2_eigen/tf2_eigen.h>
 #include <tf2_ros/buffer.h>
 #include <tf2_ros/transform_listener.h>
@@ -47,9 +46,7 @@ public:
     autosave_timer_.stop();
     publish_timer_.stop();
     cuboids_.shutdown();
-    points_.shutdown();
-    depth_.shutdown();
-    info_sub_.shutdown();
+    frames_.shutdown();
     if (services_ && p_.autosave_on_shutdown) services_->saveOnShutdown();
   }
 
@@ -83,16 +80,10 @@ private:
 
     cuboids_.subscribe(nh, "cuboids", p_.queue_size, *tf_buffer_, map_frame,
                        boost::bind(&EnclosureMapNodelet::onCuboids, this, boost::placeholders::_1), getName());
-    if (p_.insert_cloud && !p_.depth_input)  // queue of 2: a slow map drops clouds rather than lagging behind
-      points_.subscribe(nh, "points", 2, *tf_buffer_, map_frame,
-                        boost::bind(&EnclosureMapNodelet::onCloud, this, boost::placeholders::_1), getName());
-    if (p_.insert_cloud && p_.depth_input)
-    {
-      // A driver's depth image, with the newest camera_info (it changes only with the camera's mode).
-      info_sub_ = nh.subscribe("camera_info", 2, &EnclosureMapNodelet::onCameraInfo, this);
-      depth_.subscribe(nh, "depth", 2, *tf_buffer_, map_frame,
-                       boost::bind(&EnclosureMapNodelet::onDepth, this, boost::placeholders::_1), getName());
-    }
+    if (p_.insert_cloud)
+      frames_.start(nh, p_.depth_input, p_.cloud_insert_period, *tf_buffer_, map_frame, getName(),
+                    boost::bind(&EnclosureMapNodelet::insertFrame, this, boost::placeholders::_1,
+                                boost::placeholders::_2, boost::placeholders::_3));
     publish_timer_ = nh.createTimer(ros::Duration(p_.publish_period), &EnclosureMapNodelet::onPublish, this);
     if (p_.autosave_period > 0.0 && !p_.services.directory.empty())
       autosave_timer_ = nh.createTimer(ros::Duration(p_.autosave_period), &EnclosureMapNodelet::onAutosave, this);
@@ -154,58 +145,9 @@ private:
     last_stamp_ = msg->header.stamp;
   }
 
-  void onCloud(const sensor_msgs::PointCloud2ConstPtr& msg)
+  /// A cloud or depth image (MapFrameInput) into the octree, from where tf places it.
+  void insertFrame(const std::string& topic, const std_msgs::Header& header, const core::CloudView& view)
   {
-    if (!insertDue(msg->header.stamp)) return;
-    core::CloudView view;
-    insert("points", msg->header, makeCloudView(*msg, &view), view);
-  }
-
-  void onCameraInfo(const sensor_msgs::CameraInfoConstPtr& msg)
-  {
-    boost::mutex::scoped_lock lock(cloud_rate_mutex_);
-    camera_info_ = msg;
-  }
-
-  void onDepth(const sensor_msgs::ImageConstPtr& msg)
-  {
-    if (!insertDue(msg->header.stamp)) return;
-    sensor_msgs::CameraInfoConstPtr info;
-    {
-      boost::mutex::scoped_lock lock(cloud_rate_mutex_);
-      info = camera_info_;
-    }
-    if (!info)
-    {
-      if (throttle_.pass("depth: no camera_info"))
-        NODELET_WARN("depth: no camera_info received yet on %s: not inserted", info_sub_.getTopic().c_str());
-      return;
-    }
-    core::CloudView view;
-    insert("depth", msg->header, makeDepthView(*msg, *info, &view), view);
-  }
-
-  /// A full 640x480 insertion costs far more than a 30 Hz frame: insert at most every ~cloud_insert_period
-  /// seconds (stamp time) so the map never starves the rest of the manager.
-  bool insertDue(const ros::Time& stamp)
-  {
-    boost::mutex::scoped_lock lock(cloud_rate_mutex_);
-    if (!last_cloud_stamp_.isZero() && stamp >= last_cloud_stamp_ &&
-        (stamp - last_cloud_stamp_).toSec() < p_.cloud_insert_period)
-      return false;
-    last_cloud_stamp_ = stamp;
-    return true;
-  }
-
-  void insert(const std::string& topic, const std_msgs::Header& header, const std::string& problem,
-              const core::CloudView& view)
-  {
-    if (!problem.empty())
-    {
-      if (throttle_.pass(topic + ": " + problem))
-        NODELET_WARN("%s: %s: not inserted", topic.c_str(), problem.c_str());
-      return;
-    }
     Eigen::Isometry3d T;
     if (!lookup(topic, header, &T)) return;
     boost::mutex::scoped_lock lock(state_->mutex);
@@ -247,8 +189,6 @@ private:
   }
 
   EnclosureMapParams p_;  // read in onInit, then only read
-  ros::Time last_cloud_stamp_;
-  boost::mutex cloud_rate_mutex_;
 
   std::unique_ptr<MapState> state_;  // map and registry, guarded by state_->mutex
   std::unique_ptr<MapServices> services_;
@@ -258,10 +198,7 @@ private:
   std::unique_ptr<tf2_ros::Buffer> tf_buffer_;
   std::unique_ptr<tf2_ros::TransformListener> tf_listener_;
   TfFilteredSubscriber<CuboidArray> cuboids_;
-  TfFilteredSubscriber<sensor_msgs::PointCloud2> points_;
-  TfFilteredSubscriber<sensor_msgs::Image> depth_;
-  ros::Subscriber info_sub_;
-  sensor_msgs::CameraInfoConstPtr camera_info_;  ///< the newest, under cloud_rate_mutex_
+  MapFrameInput frames_;
   MapPublishers publishers_;
 #ifdef SP_HAVE_OCTOMAP_MSGS
   ros::Publisher octomap_pub_;

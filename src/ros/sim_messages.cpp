@@ -1,5 +1,7 @@
 #include "substation_perception/ros/sim_messages.h"
 
+#include "substation_perception/common/cloud_view.h"
+
 #include <sensor_msgs/image_encodings.h>
 #include <tf2_eigen/tf2_eigen.h>
 
@@ -59,8 +61,7 @@ sensor_msgs::ImagePtr makeDepthImage(const sensor_msgs::PointCloud2& cloud)
   {
     float z;
     std::memcpy(&z, cloud.data.data() + 16 * i + 8, sizeof(z));
-    if (!(z > 0.0f) || !(z < 65.0f)) continue;  // beyond 65.535 m a 16UC1 cannot hold it: no return
-    const std::uint16_t mm = static_cast<std::uint16_t>(std::lround(z * 1000.0f));
+    const std::uint16_t mm = core::toMillimetres(z);  // 0 (no return) beyond what 16 bits hold
     std::memcpy(image->data.data() + 2 * i, &mm, sizeof(mm));
   }
   return image;

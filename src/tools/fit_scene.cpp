@@ -21,6 +21,7 @@
 #include "substation_perception/io/catalog.h"
 #include "substation_perception/io/scene_folder.h"
 #include "substation_perception/segment/depth_segmenter.h"
+#include "substation_perception/segment/instance_masks.h"
 #include "substation_perception/segment/network_segmenter.h"
 
 #include <opencv2/imgcodecs.hpp>
@@ -111,26 +112,19 @@ std::string distanceLine(const std::string& scene, const sp::Detection2D& d, con
   return o.str();
 }
 
-/// Detection ROIs from the label image (instances.yaml gives none): BoxDepth reads the box.
+/// Detection ROIs from the label image (instances.yaml gives none): BoxDepth reads the box. An instance with no
+/// pixel keeps an empty ROI (BoxDepth says zero_size) so that every instance gets its line.
 void roisFromLabels(const sp::SceneFolder& scene, std::vector<sp::Detection2D>& detections)
 {
+  sp::InstanceMasks masks;
+  masks.width = scene.width;
+  masks.height = scene.height;
+  masks.labels = scene.labels;
+  masks.detections = detections;
+  sp::updateRois(masks);
   for (sp::Detection2D& d : detections)
-  {
-    int u0 = scene.width, v0 = scene.height, u1 = -1, v1 = -1;
-    for (int v = 0; v < scene.height; ++v)
-      for (int u = 0; u < scene.width; ++u)
-        if (scene.labels[static_cast<std::size_t>(v) * scene.width + u] == d.id)
-        {
-          u0 = std::min(u0, u);
-          v0 = std::min(v0, v);
-          u1 = std::max(u1, u);
-          v1 = std::max(v1, v);
-        }
-    d.roi_x = u1 >= 0 ? u0 : 0;
-    d.roi_y = u1 >= 0 ? v0 : 0;
-    d.roi_width = u1 >= 0 ? u1 - u0 + 1 : 0;
-    d.roi_height = u1 >= 0 ? v1 - v0 + 1 : 0;
-  }
+    for (const sp::Detection2D& with_roi : masks.detections)
+      if (with_roi.id == d.id) d = with_roi;
 }
 
 int usage(const char* argv0)
@@ -250,9 +244,9 @@ int main(int argc, char** argv)
     {
       sp::InstanceMasks masks;
       if (depth)
-        masks = depth->segment(scene.cloud(), nullptr, Eigen::Vector3d::Zero(),
-                               scene.has_colour ? sp::CloudColour::packedRgb(scene.points.data(), scene.width)
-                                                : sp::CloudColour());
+        masks = depth->segment(
+            scene.cloud(), nullptr, Eigen::Vector3d::Zero(),
+            scene.has_colour ? sp::CloudColour::packedRgb(scene.points.data(), scene.width) : sp::CloudColour());
       if (network)
       {
         const cv::Mat rgb = sceneColour(scene);

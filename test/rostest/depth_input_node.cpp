@@ -93,8 +93,8 @@ TEST_F(DepthInput, CuboidsThroughTheDepthImageMatchTheGroundTruth)
   const int outputs = wholeFitErrors(g_cuboids.snapshot(), g_truth.byStamp(), &trans, &rot);
   EXPECT_GE(outputs, 20);
   ASSERT_GE(trans.size(), 20u);
-  std::printf("chain through 16UC1 depth vs ground truth over %zu whole fits: median %.1f mm, %.2f deg\n",
-              trans.size(), trans[trans.size() / 2] * 1e3, rot[rot.size() / 2]);
+  std::printf("chain through 16UC1 depth vs ground truth over %zu whole fits: median %.1f mm, %.2f deg\n", trans.size(),
+              trans[trans.size() / 2] * 1e3, rot[rot.size() / 2]);
   EXPECT_LT(trans[trans.size() / 2], 0.02);
   EXPECT_LT(rot[rot.size() / 2], 2.0);
 }
@@ -123,9 +123,10 @@ TEST_F(DepthInput, BoxDepthThroughTheDepthImageMeasuresTheTrueDistances)
       ++objects;
       valid += d.valid;
     }
-  std::printf("BoxDepth through 16UC1 depth: %zu outputs, %d objects (%d valid), %zu truths, %d distances compared, "
-              "worst error %.2f %%\n",
-              g_distances.snapshot().size(), objects, valid, truth.size(), compared, 100.0 * worst);
+  std::printf(
+      "BoxDepth through 16UC1 depth: %zu outputs, %d objects (%d valid), %zu truths, %d distances compared, "
+      "worst error %.2f %%\n",
+      g_distances.snapshot().size(), objects, valid, truth.size(), compared, 100.0 * worst);
   ASSERT_GE(compared, 20);
   EXPECT_LT(worst, 0.1);
 }

@@ -47,7 +47,9 @@ TEST(Record, TheBagHoldsWhatReplayNeeds)
   char tmpl[] = "/tmp/sp_record_XXXXXX";
   ASSERT_NE(::mkdtemp(tmpl), nullptr);
   const std::string bag = std::string(tmpl) + "/camera.bag";
-  ASSERT_EQ(std::system(("bash " + g_script + " --duration 3 -o " + std::string(tmpl) + "/camera > /dev/null 2>&1").c_str()), 0);
+  ASSERT_EQ(
+      std::system(("bash " + g_script + " --duration 3 -o " + std::string(tmpl) + "/camera > /dev/null 2>&1").c_str()),
+      0);
   const std::string yaml = run("rosbag info --yaml " + bag);
   const std::map<std::string, long> counts = topicCounts(yaml);
   for (const char* topic :

@@ -19,6 +19,27 @@ namespace substation_perception
 {
 namespace core
 {
+/// \brief The depth (m) a depth image's pixel bytes hold, NaN where invalid: 0 in 16-bit (times `scale`); NaN, inf
+/// or <= 0 in float. The one rule for every reader of depth images.
+inline float decodeDepth(const std::uint8_t* p, bool sixteen_bit, float scale)
+{
+  if (sixteen_bit)
+  {
+    std::uint16_t d;
+    std::memcpy(&d, p, sizeof(d));
+    return d != 0 ? static_cast<float>(d) * scale : std::numeric_limits<float>::quiet_NaN();
+  }
+  float z;
+  std::memcpy(&z, p, sizeof(z));
+  return z > 0.0f && z < std::numeric_limits<float>::infinity() ? z : std::numeric_limits<float>::quiet_NaN();
+}
+
+/// \brief A depth (m) as a 16UC1 pixel (mm), 0 where it is invalid or beyond what 16 bits hold: decodeDepth's inverse.
+inline std::uint16_t toMillimetres(float z)
+{
+  return z > 0.0f && z < 65.535f ? static_cast<std::uint16_t>(std::lround(z * 1000.0f)) : 0;
+}
+
 /// \brief Read-only view of an organized cloud of float32 x, y, z fields, or of a depth image and its intrinsics
 /// (camera optical frame, metres either way).
 struct CloudView
@@ -61,8 +82,8 @@ struct CloudView
 
   /// \brief A view of a depth image: `step` bytes a row, one uint16 (times depth_scale, metres) or float32
   /// (metres) a pixel, with the pinhole intrinsics of its pixel grid.
-  static CloudView depthImage(const void* data, int width, int height, int step, Encoding encoding, float fx,
-                              float fy, float cx, float cy, float depth_scale = 0.001f)
+  static CloudView depthImage(const void* data, int width, int height, int step, Encoding encoding, float fx, float fy,
+                              float cx, float cy, float depth_scale = 0.001f)
   {
     CloudView v;
     v.data = static_cast<const std::uint8_t*>(data);
@@ -105,7 +126,10 @@ struct CloudView
 
   float x(int index) const { return isDepthImage() ? point(index).x() : readFloat(index, x_offset); }
   float y(int index) const { return isDepthImage() ? point(index).y() : readFloat(index, y_offset); }
-  float z(int index) const { return isDepthImage() ? depthAt(index % width, index / width) : readFloat(index, z_offset); }
+  float z(int index) const
+  {
+    return isDepthImage() ? depthAt(index % width, index / width) : readFloat(index, z_offset);
+  }
 
   /// \brief The depth (m) of a depth image's pixel, NaN where invalid.
   float depthAt(int u, int v) const
@@ -116,15 +140,7 @@ struct CloudView
   /// \brief The depth (m) a depth image's pixel bytes hold, NaN where invalid.
   float depthFromBytes(const std::uint8_t* p) const
   {
-    if (encoding == Encoding::depth_u16)
-    {
-      std::uint16_t d;
-      std::memcpy(&d, p, sizeof(d));
-      return d != 0 ? static_cast<float>(d) * depth_scale : std::numeric_limits<float>::quiet_NaN();
-    }
-    float z;
-    std::memcpy(&z, p, sizeof(z));
-    return z > 0.0f && z < std::numeric_limits<float>::infinity() ? z : std::numeric_limits<float>::quiet_NaN();
+    return decodeDepth(p, encoding == Encoding::depth_u16, depth_scale);
   }
   /// \brief The point of pixel (u, v) at depth z (NaN z gives a NaN point). Multiplied by the reciprocals, in the
   /// order the chain's fast reader does, so both give the same floats.

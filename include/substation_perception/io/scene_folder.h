@@ -27,11 +27,11 @@ struct SceneFolder
   std::string name;  ///< its last path component (the "scene" field of fit_scene)
   int width = 0;
   int height = 0;
-  std::vector<float> points;           ///< 4 floats per pixel: x, y, z (NaN = invalid), rgb packed as PCL does
+  std::vector<float> points;  ///< 4 floats per pixel: x, y, z (NaN = invalid), rgb packed as PCL does
   /// depth.png's millimetres (0 = invalid) when the folder has no cloud.pcd; points then holds the same depths
   /// back-projected with K, and the rgb of color.png when there is one.
   std::vector<std::uint16_t> depth_mm;
-  bool has_colour = false;  ///< points' rgb is the scene's (cloud.pcd's rgb field, or color.png)
+  bool has_colour = false;             ///< points' rgb is the scene's (cloud.pcd's rgb field, or color.png)
   std::vector<std::uint16_t> labels;   ///< 0 = background, k = instance k
   std::vector<Detection2D> instances;  ///< from instances.yaml (no ROIs)
   CameraIntrinsics camera;             ///< from camera_info.yaml (K; distortion ignored: clouds are rectified)

@@ -33,7 +33,10 @@ struct CameraFrame
   /// \brief The topic the points come from, for messages.
   const char* topic() const { return cloud ? "points" : "depth"; }
   /// \brief The view of the points, no copy: "" on success, else the problem (without the topic).
-  std::string view(core::CloudView* v) const { return cloud ? makeCloudView(*cloud, v) : makeDepthView(*depth, *info, v); }
+  std::string view(core::CloudView* v) const
+  {
+    return cloud ? makeCloudView(*cloud, v) : makeDepthView(*depth, *info, v);
+  }
 };
 
 }  // namespace substation_perception

@@ -1,8 +1,7 @@
 /// \file
-/// \brief Checks that organized indices received from an upstream stage fit the cloud they refer to.
+/// \brief Checks that organized indices received from an upstream stage fit the frame (cloud or depth image) they
+/// refer to.
 #pragma once
-
-#include <sensor_msgs/PointCloud2.h>
 
 #include <cstdint>
 #include <string>
@@ -18,10 +17,6 @@ inline std::string checkIndices(const std::vector<std::uint32_t>& indices, std::
     if (i >= size) return "index " + std::to_string(i) + " is outside the " + std::to_string(size) + "-point cloud";
   return std::string();
 }
-inline std::string checkIndices(const std::vector<std::uint32_t>& indices, const sensor_msgs::PointCloud2& cloud)
-{
-  return checkIndices(indices, cloud.width, cloud.height);
-}
 
 /// \brief "" when the upstream result was made for a frame of this size, else the problem.
 inline std::string checkCloudSize(std::uint32_t width, std::uint32_t height, std::uint32_t frame_width,
@@ -30,10 +25,6 @@ inline std::string checkCloudSize(std::uint32_t width, std::uint32_t height, std
   if (width == frame_width && height == frame_height) return std::string();
   return "made for a " + std::to_string(width) + "x" + std::to_string(height) + " cloud, got " +
          std::to_string(frame_width) + "x" + std::to_string(frame_height);
-}
-inline std::string checkCloudSize(std::uint32_t width, std::uint32_t height, const sensor_msgs::PointCloud2& cloud)
-{
-  return checkCloudSize(width, height, cloud.width, cloud.height);
 }
 
 }  // namespace substation_perception

@@ -69,7 +69,7 @@ struct DepthSegmenterConfig
   double class_tolerance = 0.15;           ///< largest relative side error of a catalog match; worse is `unknown`
   double min_face_coverage = 0.15;  ///< a partly seen face must show this share of the catalog face's area (0.4: class
                                     ///< right where the view tells 84.4 %, 0.15: 87.2 %, precision alike)
-  double side_slack_cells = 1.5;           ///< a side may be off by this many cells (at its range) before it counts
+  double side_slack_cells = 1.5;    ///< a side may be off by this many cells (at its range) before it counts
   /// With colour: a plane that is no catalog face is cut where a line of colour edges crosses it from side to side
   /// (the seams between flush panels of a row); a cell is on an edge where the grey changes by this much.
   double colour_edge_grey = 6.0;
@@ -151,10 +151,10 @@ struct MeasuredFace
   /// vertical face is a front or a side (its vertical side a height), a horizontal one a top.
   enum class Orientation
   {
-    any,          ///< up unknown, or the face oblique: every face of every class is tried
-    long_up,      ///< vertical, its long side vertical
-    short_up,     ///< vertical, its short side vertical
-    horizontal    ///< a top (or a bottom seen from below)
+    any,        ///< up unknown, or the face oblique: every face of every class is tried
+    long_up,    ///< vertical, its long side vertical
+    short_up,   ///< vertical, its short side vertical
+    horizontal  ///< a top (or a bottom seen from below)
   } orientation = Orientation::any;
 };
 /// A face must cover at least `min_coverage` of the catalog face it is taken for (a fragment fits in every

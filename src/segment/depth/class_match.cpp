@@ -53,7 +53,8 @@ ClassMatch matchCatalogClass(const std::vector<MeasuredFace>& faces, const Catal
   for (const auto& entry : catalog.classes())
   {
     double worst = 0.0;
-    for (const MeasuredFace& f : faces) worst = std::max(worst, faceError(f, entry.second, min_coverage, tolerance / 3.0));
+    for (const MeasuredFace& f : faces)
+      worst = std::max(worst, faceError(f, entry.second, min_coverage, tolerance / 3.0));
     if (worst < best.error)
     {
       best.error = worst;

@@ -51,8 +51,8 @@ struct DepthSegmenter::Impl
 {
   DepthSegmenterConfig config;
   Catalog catalog;
-  double max_side = 0.0;       ///< longest side a face of the catalog has, times the margin
-  double max_face_area = 0.0;  ///< largest face area of the catalog, times the margin squared
+  double max_side = 0.0;                         ///< longest side a face of the catalog has, times the margin
+  double max_face_area = 0.0;                    ///< largest face area of the catalog, times the margin squared
   Eigen::Vector3d up = Eigen::Vector3d::Zero();  ///< the world's up in the camera frame for this call (zero: unknown)
   PlanarRegionFinder finder;
   std::vector<PlanarRegion> regions;

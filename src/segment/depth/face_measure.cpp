@@ -98,9 +98,9 @@ Face DepthSegmenter::Impl::measure(int r)
       v0 = std::min(v0, p.dot(vertical));
       v1 = std::max(v1, p.dot(vertical));
     }
-    face.rect = cv::RotatedRect(0.5f * (h0 + h1) * horizontal + 0.5f * (v0 + v1) * vertical,
-                                cv::Size2f(h1 - h0, v1 - v0),
-                                static_cast<float>(std::atan2(horizontal.y, horizontal.x) * 180.0 / M_PI));
+    face.rect =
+        cv::RotatedRect(0.5f * (h0 + h1) * horizontal + 0.5f * (v0 + v1) * vertical, cv::Size2f(h1 - h0, v1 - v0),
+                        static_cast<float>(std::atan2(horizontal.y, horizontal.x) * 180.0 / M_PI));
   }
   // The rim cells' centres sit half a cell inside the outline, but the rims also collect flying pixels on the
   // plane: adding the cell's footprint made sides ~3 % long and the classes worse (eval_segmentation), so not.
@@ -150,8 +150,8 @@ Face DepthSegmenter::Impl::measure(int r)
       face.size.orientation = O::horizontal;
     else if (n_up < tol)
       face.size.orientation = long_up > std::cos(config.horizontal_tolerance_deg * M_PI / 180.0) ? O::long_up
-                              : long_up < tol                                                   ? O::short_up
-                                                                                                : O::any;
+                              : long_up < tol                                                    ? O::short_up
+                                                                                                 : O::any;
   }
   face.background = face.size.long_side > max_side || face.area() > max_face_area;
   return face;

@@ -50,8 +50,8 @@ InstanceMasks DepthSegmenter::Impl::label(const CloudView& cloud, std::vector<Fa
     if (inst.cells * g.cell_px * g.cell_px < config.min_instance_pixels) continue;
     // An unknown instance must at least look like an object: slivers along edges and patches of curved surfaces
     // are not worth a detection, nor is what matches no class and shows no outline of its own (a strip of wall).
-    if (!inst.match.known() && (!config.publish_unknown || !inst.outline ||
-                                inst.cells * g.cell_px * g.cell_px < config.min_unknown_pixels))
+    if (!inst.match.known() &&
+        (!config.publish_unknown || !inst.outline || inst.cells * g.cell_px * g.cell_px < config.min_unknown_pixels))
       continue;
     // Cut by the image border, under something nearer or at a concave edge all round, it shows no outline of its
     // own: as often a piece of wall between boxes and the floor as a box, and its sides are lower bounds.

@@ -1,5 +1,5 @@
-// Loading of NetworkSegmenter's model (private to segment/network/): the ONNX file read by OpenCV DNN, run once on a zero
-// blob to learn its output shapes, and its layout resolved; every failure a ConfigError naming the file.
+// Loading of NetworkSegmenter's model (private to segment/network/): the ONNX file read by OpenCV DNN, run once on a
+// zero blob to learn its output shapes, and its layout resolved; every failure a ConfigError naming the file.
 #pragma once
 
 #include "output_layout.h"

@@ -1,5 +1,6 @@
 // Depth images read in place (CloudView::depthImage): the points they make, their invalid pixels, and every stage
 // that reads the cloud giving through a depth image what it gives through the cloud made of the same depths.
+#include "depth_twins.h"
 #include "substation_perception/chain/cuboid_pipeline.h"
 #include "substation_perception/depth/box_depth.h"
 #include "substation_perception/io/catalog.h"
@@ -26,10 +27,9 @@ namespace
 struct DepthFrame
 {
   sp::CameraIntrinsics camera;
-  std::vector<float> rendered;       ///< the renderer's own cloud (4 floats a pixel)
-  std::vector<std::uint16_t> mm;     ///< 16UC1
-  std::vector<float> metres;         ///< 32FC1, the millimetres in metres (NaN where 0)
-  std::vector<float> cloud;          ///< XYZ + pad from the millimetres
+  std::vector<float> rendered;  ///< the renderer's own cloud (4 floats a pixel)
+  sp::DepthTwins twins;         ///< its 16UC1 image and the cloud of those millimetres
+  std::vector<float> metres;    ///< 32FC1, the millimetres in metres (NaN where 0)
   std::vector<std::uint16_t> labels;
   std::vector<sp::GroundTruthBox, Eigen::aligned_allocator<sp::GroundTruthBox>> truth;
   sp::Catalog catalog;
@@ -49,33 +49,19 @@ struct DepthFrame
     T_map_cam = scene.camera_path.poseAt(t);
     renderer.render(T_map_cam, 7, buffers);
     truth = renderer.groundTruth(T_map_cam, labels.data());
-    mm.assign(static_cast<std::size_t>(n), 0);
-    metres.assign(static_cast<std::size_t>(n), std::numeric_limits<float>::quiet_NaN());
-    cloud.assign(4 * static_cast<std::size_t>(n), std::numeric_limits<float>::quiet_NaN());
-    const sp::CloudView depth = u16();
-    for (int i = 0; i < n; ++i)
-    {
-      const float z = rendered[4 * static_cast<std::size_t>(i) + 2];
-      if (!(z > 0.0f) || !(z < 65.0f)) continue;
-      mm[static_cast<std::size_t>(i)] = static_cast<std::uint16_t>(std::lround(z * 1000.0f));
-      metres[static_cast<std::size_t>(i)] = mm[static_cast<std::size_t>(i)] * 0.001f;
-      const Eigen::Vector3f p = depth.point(i);
-      for (int k = 0; k < 3; ++k) cloud[4 * static_cast<std::size_t>(i) + k] = p[k];
-    }
+    twins = sp::makeDepthTwins(rendered.data(), camera);
+    metres.resize(static_cast<std::size_t>(n));
+    for (std::size_t i = 0; i < metres.size(); ++i)
+      metres[i] = twins.mm[i] ? twins.mm[i] * 0.001f : std::numeric_limits<float>::quiet_NaN();
   }
-  sp::CloudView u16() const
-  {
-    return sp::CloudView::depthImage(mm.data(), camera.width, camera.height, 2 * camera.width, Encoding::depth_u16,
-                                     static_cast<float>(camera.fx), static_cast<float>(camera.fy),
-                                     static_cast<float>(camera.cx), static_cast<float>(camera.cy));
-  }
+  sp::CloudView u16() const { return twins.u16(); }
   sp::CloudView f32() const
   {
     return sp::CloudView::depthImage(metres.data(), camera.width, camera.height, 4 * camera.width, Encoding::depth_f32,
                                      static_cast<float>(camera.fx), static_cast<float>(camera.fy),
                                      static_cast<float>(camera.cx), static_cast<float>(camera.cy));
   }
-  sp::CloudView xyz() const { return sp::CloudView::packedXyz(cloud.data(), camera.width, camera.height); }
+  sp::CloudView xyz() const { return twins.xyz(); }
   sp::LabelView labelView() const { return sp::LabelView::mono16(labels.data(), camera.width, camera.height); }
   /// The simulator's own detections of the frame (perfect masks, ROIs).
   std::vector<sp::Detection2D> detections()
@@ -146,9 +132,9 @@ TEST(DepthImageView, TheChainFitsTheSameCuboidsThroughTheDepthImage)
   }
   EXPECT_GE(fitted, 4);
   // Against the renderer's own cloud the millimetres cost little: within a few mm at 2-4 m.
-  const sp::FrameFit from_render = sp::fitCuboids(sp::CloudView::packedXyz(f.rendered.data(), f.camera.width,
-                                                                             f.camera.height),
-                                                  f.labelView(), detections, f.catalog, config);
+  const sp::FrameFit from_render =
+      sp::fitCuboids(sp::CloudView::packedXyz(f.rendered.data(), f.camera.width, f.camera.height), f.labelView(),
+                     detections, f.catalog, config);
   for (std::size_t i = 0; i < from_cloud.instances.size(); ++i)
   {
     if (!from_cloud.instances[i].ok() || !from_render.instances[i].ok() ||
@@ -179,7 +165,8 @@ TEST(DepthImageView, BoxDepthMeasuresTheSameDistances)
         {
           EXPECT_EQ(a[i].status, b[i].status) << i;
           EXPECT_EQ(a[i].n_points, b[i].n_points) << i;
-          EXPECT_NEAR(a[i].distance, b[i].distance, 1e-4) << i << (robust ? " robust" : " paper") << (mask ? " mask" : "");
+          EXPECT_NEAR(a[i].distance, b[i].distance, 1e-4)
+              << i << (robust ? " robust" : " paper") << (mask ? " mask" : "");
           EXPECT_LT((a[i].position - b[i].position).norm(), 1e-4) << i;
         }
       }
@@ -197,7 +184,8 @@ TEST(DepthImageView, TheDepthSegmenterAndTheMapSeeTheSame)
   {
     const sp::InstanceMasks b = segmenter.segment(depth, nullptr, up);
     ASSERT_EQ(a.detections.size(), b.detections.size());
-    for (std::size_t i = 0; i < a.detections.size(); ++i) EXPECT_EQ(a.detections[i].class_name, b.detections[i].class_name);
+    for (std::size_t i = 0; i < a.detections.size(); ++i)
+      EXPECT_EQ(a.detections[i].class_name, b.detections[i].class_name);
     std::size_t differ = 0;
     for (std::size_t i = 0; i < a.labels.size(); ++i) differ += a.labels[i] != b.labels[i];
     EXPECT_LE(differ, a.labels.size() / 1000) << "label pixels that differ";
@@ -215,13 +203,14 @@ TEST(DepthImageView, ZeroPointsOfRealsenseCloudsAreNoReturn)
   // realsense2_camera's ordered_pc marks "no return" as 0, 0, 0 (not NaN), with is_dense true: the map must not
   // make them hits at the camera, and the chain and BoxDepth must not count them.
   DepthFrame f(2.0);
-  std::vector<float> zeros = f.cloud;
+  std::vector<float> zeros = f.twins.cloud;
   int marked = 0;
   for (std::size_t i = 0; i < zeros.size() / 4; ++i)
     if (!(zeros[4 * i + 2] > 0.0f) || i % 7 == 0)
     {
       zeros[4 * i] = zeros[4 * i + 1] = zeros[4 * i + 2] = 0.0f;
-      f.cloud[4 * i] = f.cloud[4 * i + 1] = f.cloud[4 * i + 2] = std::numeric_limits<float>::quiet_NaN();
+      f.twins.cloud[4 * i] = f.twins.cloud[4 * i + 1] = f.twins.cloud[4 * i + 2] =
+          std::numeric_limits<float>::quiet_NaN();
       ++marked;
     }
   ASSERT_GT(marked, 10000);

@@ -280,7 +280,7 @@ TEST(RealScenes, ADepthPngTwinFitsTheSameCuboids)
       for (int u = 0; u < f.scene.width; ++u)
       {
         const float* p = &f.scene.points[4 * (static_cast<std::size_t>(v) * f.scene.width + u)];
-        if (p[2] > 0.0f && p[2] < 65.0f) depth.at<std::uint16_t>(v, u) = static_cast<std::uint16_t>(std::lround(p[2] * 1000.0f));
+        depth.at<std::uint16_t>(v, u) = sp::toMillimetres(p[2]);
         std::uint32_t rgb;
         std::memcpy(&rgb, &p[3], 4);
         bgr.at<cv::Vec3b>(v, u) = cv::Vec3b(rgb & 0xff, (rgb >> 8) & 0xff, (rgb >> 16) & 0xff);
@@ -315,6 +315,6 @@ TEST(RealScenes, ADepthPngTwinFitsTheSameCuboids)
   std::printf("depth.png twins: %d cuboids compared, largest differences %.2f mm, %.3f deg\n", compared,
               1000.0 * worst_t, worst_r);
   EXPECT_GE(compared, 20);
-  ::nftw(tmp, [](const char* p, const struct stat*, int, struct FTW*) { return ::remove(p); }, 16,
-         FTW_DEPTH | FTW_PHYS);
+  ::nftw(
+      tmp, [](const char* p, const struct stat*, int, struct FTW*) { return ::remove(p); }, 16, FTW_DEPTH | FTW_PHYS);
 }

@@ -193,7 +193,7 @@ DepthResult ReferenceEstimator::estimateOne(const CloudView& cloud, const LabelV
       readPoint(cloud, row, u, &x, &y, &z);
       const float r = std::sqrt(x * x + y * y + z * z);
       if (!(r < std::numeric_limits<float>::infinity())) continue;  // a coordinate NaN or Inf, or r beyond float
-      if (!(z > 0.0f)) continue;                                     // 0, 0, 0: realsense's "no return"
+      if (!(z > 0.0f)) continue;                                    // 0, 0, 0: realsense's "no return"
       Sample& s = samples_[n];
       s.x = x;
       s.y = y;

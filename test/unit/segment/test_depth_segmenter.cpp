@@ -131,9 +131,8 @@ TEST(ClassVisibility, AWholeFrontTellsTheClassAFragmentDoesNot)
         points.insert(points.end(), {static_cast<float>(x), -0.3f, static_cast<float>(z), 0.0f});
         labels.push_back(7);
       }
-    const sp::seg_eval::VisibleExtent seen =
-        sp::seg_eval::visibleExtent(points.data(), 4, labels.data(), static_cast<int>(labels.size()), 7,
-                                    Eigen::Isometry3d::Identity(), dims);
+    const sp::seg_eval::VisibleExtent seen = sp::seg_eval::visibleExtent(
+        points.data(), 4, labels.data(), static_cast<int>(labels.size()), 7, Eigen::Isometry3d::Identity(), dims);
     return sp::seg_eval::otherClassesThatFit(seen, dims, c.classes(), "cabinet_large", 0.10);
   };
   // Whole front (0.8 x 2.0): switchgear's 0.9 and 1.0 m widths are more than 10 % off, so nothing else fits.
@@ -195,7 +194,9 @@ TEST(DepthSegmenter, AWallAndAFloorAloneAreBackground)
   sp::DepthSegmenter segmenter(sp::DepthSegmenterConfig(), catalog());
   sp::DepthSegmenterStats stats;
   const sp::InstanceMasks m = segmenter.segment(f.cloud(), &stats, f.up);
-  EXPECT_TRUE(m.detections.empty()) << m.detections.size() << " instances, first " << m.detections[0].class_name << " roi " << m.detections[0].roi_x << " " << m.detections[0].roi_y << " " << m.detections[0].roi_width << " " << m.detections[0].roi_height;
+  EXPECT_TRUE(m.detections.empty()) << m.detections.size() << " instances, first " << m.detections[0].class_name
+                                    << " roi " << m.detections[0].roi_x << " " << m.detections[0].roi_y << " "
+                                    << m.detections[0].roi_width << " " << m.detections[0].roi_height;
   EXPECT_GE(stats.background_planes + stats.floor, 2);
 }
 
@@ -259,11 +260,10 @@ TEST(DepthSegmenter, AWallPieceBetweenACabinetAndTheBorderIsNoCatalogBox)
 {
   // Close to a cabinet with the wall behind it: the wall shows as a strip cut by the image border above, below and
   // on one side and under the nearer cabinet on the other, of a cabinet side's size. It has no outline of its own.
-  sp::Scene scene = sp::parseScene(
-      "frame_id: map\nfloor: {height: 0.0}\ncatalog_file: " + std::string(SP_SOURCE_DIR) +
-      "/config/catalog.yaml\ncamera: {path: [{t: 0.0, position: [0, -2, 1.4]}]}\n"
-      "walls:\n  - {from: [-4.0, 1.2], to: [4.0, 1.2], height: 3.0, thickness: 0.2}\n"
-      "enclosures:\n  - {class: cabinet_large, position: [0.0, 0.0]}\n");
+  sp::Scene scene = sp::parseScene("frame_id: map\nfloor: {height: 0.0}\ncatalog_file: " + std::string(SP_SOURCE_DIR) +
+                                   "/config/catalog.yaml\ncamera: {path: [{t: 0.0, position: [0, -2, 1.4]}]}\n"
+                                   "walls:\n  - {from: [-4.0, 1.2], to: [4.0, 1.2], height: 3.0, thickness: 0.2}\n"
+                                   "enclosures:\n  - {class: cabinet_large, position: [0.0, 0.0]}\n");
   sp::CameraKeyframe k;
   k.position = Eigen::Vector3d(0.2, -1.2, 1.5);
   k.yaw_deg = 90.0;
@@ -280,7 +280,7 @@ TEST(DepthSegmenter, AWallPieceBetweenACabinetAndTheBorderIsNoCatalogBox)
     ++wall_pieces;
     EXPECT_EQ(d.class_name, "unknown") << "instance " << d.id << " roi x " << d.roi_x << " w " << d.roi_width;
   }
-  EXPECT_GE(wall_pieces, 1);  // the strip is there, and box-like; only its class is withheld
+  EXPECT_GE(wall_pieces, 1);    // the strip is there, and box-like; only its class is withheld
   EXPECT_EQ(found.size(), 1u);  // the cabinet (cut at the top and bottom too, but its sides end against the wall)
 }
 
