@@ -86,9 +86,15 @@ TEST_F(DepthInput, TheCameraPublishesAlignedDepthInMillimetres)
 
 TEST_F(DepthInput, CuboidsThroughTheDepthImageMatchTheGroundTruth)
 {
+  // The fits first (their depth images were published before them); none before the first recorded image.
+  const auto fits = g_cuboids.snapshot();
   const auto depth = g_depth.byStamp();
-  for (const auto& fit : g_cuboids.snapshot())
-    EXPECT_EQ(depth.count(fit->header.stamp.toSec()), 1u) << "a cuboid message whose stamp no depth image has";
+  ASSERT_FALSE(depth.empty());
+  for (const auto& fit : fits)
+    if (fit->header.stamp.toSec() >= depth.begin()->first)
+    {
+      EXPECT_EQ(depth.count(fit->header.stamp.toSec()), 1u) << "a cuboid message whose stamp no depth image has";
+    }
   std::vector<double> trans, rot;
   const int outputs = wholeFitErrors(g_cuboids.snapshot(), g_truth.byStamp(), &trans, &rot);
   EXPECT_GE(outputs, 20);
@@ -133,13 +139,17 @@ TEST_F(DepthInput, BoxDepthThroughTheDepthImageMeasuresTheTrueDistances)
 
 TEST_F(DepthInput, TheDepthSegmenterSegmentsTheDepthImage)
 {
+  const auto segs = g_depth_seg.snapshot();  // before the images: each one's image was published before it
   const auto depth = g_depth.byStamp();
-  const auto segs = g_depth_seg.snapshot();
   ASSERT_GE(segs.size(), 10u);
+  ASSERT_FALSE(depth.empty());
   int catalog = 0;
   for (const auto& s : segs)
   {
-    EXPECT_EQ(depth.count(s->header.stamp.toSec()), 1u) << "a segmentation whose stamp no depth image has";
+    if (s->header.stamp.toSec() >= depth.begin()->first)
+    {
+      EXPECT_EQ(depth.count(s->header.stamp.toSec()), 1u) << "a segmentation whose stamp no depth image has";
+    }
     EXPECT_EQ(s->labels.width, 640u);
     EXPECT_EQ(s->labels.height, 480u);
     for (const sp::Detection& d : s->detections) catalog += d.class_name != "unknown";

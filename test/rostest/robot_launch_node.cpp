@@ -28,12 +28,18 @@ TEST(RobotLaunch, RealsensePresetFitsCuboidsFromTheAlignedDepth)
   enclosures.subscribe(per, "enclosures");
   ros::WallDuration(8.0).sleep();
 
+  // The fits first: every fit's depth image was published before it, so it is in the later snapshot unless it came
+  // before this node's depth subscription connected (earlier than the first recorded image).
+  const auto fits = cuboids.snapshot();
   const auto images = depth.byStamp();
   ASSERT_GE(images.size(), 20u);
   EXPECT_EQ(images.begin()->second->encoding, "16UC1");
-  const auto fits = cuboids.snapshot();
   ASSERT_GE(fits.size(), 20u);
-  for (const auto& f : fits) EXPECT_EQ(images.count(f->header.stamp.toSec()), 1u) << "a fit of no depth image";
+  for (const auto& f : fits)
+    if (f->header.stamp.toSec() >= images.begin()->first)
+    {
+      EXPECT_EQ(images.count(f->header.stamp.toSec()), 1u) << "a fit of no depth image";
+    }
   std::vector<double> trans, rot;
   wholeFitErrors(fits, truth.byStamp(), &trans, &rot);
   ASSERT_GE(trans.size(), 20u);
