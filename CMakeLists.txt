@@ -235,6 +235,7 @@ if(CATKIN_ENABLE_TESTING)
   endfunction()
   find_package(rostest REQUIRED)
   find_package(roslaunch REQUIRED)
+  find_package(rosbag REQUIRED)
 
   # test/unit/<subsystem>/test_*.cpp: gtests without a master; those under ros/ test the ROS glue.
   file(GLOB SP_UNIT_TESTS CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/test/unit/*/test_*.cpp)
@@ -291,10 +292,15 @@ if(CATKIN_ENABLE_TESTING)
       target_compile_options(rostest_${test_name} PRIVATE ${SP_WARNINGS})
       target_link_libraries(rostest_${test_name} ${PROJECT_NAME}_nodelets ${catkin_LIBRARIES} ${GTEST_LIBRARIES})
       add_dependencies(rostest_${test_name} ${PROJECT_NAME}_generate_messages_cpp)
+      target_compile_definitions(rostest_${test_name} PRIVATE SP_SHARED_DIR="${PROJECT_SOURCE_DIR}/../shared")
     else()
       add_rostest(test/rostest/${test_name}.test)
     endif()
   endforeach()
+
+  # bag_replay writes its bag with the rosbag C++ API.
+  target_include_directories(rostest_bag_replay SYSTEM PRIVATE ${rosbag_INCLUDE_DIRS})
+  target_link_libraries(rostest_bag_replay ${rosbag_LIBRARIES})
 
   roslaunch_add_file_check(launch USE_TEST_DEPENDENCIES)
 

@@ -44,6 +44,7 @@
 
   <test_depend>rostest</test_depend>
   <exec_depend>rosbag</exec_depend>
+  <test_depend>rosbag</test_depend>
   <test_depend>rosunit</test_depend>
   <test_depend>gtest</test_depend>
   <test_depend>roslaunch</test_depend>

@@ -71,11 +71,17 @@ private:
     out->header = rects->header;
     if (!last_stamp_.isZero() && rects->header.stamp < last_stamp_)
     {
-      if (throttle_.pass("rectangles: out of order"))
-        NODELET_WARN("rectangles: stamp %.3f older than the last %.3f: out of order, result empty",
-                     rects->header.stamp.toSec(), last_stamp_.toSec());
-      if ((last_stamp_ - rects->header.stamp).toSec() < 1.0) return cuboid_pub_.publish(out);
-      tracks_.clear();  // a clock reset (bag loop): start over
+      const double back = (last_stamp_ - rects->header.stamp).toSec();
+      if (back <= 1.0)
+      {
+        if (throttle_.pass("rectangles: out of order"))
+          NODELET_WARN("rectangles: stamp %.3f older than the last %.3f: out of order, result empty",
+                       rects->header.stamp.toSec(), last_stamp_.toSec());
+        return cuboid_pub_.publish(out);
+      }
+      // A clock reset (bag loop, restarted simulation), as the synced stages take it: start the tracks over.
+      NODELET_WARN_THROTTLE(5.0, "rectangles: time jumped back by %.1f s: clock reset, following it", back);
+      tracks_.clear();
     }
     last_stamp_ = rects->header.stamp;
 
