@@ -1,6 +1,6 @@
 // Map update time per 640x480 frame at 5 cm and map memory / leaves after a full pass of the bay scene, OccupancyMap
-// (endpoints merged per voxel, stamp grid, batched pruning descent; decimation 1 and 2) against octomap's plain
-// insertPointCloud of the full frame. Usage: bench_enclosure_map [frames (60)] [--no-plain (OccupancyMap only)]
+// (endpoints merged per voxel, stamp grid, batched pruning descent; decimation 1 and 2, and 2 without the depth-edge
+// filter) against octomap's plain insertPointCloud of the full frame. Usage: bench_enclosure_map [frames (60)] [--no-plain (OccupancyMap only)]
 #include "substation_perception/map/occupancy_map.h"
 #include "substation_perception/sim/renderer.h"
 #include "substation_perception/sim/scene.h"
@@ -52,12 +52,14 @@ int main(int argc, char** argv)
   buffers.points = points.data();
   sp::CloudView cloud = sp::CloudView::packedXyz(points.data(), camera.width, camera.height);
 
-  sp::OccupancyMapConfig c1, c2;
+  sp::OccupancyMapConfig c1, c2, c2_all;
   c1.cloud_decimation = 1;
   c2.cloud_decimation = 2;
-  sp::OccupancyMap m1(c1), m2(c2);
+  c2_all.cloud_decimation = 2;
+  c2_all.edge_jump_rel = 0.0;  // the depth-edge filter off: its cost
+  sp::OccupancyMap m1(c1), m2(c2), m2_all(c2_all);
   octomap::OcTree plain(0.05);
-  std::vector<double> t1, t2, tp;
+  std::vector<double> t1, t2, t2_all, tp;
   const double duration = scene.camera_path.duration();
   for (int f = 0; f < frames; ++f)
   {
@@ -65,6 +67,7 @@ int main(int argc, char** argv)
     renderer.render(T, static_cast<std::uint64_t>(f), buffers);
     t1.push_back(m1.insertCloud(cloud, T).milliseconds);
     t2.push_back(m2.insertCloud(cloud, T).milliseconds);
+    t2_all.push_back(m2_all.insertCloud(cloud, T).milliseconds);
     if (!plain_too) continue;
     const auto s = std::chrono::steady_clock::now();
     octomap::Pointcloud pc;
@@ -87,6 +90,8 @@ int main(int argc, char** argv)
               *std::max_element(t1.begin(), t1.end()), m1.memoryBytes() / 1024.0, m1.leafCount());
   std::printf("  %-44s %9.1f %9.1f %11.0f %9zu\n", "OccupancyMap insertCloud, decimation 2 (default)", median(t2),
               *std::max_element(t2.begin(), t2.end()), m2.memoryBytes() / 1024.0, m2.leafCount());
+  std::printf("  %-44s %9.1f %9.1f %11.0f %9zu\n", "  the same, depth edges inserted too", median(t2_all),
+              *std::max_element(t2_all.begin(), t2_all.end()), m2_all.memoryBytes() / 1024.0, m2_all.leafCount());
   if (plain_too)
     std::printf("  %-44s %9.1f %9.1f %11.0f %9zu\n", "octomap insertPointCloud, full frame", median(tp),
                 *std::max_element(tp.begin(), tp.end()), plain.memoryUsage() / 1024.0, plain.getNumLeafNodes());

@@ -13,7 +13,7 @@ not broadcast a small non-constant tensor onto a larger constant (the failure YO
 is built from the input and from constants of its own shape:
 
   images -> GlobalAveragePool -> Conv (zero weights) -> Resize (sizes) -> zeros of the constant's shape
-         -> Add constant -> Pad (zeros) to the output's length -> Sum of the runs -> Reshape
+         -> Add constant -> Pad (zeros) to the output's length -> Add of the runs -> Reshape
 
 The output does not depend on the image, but the graph takes it and OpenCV runs every layer. Only the runs of
 anchors that hold something are stored; the rest of the N anchors are zeros added by Pad (a score of 0 is below
@@ -95,7 +95,11 @@ class Graph:
             pads[4 + axis] = full.shape[axis] - end
             parts.append(self.node("Pad", [self.constant(full[tuple(index)]), self.const(np.array(pads, np.int64))],
                                    "pad", mode="constant"))
-        return parts[0] if len(parts) == 1 else self.node("Sum", parts, "sum")
+        # Pairwise Adds, not one Sum: OpenCV 4.5 (Debian 11) imports Sum of two inputs only.
+        total = parts[0]
+        for part in parts[1:]:
+            total = self.node("Add", [total, part], "sum")
+        return total
 
     def reshape(self, tensor, shape, out):
         self.nodes.append(helper.make_node("Reshape", [tensor, self.const(np.array(shape, np.int64), "shape")], [out],

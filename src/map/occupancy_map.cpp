@@ -28,6 +28,7 @@ std::string OccupancyMapConfig::validate() const
   if (!(max > 0.5 && max < 1.0)) return "sensor_model/max: must be in (0.5, 1)";
   if (!(min <= miss && hit <= max)) return "sensor_model: need min <= miss and hit <= max";
   if (cloud_decimation < 1) return "cloud_decimation: must be >= 1";
+  if (!(edge_jump_rel >= 0.0 && edge_jump_rel < 10.0)) return "edge_jump_rel: must be in [0, 10) (0: off)";
   return std::string();
 }
 
@@ -250,13 +251,38 @@ void castRay(const octomap::OcTree& tree, const octomap::point3d& origin, const 
     visit(k, index);
   }
 }
+/// The depth of pixel (u, v), NaN where invalid.
+inline float depthOf(const CloudView& cloud, int u, int v)
+{
+  if (cloud.isDepthImage()) return cloud.depthAt(u, v);
+  float z;
+  std::memcpy(&z, cloud.data + static_cast<std::size_t>(v) * cloud.row_step +
+                      static_cast<std::size_t>(u) * cloud.point_step + cloud.z_offset, 4);
+  return z;
+}
+
+/// True when a 4-neighbour of (u, v) holds a depth more than jump_rel * z away: the pixel sits on a depth edge, where
+/// a camera's flying pixels (depths between the two surfaces) are; inserted, they become voxels in the air.
+inline bool onDepthEdge(const CloudView& cloud, int u, int v, float z, float jump_rel)
+{
+  const float jump = jump_rel * z;
+  const int nu[4] = {u - 1, u + 1, u, u}, nv[4] = {v, v, v - 1, v + 1};
+  for (int k = 0; k < 4; ++k)
+  {
+    if (nu[k] < 0 || nu[k] >= cloud.width || nv[k] < 0 || nv[k] >= cloud.height) continue;
+    const float zn = depthOf(cloud, nu[k], nv[k]);
+    if (std::abs(zn - z) > jump) return true;  // false for NaN: a neighbour without a return says nothing
+  }
+  return false;
+}
+
 /// The endpoint keys of every cloud_decimation-th point of every cloud_decimation-th row with finite coordinates,
-/// in map. A point beyond max_range (> 0) is clipped to it: its ray clears free space, its clipped end voxel
-/// included, but marks no endpoint (as octomap's insertPointCloud does); its key goes to clipped. Returns the number
-/// of finite points.
+/// in map, but for points on a depth edge (edge_jump_rel > 0). A point beyond max_range (> 0) is clipped to it: its
+/// ray clears free space, its clipped end voxel included, but marks no endpoint (as octomap's insertPointCloud
+/// does); its key goes to clipped. Returns the number of finite points.
 int endpointKeys(const octomap::OcTree& tree, const CloudView& cloud, const Eigen::Matrix3f& r,
-                 const Eigen::Vector3f& t, float max_range, int step, std::vector<octomap::OcTreeKey>* endpoints,
-                 std::vector<octomap::OcTreeKey>* clipped)
+                 const Eigen::Vector3f& t, float max_range, int step, float edge_jump_rel,
+                 std::vector<octomap::OcTreeKey>* endpoints, std::vector<octomap::OcTreeKey>* clipped)
 {
   int valid_points = 0;
   for (int v = 0; v < cloud.height; v += step)
@@ -280,6 +306,7 @@ int endpointKeys(const octomap::OcTree& tree, const CloudView& cloud, const Eige
       // otherwise be a hit at the camera.
       if (!std::isfinite(cam.x()) || !std::isfinite(cam.y()) || !std::isfinite(cam.z()) || !(cam.z() > 0.0f)) continue;
       ++valid_points;
+      if (edge_jump_rel > 0.0f && onDepthEdge(cloud, u, v, cam.z(), edge_jump_rel)) continue;
       const float range = cam.norm();
       Eigen::Vector3f m;
       bool clip = false;
@@ -435,7 +462,8 @@ InsertStats OccupancyMap::insertCloud(const CloudView& cloud, const Eigen::Isome
   // 1. Endpoint keys, and the ends of rays clipped to max_range.
   im.endpoints.clear();
   im.clipped.clear();
-  stats.valid_points = endpointKeys(tree, cloud, r, t, max_range, config_.cloud_decimation, &im.endpoints, &im.clipped);
+  stats.valid_points = endpointKeys(tree, cloud, r, t, max_range, config_.cloud_decimation,
+                                    static_cast<float>(config_.edge_jump_rel), &im.endpoints, &im.clipped);
 
   // 2. Distinct endpoint voxels (occupied), distinct clipped ends and the cells of the rays to them (free, unless
   //    an endpoint: a voxel that is some ray's endpoint stays occupied when another ray passes through it). One

@@ -152,26 +152,32 @@ inline void cylinderNormal(const SurfaceInFrame& s, int face, float z_true, cons
   *sun_light = std::max(0.0f, normal->dot(sun_f));
 }
 
-/// The depth of a pixel next to another surface: at a depth discontinuity (a 4-neighbour on another surface,
-/// more than edge_jump away in depth) it becomes, with the flying-pixel probability, a random mix of its own
-/// depth and that neighbour's; else z_true.
+/// The depth of a pixel next to another surface, NaN for none: at a depth discontinuity (a 4-neighbour on another
+/// surface, more than edge_jump away in depth) it becomes, with the flying-pixel probability, a random mix of its
+/// own depth and that neighbour's; where that neighbour gives no return (nothing hit, or a hit outside [min_z,
+/// max_z]) the sensor has nothing to mix with and the pixel gives none either (a real camera's NaN edge, not a
+/// depth thousands of metres out); else z_true.
 inline float flyingPixelDepth(const std::int32_t* hits, const float* depth, std::int32_t hit, float z_true,
                               std::size_t left, std::size_t right, std::size_t up, std::size_t down, std::uint64_t bits,
-                              float edge_jump, std::uint64_t flying_below)
+                              const FrameNoise& noise)
 {
+  if ((bits >> 40) >= noise.flying_below) return z_true;
   float jump = 0.0f;
   float other = z_true;
   for (const std::size_t j : {left, right, up, down})
   {
     const std::int32_t hit_j = hits[j];
+    if (hit_j == hit) continue;
+    if (hit_j == visibility::kHitNone || !(depth[j] >= noise.min_z && depth[j] <= noise.max_z))
+      return std::numeric_limits<float>::quiet_NaN();
     const float dz = std::abs(depth[j] - z_true);
-    if (hit_j != hit && hit_j != visibility::kHitNone && dz > jump)
+    if (dz > jump)
     {
       jump = dz;
       other = depth[j];
     }
   }
-  if (!(jump > edge_jump && (bits >> 40) < flying_below)) return z_true;
+  if (!(jump > noise.edge_jump)) return z_true;
   const float w = static_cast<float>(sim_random::mix64(bits) >> 40) * (1.0f / 16777216.0f);
   return z_true + w * (other - z_true);
 }
@@ -399,8 +405,8 @@ void SceneRenderer::render(const Eigen::Isometry3d& T_map_cam, std::uint64_t fra
             if ((left_hit != hit) | (right_hit != hit) | (hits[up] != hit) | (hits[down] != hit))
             {
               const std::size_t left = u > 0 ? i - 1 : i, right = u + 1 < W ? i + 1 : i;
-              z = flyingPixelDepth(hits, depth, hit, z_true, left, right, up, down, bits, noise.edge_jump,
-                                   noise.flying_below);
+              z = flyingPixelDepth(hits, depth, hit, z_true, left, right, up, down, bits, noise);
+              valid = !std::isnan(z);
             }
           }
           if (valid) z += noise.sigma_per_z2 * z * z * normal_table[bits & 0xFFFFu];

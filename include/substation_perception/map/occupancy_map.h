@@ -28,6 +28,10 @@ struct OccupancyMapConfig
   /// Read every n-th pixel in u and v (1 = all). The endpoints are then merged per voxel, so a frame costs one
   /// ray per occupied voxel rather than one per pixel; 1 costs ~1.4x the time of 2 (doc/enclosure_map.md).
   int cloud_decimation = 2;
+  /// A point whose 4-neighbour differs in depth by more than edge_jump_rel * its depth is on a depth edge, where
+  /// cameras put flying pixels (depths between the two surfaces, voxels in the air): not inserted. 0: off.
+  /// 0.05 (25 cm at 5 m) stays above the stereo noise of neighbours up to max_range (doc/enclosure_map.md).
+  double edge_jump_rel = 0.05;
 
   /// \brief Empty when valid, else "field: problem".
   std::string validate() const;

@@ -19,6 +19,7 @@ EnclosureMapParams readEnclosureMapParams(const ros::NodeHandle& pnh)
   pnh.param("sensor_model/min", mc.min, mc.min);
   pnh.param("sensor_model/max", mc.max, mc.max);
   pnh.param("cloud_decimation", mc.cloud_decimation, mc.cloud_decimation);
+  pnh.param("edge_jump_rel", mc.edge_jump_rel, mc.edge_jump_rel);
   pnh.param("confirm_sightings", rc.confirm_sightings, rc.confirm_sightings);
   pnh.param("tentative_timeout", rc.tentative_timeout_s, rc.tentative_timeout_s);
   pnh.param("association/max_centre_distance_rel", rc.max_centre_distance_rel, rc.max_centre_distance_rel);

@@ -127,6 +127,7 @@ TEST(OccupancyInsert, MatchesOctomapDiscretizedInsertion)
     sp::OccupancyMapConfig config;
     config.max_range = max_range;
     config.cloud_decimation = 1;
+    config.edge_jump_rel = 0.0;  // octomap inserts every point
     sp::OccupancyMap map(config);
     octomap::OcTree ref(config.resolution);
     setModel(ref, config);
@@ -184,6 +185,7 @@ TEST(OccupancyInsert, ClippedRaysClearFreeSpaceLikeOctomap)
   sp::OccupancyMapConfig config;
   config.max_range = 2.0;
   config.cloud_decimation = 1;
+  config.edge_jump_rel = 0.0;
   sp::OccupancyMap map(config);
   octomap::OcTree ref(config.resolution);
   setModel(ref, config);
@@ -218,4 +220,36 @@ TEST(OccupancyInsert, ClippedRaysClearFreeSpaceLikeOctomap)
   EXPECT_GT(ref_free_in_mine, 0.85 * ref_free);   // ~91 % with these sparse rays
   EXPECT_GT(mine_free_in_ref, 0.85 * mine_free);  // ~89 %
   EXPECT_EQ(too_far, 0u);
+}
+
+// A flying pixel between a near and a far surface (its neighbours 0.5 m before and behind it) would be a voxel in
+// the air: left out, while both surfaces, their edge columns included where the jump is below the threshold, are in.
+TEST(OccupancyInsert, DepthEdgePointsAreLeftOut)
+{
+  const int w = 40, h = 30;
+  std::vector<float> cloud(4 * w * h);
+  const float fx = 50.0f;
+  auto set = [&](int u, int v, float z)
+  {
+    float* p = &cloud[4 * (v * w + u)];
+    p[0] = (u - w / 2) * z / fx;
+    p[1] = (v - h / 2) * z / fx;
+    p[2] = z;
+  };
+  for (int v = 0; v < h; ++v)
+    for (int u = 0; u < w; ++u) set(u, v, u < w / 2 ? 2.0f : 3.0f);
+  set(w / 2, h / 2, 2.5f);  // flying: between the two, neighbours 0.5 m away on both sides
+  const Eigen::Vector3d flying(0.0, 0.0, 2.5);
+  for (const double jump : {0.0, 0.05})
+  {
+    sp::OccupancyMapConfig config;
+    config.cloud_decimation = 1;
+    config.edge_jump_rel = jump;
+    sp::OccupancyMap map(config);
+    map.insertCloud(sp::CloudView::packedXyz(cloud.data(), w, h), Eigen::Isometry3d::Identity());
+    SCOPED_TRACE(jump);
+    EXPECT_EQ(map.occupancy(flying) > 0.5, jump == 0.0);
+    EXPECT_GT(map.occupancy(Eigen::Vector3d(-0.3, 0.0, 2.0)), 0.5);  // the near surface
+    EXPECT_GT(map.occupancy(Eigen::Vector3d(0.3, 0.0, 3.0)), 0.5);   // the far one
+  }
 }

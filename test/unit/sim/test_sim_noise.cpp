@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 #include <vector>
 
@@ -240,6 +241,38 @@ TEST(SimNoise, FlyingPixelsAppearAtDepthEdges)
   noise.flying_pixel_probability = 0.5;
   const int half = between(Cloud(core::SceneRenderer(scene, K, noise, 3)));
   EXPECT_NEAR(half / static_cast<double>(edges), 0.5, 0.1) << "seed 3";
+}
+
+TEST(SimNoise, EdgesAgainstNoReturnGiveNoneNotAFarDepth)
+{
+  // A cabinet on a floor seen from 1.2 m high: above it nothing, beside it the floor runs out beyond max_range.
+  // An edge pixel there has no second surface to mix with: it gives no return (NaN), never a depth out of range
+  // (the first model mixed it with the floor at the horizon, up to 3.7e6 m). Edges against the floor in range
+  // still blend.
+  core::Scene scene;
+  scene.objects.push_back(box(Eigen::Vector3d(0.8, 0.6, 2.0), Eigen::Vector3d(3.0, 0, 1.0), 1));
+  const Eigen::Isometry3d T = core::opticalPose(core::CameraKeyframe());  // at 1.2 m, looking along +x
+  const core::CameraIntrinsics K;
+  core::DepthNoiseModel noise = gaussianOnly();
+  noise.disparity_sigma_px = 0.0;
+  noise.max_range_m = 8.0;
+  const Cloud exact(core::SceneRenderer(scene, K, noise), 0, T);
+  noise.flying_pixel_probability = 1.0;
+  const Cloud flying(core::SceneRenderer(scene, K, noise, 5), 0, T);
+  int out_of_range = 0, blended = 0, dropped = 0;
+  for (std::size_t i = 0; i < flying.size(); ++i)
+  {
+    const float z = flying.z(i), z0 = exact.z(i);
+    if (std::isfinite(z) && (z < noise.min_range_m || z > noise.max_range_m)) ++out_of_range;
+    if (!std::isfinite(z0)) continue;
+    if (!std::isfinite(z)) ++dropped;
+    else if (std::abs(z - z0) > 1e-4f) ++blended;
+  }
+  std::printf("edge pixels: %d blended, %d dropped next to no return, %d out of range\n", blended, dropped,
+              out_of_range);
+  EXPECT_EQ(out_of_range, 0);
+  EXPECT_GT(dropped, 100) << "the cabinet's top and the far floor's edge";
+  EXPECT_GT(blended, 100) << "the cabinet's sides against the floor in range";
 }
 
 TEST(SimNoise, DeterministicForSeedAndFrame)
