@@ -3,9 +3,12 @@
 // config/scenes/*.yaml along their camera paths.
 //
 //   eval_accuracy [--views N] [--scene-frames N] [--stride S] [--refit-sample N] [--no-baseline]
+//   eval_accuracy --hard [--views N] [--no-baseline]
 //
 // N views per catalog class and category (default 30). A fit succeeds when it names the right face and is
-// within 2 % of the range and 2 degrees (modulo the box symmetries).
+// within 2 % of the range and 2 degrees (modulo the box symmetries). --hard: issue 14's harder category set
+// instead (default 60 views per class: 300 per category), success within 1 % of the range and 2 degrees, with
+// the covariance's coverage of the true error.
 #include "sim_eval_support.h"  // shared with test_sim_accuracy
 #include "substation_perception/sim/scene.h"
 
@@ -49,6 +52,63 @@ void header()
               "face%", "success%", "t_med mm", "t/rng %", "t_p90 mm", "t<=2m mm", "r_med", "r_p90");
 }
 
+void hardHeader()
+{
+  std::printf("%-20s %-9s %5s %6s %6s %7s %7s | %7s %6s %6s | %8s | %9s %9s\n", "category", "config", "views",
+              "fitted", "face%", "succ1%", "succ2%", "t_med", "r_med", "r_p90", "badface%", "cov2s t/r", "infl t/r");
+}
+
+void hardRow(const char* name, const char* config, const Summary& s)
+{
+  std::printf("%-20s %-9s %5d %6d %6.1f %7.1f %7.1f | %7.1f %6.2f %6.2f | %8.1f | %4.0f/%-4.0f %4.1f/%-4.1f\n", name,
+              config, s.views, s.fitted, 100.0 * s.faceRate(), 100.0 * s.strictRate(), 100.0 * s.successRate(),
+              1000.0 * median(s.t), median(s.r), percentile(s.r, 0.9),
+              s.fitted ? 100.0 * s.wrong_face_unflagged / s.fitted : 0.0, 100.0 * Summary::coverage(s.t_maha),
+              100.0 * Summary::coverage(s.r_maha), Summary::inflation(s.t_maha), Summary::inflation(s.r_maha));
+}
+
+/// Issue 14's harder set: views per class (the near-cubic category shares them out over its two classes).
+int runHard(int views, bool baseline, const sp::Catalog& base, const sp::CuboidPipelineConfig& ours,
+            const sp::CuboidPipelineConfig& paper)
+{
+  const sp::Catalog catalog = withNearCubicClasses(base);
+  std::printf(
+      "Harder set (issue 14): success within 1 %% of the range and 2 deg (succ2%%: within 2 %%, the table above's); "
+      "badface%% = a wrong face reported as whole; cov2s = right-face fits whose error is within the reported 2 "
+      "sigma (3-D Mahalanobis <= 2.83; target >= 90 %%), infl = how many times too large the covariance is on the "
+      "median (1 = calibrated; target <= 3).\n\n");
+  hardHeader();
+  std::uint64_t first = 100000;
+  for (const Category category : hardCategories())
+  {
+    Summary s_ours, s_paper;
+    std::vector<std::string> classes;
+    for (const auto& c : catalog.classes())
+      if (nearCubicClass(c.first) == (category == Category::kNearCubic)) classes.push_back(c.first);
+    const int per_class = category == Category::kNearCubic ? (5 * views + 1) / 2 : views;
+    std::uint64_t seed = first;
+    for (const std::string& c : classes)
+    {
+      int kept = 0;
+      for (int tries = 0; kept < per_class && tries < 6 * per_class; ++tries, ++seed)
+      {
+        const ViewSpec v = makeView(category, c, catalog, seed);
+        const ViewResult r = evaluateView(v, catalog, ours);
+        if (!r.rendered) continue;
+        if (wholeViewCategory(category) == r.cut_by_border) continue;  // not the category it was meant for
+        if (category == Category::kOccluded && (r.hidden_share < 0.2 || r.hidden_share > 0.6)) continue;
+        ++kept;
+        s_ours.add(r);
+        if (baseline) s_paper.add(evaluateView(v, catalog, paper));
+      }
+    }
+    first = seed + 1000;
+    hardRow(categoryName(category), "ours", s_ours);
+    if (baseline) hardRow("", "paper-like", s_paper);
+  }
+  return 0;
+}
+
 void row(const char* name, const char* config, const Summary& s)
 {
   std::printf("%-22s %-9s %6d %7d %7.1f %8.1f | %8.1f %7.2f %8.1f %8.1f | %7.2f %7.2f\n", name, config, s.views,
@@ -61,11 +121,20 @@ int main(int argc, char** argv)
 {
   int views = 30, scene_frames = 40, stride = sp::MaskCropConfig().stride;
   int refit_sample = sp::PlaneSegmentationConfig().refit_sample_size;
-  bool baseline = true;
+  bool baseline = true, hard = false;
+  bool views_given = false;
   for (int i = 1; i < argc; ++i)
   {
+    if (!std::strcmp(argv[i], "--hard"))
+    {
+      hard = true;
+      continue;
+    }
     if (!std::strcmp(argv[i], "--views") && i + 1 < argc)
+    {
       views = std::atoi(argv[++i]);
+      views_given = true;
+    }
     else if (!std::strcmp(argv[i], "--scene-frames") && i + 1 < argc)
       scene_frames = std::atoi(argv[++i]);
     else if (!std::strcmp(argv[i], "--stride") && i + 1 < argc)
@@ -76,7 +145,8 @@ int main(int argc, char** argv)
       baseline = false;
     else
     {
-      std::fprintf(stderr, "usage: %s [--views N] [--scene-frames N] [--stride S] [--refit-sample N] [--no-baseline]\n",
+      std::fprintf(stderr,
+                   "usage: %s [--hard] [--views N] [--scene-frames N] [--stride S] [--refit-sample N] [--no-baseline]\n",
                    argv[0]);
       return 2;
     }
@@ -86,6 +156,7 @@ int main(int argc, char** argv)
   ours.mask_crop.stride = stride;
   ours.plane_segmentation.refit_sample_size = refit_sample;
   const sp::CuboidPipelineConfig paper = paperLike();
+  if (hard) return runHard(views_given ? views : 60, baseline, catalog, ours, paper);
   std::printf(
       "Simulated D435-like camera 640x480 (fx 615), stereo depth noise 2.6 mm at 1 m growing with z^2; %d views "
       "per class (%zu classes) and category.\nsuccess = right face, translation <= 2 %% of range and rotation "

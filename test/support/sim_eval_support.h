@@ -41,6 +41,10 @@ struct ViewSpec
   int neighbours = 0;  ///< 0, or 2 boxes of the same class left and right of it
   double gap_m = 0.02;
   bool occluder = false;  ///< a vertical pole between camera and box, off-centre
+  /// > 0: instead of the pole, a vertical panel halfway to the camera that hides about this share of the face's
+  /// width from one side (hard categories; the share actually hidden is measured, ViewResult::hidden_share).
+  double hide_share = 0.0;
+  int hide_side = 1;  ///< +1: the panel comes in from the camera's right, -1 from its left
   SegmentationDegradation degradation;
   std::uint64_t seed = 1;
 };
@@ -62,6 +66,10 @@ struct ViewResult
   int faces_used = 0;
   int visible_pixels = 0;
   double chain_ms = 0.0;  ///< the whole frame's fitCuboids call
+  double hidden_share = 0.0;  ///< occluded share of the box's pixels (views with an occluder)
+  /// Mahalanobis distances of the position and rotation errors under the reported covariance (camera frame;
+  /// rotation error as the rotation vector of R_est S R_gt^T, S the closest box symmetry).
+  double t_mahalanobis = 0.0, r_mahalanobis = 0.0;
 };
 
 inline Eigen::Isometry3d poseYaw(const Eigen::Vector3d& position, double yaw_deg)
@@ -150,6 +158,25 @@ inline Scene buildScene(const ViewSpec& spec, const Catalog& catalog, Eigen::Iso
     pole.T_map_object = poseYaw(Eigen::Vector3d(at.x(), at.y(), 2.0), 0.0);
     scene.objects.push_back(pole);
   }
+  if (spec.hide_share > 0.0)
+  {
+    // A panel halfway to the camera looks twice its width: half the box's visible width, shifted so that it
+    // covers hide_share of it from one side. Its inner edge is where the box goes on behind it.
+    const Eigen::Vector3d side = dir.cross(Eigen::Vector3d::UnitZ()).normalized();  // the camera's left
+    const double a = 0.5;                                                             // of the way to the camera
+    const double visible_w = std::abs(dims.x() * std::cos((spec.azimuth_deg) * M_PI / 180.0)) +
+                             std::abs(dims.y() * std::sin((spec.azimuth_deg) * M_PI / 180.0));
+    const double w = visible_w * (1.0 - a);
+    const double offset = (1.0 - spec.hide_share) * visible_w * (1.0 - a);
+    SceneObject panel;
+    panel.name = "panel";
+    panel.class_name = "clutter";
+    panel.dimensions = Eigen::Vector3d(w, 0.03, 4.0);
+    const Eigen::Vector3d at = centre + a * spec.range * dir - spec.hide_side * offset * side;
+    panel.T_map_object = poseYaw(Eigen::Vector3d(at.x(), at.y(), 2.0),
+                                 std::atan2(dir.y(), dir.x()) * 180.0 / M_PI + 90.0);
+    scene.objects.push_back(panel);
+  }
   T_map_cam = opticalPose(lookAt(cam, centre, spec.roll_deg, spec.aim_off_yaw_deg, spec.aim_off_pitch_deg));
   return scene;
 }
@@ -180,8 +207,24 @@ inline std::vector<ViewResult> scoreFit(
       if (!f.ok()) break;
       r.fitted = true;
       const Eigen::Matrix3d r_gt = gt.T_cam_box.linear();
-      r.t_err = (f.cuboid.position - gt.T_cam_box.translation()).norm();
+      const Eigen::Vector3d dt = f.cuboid.position - gt.T_cam_box.translation();
+      r.t_err = dt.norm();
       r.r_err_deg = rotationErrorDeg(f.cuboid.rotation, r_gt, gt.dimensions);
+      Eigen::Matrix3d ct, cr;
+      for (int i = 0; i < 3; ++i)
+        for (int j = 0; j < 3; ++j)
+        {
+          ct(i, j) = f.cuboid.covariance[i * 6 + j];
+          cr(i, j) = f.cuboid.covariance[(i + 3) * 6 + j + 3];
+        }
+      r.t_mahalanobis = std::sqrt(dt.dot(ct.ldlt().solve(dt)));
+      r.r_mahalanobis = 1e9;
+      for (const Eigen::Matrix3d& sym : boxSymmetries(gt.dimensions, 1e-9))
+      {
+        const Eigen::AngleAxisd aa(Eigen::Matrix3d(f.cuboid.rotation * sym * r_gt.transpose()));
+        const Eigen::Vector3d dr = aa.angle() * aa.axis();
+        r.r_mahalanobis = std::min(r.r_mahalanobis, std::sqrt(dr.dot(cr.ldlt().solve(dr))));
+      }
       const Eigen::Vector3d normal = f.rectangles.front().normal;
       r.face_ok = dominantAxis(f.cuboid.rotation.transpose() * normal) == dominantAxis(r_gt.transpose() * normal);
       r.partial = f.cuboid.partial;
@@ -223,8 +266,26 @@ inline ViewResult evaluateView(const ViewSpec& spec, const Catalog& catalog, con
   Eigen::Isometry3d T_map_cam;
   const Scene scene = buildScene(spec, catalog, T_map_cam);
   const SceneRenderer renderer(scene, camera, noise, spec.seed);
-  for (const ViewResult& r : scoreFrame(renderer, T_map_cam, spec.seed, spec.degradation, catalog, config, min_pixels))
-    if (r.id == 1) return r;
+  for (ViewResult r : scoreFrame(renderer, T_map_cam, spec.seed, spec.degradation, catalog, config, min_pixels))
+  {
+    if (r.id != 1) continue;
+    if (spec.occluder || spec.hide_share > 0.0)
+    {
+      // The box's pixels without the occluder: the share it hides.
+      ViewSpec clear = spec;
+      clear.occluder = false;
+      clear.hide_share = 0.0;
+      Eigen::Isometry3d T;
+      const SceneRenderer unoccluded(buildScene(clear, catalog, T), camera, noise, spec.seed);
+      std::vector<std::uint16_t> labels(static_cast<std::size_t>(camera.width) * camera.height);
+      FrameBuffers buffers;
+      buffers.labels = labels.data();
+      unoccluded.render(T, spec.seed, buffers);
+      const int all = static_cast<int>(std::count(labels.begin(), labels.end(), std::uint16_t{1}));
+      r.hidden_share = all > 0 ? 1.0 - static_cast<double>(r.visible_pixels) / all : 0.0;
+    }
+    return r;
+  }
   return ViewResult();
 }
 
@@ -236,7 +297,42 @@ enum class Category
   kCorner,        ///< seen on its corner: 2 or 3 faces
   kPartial,       ///< cut by the image border or behind a pole
   kDegradedMask,  ///< fully visible, but the mask eroded, dilated or shifted by a few pixels
+  // The harder set of issue 14, closer to substation work (success within 1 % of range and 2 deg):
+  kFar,           ///< one face nearly head-on at 4-6 m
+  kOblique,       ///< a face seen at 40-70 deg from its normal
+  kOccluded,      ///< a panel in front hides 20-60 % of the face (views outside that share are skipped)
+  kCutByBorder,   ///< 20-60 % of the box outside the image
+  kAdjacentRow,   ///< in a row of its class 0.5-3 cm apart, seen at up to 35 deg, masks dilated 2 px
+  kNearCubic,     ///< small boxes whose sides are within 15 % of each other (the near-cubic classes)
+  kNetworkMask,   ///< fully visible, the mask dilated or eroded 1-4 px and shifted 1-3 px, as a network's
 };
+
+/// \brief The categories of the harder set.
+inline std::vector<Category> hardCategories()
+{
+  return {Category::kFullyVisible, Category::kAdjacentRow, Category::kCorner,   Category::kOblique,
+          Category::kFar,          Category::kNearCubic,   Category::kOccluded, Category::kCutByBorder,
+          Category::kNetworkMask};
+}
+
+/// \brief Categories whose views must show the whole box (a view cut by the border is skipped).
+inline bool wholeViewCategory(Category c)
+{
+  return c != Category::kPartial && c != Category::kCutByBorder;
+}
+
+/// \brief Two small near-cubic classes (sides within 15 %), added to a catalog for kNearCubic.
+inline Catalog withNearCubicClasses(Catalog catalog)
+{
+  catalog.add("terminal_box_cubic", Eigen::Vector3d(0.30, 0.28, 0.265));
+  catalog.add("meter_box_cubic", Eigen::Vector3d(0.40, 0.37, 0.35));
+  return catalog;
+}
+
+inline bool nearCubicClass(const std::string& name)
+{
+  return name == "terminal_box_cubic" || name == "meter_box_cubic";
+}
 
 inline const char* categoryName(Category c)
 {
@@ -252,6 +348,20 @@ inline const char* categoryName(Category c)
       return "partial view";
     case Category::kDegradedMask:
       return "eroded/shifted mask";
+    case Category::kFar:
+      return "far (4-6 m)";
+    case Category::kOblique:
+      return "oblique (40-70 deg)";
+    case Category::kOccluded:
+      return "occluded 20-60 %";
+    case Category::kCutByBorder:
+      return "cut by the border";
+    case Category::kAdjacentRow:
+      return "adjacent row";
+    case Category::kNearCubic:
+      return "near-cubic small";
+    case Category::kNetworkMask:
+      return "network-like mask";
   }
   return "?";
 }
@@ -334,6 +444,50 @@ inline ViewSpec makeView(Category category, const std::string& class_name, const
         v.aim_off_yaw_deg = (u01(rng) < 0.5 ? -1.0 : 1.0) * half_w * (0.9 + 0.4 * u01(rng));
       }
       break;
+    case Category::kFar:
+    case Category::kNearCubic:
+    case Category::kNetworkMask:
+    case Category::kOccluded:
+    case Category::kCutByBorder:
+    {
+      const int f3 = face % 3;  // front, side or back: a robot sees few tops
+      v.azimuth_deg = 90.0 * f3 + 10.0 * u11(rng);
+      v.elevation_deg = 8.0 * u11(rng);
+      if (category == Category::kFar) v.range = 4.0 + 2.0 * u01(rng);
+      if (category == Category::kNearCubic) v.range = r0 + (4.0 - r0) * u01(rng);
+      if (category == Category::kNetworkMask)
+      {
+        const int px = 1 + static_cast<int>(4.0 * u01(rng));  // 1-4
+        (u01(rng) < 0.5 ? v.degradation.dilate_px : v.degradation.erode_px) = px;
+        const double a = 2.0 * M_PI * u01(rng), shift = 1.0 + 2.0 * u01(rng);  // 1-3 px
+        v.degradation.shift_u_px = static_cast<int>(std::lround(shift * std::cos(a)));
+        v.degradation.shift_v_px = static_cast<int>(std::lround(shift * std::sin(a)));
+      }
+      if (category == Category::kOccluded)
+      {
+        v.hide_share = 0.15 + 0.5 * u01(rng);
+        v.hide_side = u01(rng) < 0.5 ? -1 : 1;
+      }
+      if (category == Category::kCutByBorder)
+      {
+        // Aim past the box so that the border cuts it (which share is outside depends on the range).
+        const double half_w = std::atan(0.5 * camera.width / camera.fx) * 180.0 / M_PI;
+        const double box_half = std::atan(0.5 * dims.x() / v.range) * 180.0 / M_PI;
+        v.aim_off_yaw_deg = (u01(rng) < 0.5 ? -1.0 : 1.0) * (half_w + box_half * (0.2 + 1.2 * u01(rng) - 1.0));
+      }
+      break;
+    }
+    case Category::kOblique:
+      v.azimuth_deg = 90.0 * (face % 3) + (u01(rng) < 0.5 ? -1.0 : 1.0) * (40.0 + 30.0 * u01(rng));
+      v.elevation_deg = 8.0 * u11(rng);
+      break;
+    case Category::kAdjacentRow:
+      v.degradation.dilate_px = 2;
+      v.neighbours = 2;
+      v.gap_m = 0.005 + 0.025 * u01(rng);
+      v.azimuth_deg = 35.0 * u11(rng);
+      v.elevation_deg = 8.0 * u11(rng);
+      break;
   }
   return v;
 }
@@ -361,11 +515,20 @@ inline bool succeeded(const ViewResult& r)
   return r.fitted && r.face_ok && r.t_err <= 0.02 * r.range && r.r_err_deg <= 2.0;
 }
 
+/// \brief Issue 14's stricter success: the right face, within 1 % of the range and 2 degrees.
+inline bool succeededStrict(const ViewResult& r)
+{
+  return r.fitted && r.face_ok && r.t_err <= 0.01 * r.range && r.r_err_deg <= 2.0;
+}
+
 /// \brief Figures of a set of views.
 struct Summary
 {
   int views = 0, fitted = 0, face_ok = 0, success = 0, partial = 0;
+  int strict = 0;             ///< succeededStrict
+  int wrong_face_unflagged = 0;  ///< a wrong face reported as whole (not partial)
   std::vector<double> t, t_rel, r, t_near;  ///< errors of the fitted views; t_near: range <= 2 m
+  std::vector<double> t_maha, r_maha;       ///< Mahalanobis distances of the errors (right faces only)
   std::vector<double> ms;
 
   void add(const ViewResult& v)
@@ -377,7 +540,14 @@ struct Summary
     ++fitted;
     face_ok += v.face_ok ? 1 : 0;
     success += succeeded(v) ? 1 : 0;
+    strict += succeededStrict(v) ? 1 : 0;
     partial += v.partial ? 1 : 0;
+    wrong_face_unflagged += !v.face_ok && !v.partial ? 1 : 0;
+    if (v.face_ok)
+    {
+      t_maha.push_back(v.t_mahalanobis);
+      r_maha.push_back(v.r_mahalanobis);
+    }
     t.push_back(v.t_err);
     t_rel.push_back(v.t_err / v.range);
     r.push_back(v.r_err_deg);
@@ -385,6 +555,21 @@ struct Summary
   }
   double faceRate() const { return fitted > 0 ? static_cast<double>(face_ok) / fitted : 0.0; }
   double successRate() const { return views > 0 ? static_cast<double>(success) / views : 0.0; }
+  double strictRate() const { return views > 0 ? static_cast<double>(strict) / views : 0.0; }
+  /// Share of right-face fits whose error lies within the reported "2 sigma" (Mahalanobis <= 2.83, the 3-D
+  /// distance a Gaussian error stays within as often as a 1-D one within 2 sigma: 95.4 %).
+  static double coverage(const std::vector<double>& d)
+  {
+    if (d.empty()) return 0.0;
+    return static_cast<double>(std::count_if(d.begin(), d.end(), [](double x) { return x <= 2.83; })) / d.size();
+  }
+  /// How many times too large the covariance is on the median: a calibrated 3-D Gaussian's median Mahalanobis
+  /// distance is 1.54; > 1 too large, < 1 too small.
+  static double inflation(const std::vector<double>& d)
+  {
+    const double m = median(d);
+    return m > 0.0 ? 1.54 / m : 0.0;
+  }
 };
 
 }  // namespace sim_eval

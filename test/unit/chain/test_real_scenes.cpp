@@ -63,7 +63,9 @@ struct Fitted
   sp::FrameFit fit;
 };
 
-const Fitted& fitted(const std::string& name)
+// Takes a C string: gcc 14's -Wdangling-reference takes a reference returned from a call with a temporary
+// std::string argument for one into that temporary (the cache outlives it).
+const Fitted& fitted(const char* name)
 {
   static std::map<std::string, Fitted> cache;
   auto it = cache.find(name);
@@ -74,6 +76,8 @@ const Fitted& fitted(const std::string& name)
   f.fit = sp::fitCuboids(f.scene.cloud(), f.scene.labelView(), f.scene.instances, catalog, sp::CuboidPipelineConfig());
   return cache.emplace(name, std::move(f)).first->second;
 }
+
+const Fitted& fitted(const std::string& name) { return fitted(name.c_str()); }
 
 const sp::InstanceFit& instance(const Fitted& f, int id)
 {
