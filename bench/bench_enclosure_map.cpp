@@ -1,6 +1,7 @@
 // Map update time per 640x480 frame at 5 cm and map memory / leaves after a full pass of the bay scene, OccupancyMap
 // (endpoints merged per voxel, stamp grid, batched pruning descent; decimation 1 and 2, and 2 without the depth-edge
-// filter) against octomap's plain insertPointCloud of the full frame. Usage: bench_enclosure_map [frames (60)] [--no-plain (OccupancyMap only)]
+// filter) against octomap's plain insertPointCloud of the full frame. Usage: bench_enclosure_map [frames (60)]
+// [--no-plain (OccupancyMap only)]
 #include "substation_perception/map/occupancy_map.h"
 #include "substation_perception/sim/renderer.h"
 #include "substation_perception/sim/scene.h"

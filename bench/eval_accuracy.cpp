@@ -3,7 +3,7 @@
 // config/scenes/*.yaml along their camera paths.
 //
 //   eval_accuracy [--views N] [--scene-frames N] [--stride S] [--refit-sample N] [--no-baseline]
-//   eval_accuracy --hard [--views N] [--no-baseline]
+//   eval_accuracy --hard [--views N] [--no-baseline] [--upright-tolerance DEG]
 //
 // N views per catalog class and category (default 30). A fit succeeds when it names the right face and is
 // within 2 % of the range and 2 degrees (modulo the box symmetries). --hard: issue 14's harder category set
@@ -54,8 +54,8 @@ void header()
 
 void hardHeader()
 {
-  std::printf("%-20s %-9s %5s %6s %6s %7s %7s | %7s %6s %6s | %8s | %9s %9s\n", "category", "config", "views",
-              "fitted", "face%", "succ1%", "succ2%", "t_med", "r_med", "r_p90", "badface%", "cov2s t/r", "infl t/r");
+  std::printf("%-20s %-9s %5s %6s %6s %7s %7s | %7s %6s %6s | %8s | %9s %9s\n", "category", "config", "views", "fitted",
+              "face%", "succ1%", "succ2%", "t_med", "r_med", "r_p90", "badface%", "cov2s t/r", "infl t/r");
 }
 
 void hardRow(const char* name, const char* config, const Summary& s)
@@ -69,8 +69,11 @@ void hardRow(const char* name, const char* config, const Summary& s)
 
 /// Issue 14's harder set: views per class (the near-cubic category shares them out over its two classes).
 int runHard(int views, bool baseline, const sp::Catalog& base, const sp::CuboidPipelineConfig& ours,
-            const sp::CuboidPipelineConfig& paper)
+            const sp::CuboidPipelineConfig& paper, double upright_tolerance_deg)
 {
+  sp::CuboidPipelineConfig upright = ours;
+  upright.cuboid_pose.upright = true;  // up from the camera pose, as tf gives it
+  if (upright_tolerance_deg > 0.0) upright.cuboid_pose.upright_tolerance_deg = upright_tolerance_deg;
   const sp::Catalog catalog = withNearCubicClasses(base);
   std::printf(
       "Harder set (issue 14): success within 1 %% of the range and 2 deg (succ2%%: within 2 %%, the table above's); "
@@ -81,7 +84,7 @@ int runHard(int views, bool baseline, const sp::Catalog& base, const sp::CuboidP
   std::uint64_t first = 100000;
   for (const Category category : hardCategories())
   {
-    Summary s_ours, s_paper;
+    Summary s_ours, s_up, s_paper;
     std::vector<std::string> classes;
     for (const auto& c : catalog.classes())
       if (nearCubicClass(c.first) == (category == Category::kNearCubic)) classes.push_back(c.first);
@@ -99,11 +102,13 @@ int runHard(int views, bool baseline, const sp::Catalog& base, const sp::CuboidP
         if (category == Category::kOccluded && (r.hidden_share < 0.2 || r.hidden_share > 0.6)) continue;
         ++kept;
         s_ours.add(r);
+        s_up.add(evaluateView(v, catalog, upright));
         if (baseline) s_paper.add(evaluateView(v, catalog, paper));
       }
     }
     first = seed + 1000;
     hardRow(categoryName(category), "ours", s_ours);
+    hardRow("", "upright", s_up);
     if (baseline) hardRow("", "paper-like", s_paper);
   }
   return 0;
@@ -123,11 +128,17 @@ int main(int argc, char** argv)
   int refit_sample = sp::PlaneSegmentationConfig().refit_sample_size;
   bool baseline = true, hard = false;
   bool views_given = false;
+  double upright_tolerance = 0.0;
   for (int i = 1; i < argc; ++i)
   {
     if (!std::strcmp(argv[i], "--hard"))
     {
       hard = true;
+      continue;
+    }
+    if (!std::strcmp(argv[i], "--upright-tolerance") && i + 1 < argc)
+    {
+      upright_tolerance = std::atof(argv[++i]);
       continue;
     }
     if (!std::strcmp(argv[i], "--views") && i + 1 < argc)
@@ -146,7 +157,8 @@ int main(int argc, char** argv)
     else
     {
       std::fprintf(stderr,
-                   "usage: %s [--hard] [--views N] [--scene-frames N] [--stride S] [--refit-sample N] [--no-baseline]\n",
+                   "usage: %s [--hard [--upright-tolerance DEG]] [--views N] [--scene-frames N] [--stride S] "
+                   "[--refit-sample N] [--no-baseline]\n",
                    argv[0]);
       return 2;
     }
@@ -156,7 +168,7 @@ int main(int argc, char** argv)
   ours.mask_crop.stride = stride;
   ours.plane_segmentation.refit_sample_size = refit_sample;
   const sp::CuboidPipelineConfig paper = paperLike();
-  if (hard) return runHard(views_given ? views : 60, baseline, catalog, ours, paper);
+  if (hard) return runHard(views_given ? views : 60, baseline, catalog, ours, paper, upright_tolerance);
   std::printf(
       "Simulated D435-like camera 640x480 (fx 615), stereo depth noise 2.6 mm at 1 m growing with z^2; %d views "
       "per class (%zu classes) and category.\nsuccess = right face, translation <= 2 %% of range and rotation "

@@ -17,6 +17,9 @@
   <arg name="queue_size" default="10"/>
   <arg name="approximate_sync" default="false" doc="true when cloud and segmentation stamps differ slightly"/>
   <arg name="publish_tf" default="true"/>
+  <arg name="upright" default="false"
+       doc="the enclosures stand upright (catalog z = height along up): faces matched and poses levelled with up"/>
+  <arg name="up_frame" default="" doc="upright: a level frame (map, odom, base_footprint) whose +z is up; empty: the camera held level"/>
   <arg name="service" default="true" doc="also offer the whole chain as the fit_cuboids service"/>
 
   <node if="$(arg start_manager)" pkg="nodelet" type="nodelet" name="$(arg manager)" args="manager"
@@ -51,11 +54,15 @@
           args="load substation_perception/CuboidPose /$(arg manager)">
       <param name="catalog_file" value="$(arg catalog_file)"/>
       <param name="publish_tf" value="$(arg publish_tf)"/>
+      <param name="upright" value="$(arg upright)"/>
+      <param name="up_frame" value="$(arg up_frame)"/>
       <param name="queue_size" value="$(arg queue_size)"/>
     </node>
     <node if="$(arg service)" pkg="nodelet" type="nodelet" name="fit_cuboids_server" respawn="$(arg respawn)"
           output="screen" args="load substation_perception/FitCuboidsServer /$(arg manager)">
       <param name="catalog_file" value="$(arg catalog_file)"/>
+      <param name="upright" value="$(arg upright)"/>
+      <param name="up_frame" value="$(arg up_frame)"/>
     </node>
   </group>
 </launch>

@@ -43,6 +43,8 @@
     <arg name="manager" value="$(arg manager)"/>
     <arg name="start_manager" value="false"/>
     <arg name="segmentation" value="$(arg masks)"/>
+    <arg name="upright" value="true"/>
+    <arg name="up_frame" value="map"/>
   </include>
 
   <!-- Distances of the scene's equipment (scene:=equipment_yard shows all six classes). -->

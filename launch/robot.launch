@@ -23,7 +23,9 @@
   <arg name="model" default="" doc="segmentation:=onnx: the ONNX model"/>
   <arg name="class_names_file" default="" doc="segmentation:=onnx: its class names"/>
   <arg name="catalog_file" default="$(find substation_perception)/config/catalog.yaml"/>
-  <arg name="up_frame" default="" doc="a frame whose +z is up (base_link, odom, map): helps the DepthSegmenter"/>
+  <arg name="up_frame" default="" doc="a frame whose +z is up (base_link, odom, map): helps the DepthSegmenter and upright"/>
+  <arg name="upright" default="false"
+       doc="true for enclosures that stand upright (cabinets, switchgear) with up_frame set: far and near-cubic boxes"/>
   <arg name="approximate_sync" default="false" doc="true when the masks' and the depth's stamps differ slightly"/>
   <arg name="box_depth" default="false" doc="BoxDepth on detections:=TOPIC (an InstanceSegmentation of equipment)"/>
   <arg name="detections" default="$(arg camera_ns)/detections"/>
@@ -80,6 +82,8 @@
     <arg name="camera_info" value="$(arg camera_info)"/>
     <arg name="catalog_file" value="$(arg catalog_file)"/>
     <arg name="approximate_sync" value="$(arg approximate_sync)"/>
+    <arg name="upright" value="$(arg upright)"/>
+    <arg name="up_frame" value="$(arg up_frame)"/>
   </include>
 
   <include if="$(arg box_depth)" file="$(find substation_perception)/launch/box_depth.launch">

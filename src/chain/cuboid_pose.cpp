@@ -23,6 +23,12 @@ std::string CuboidPoseConfig::validate() const
     return "symmetry_tolerance_rel: must be in [0, 0.5)";
   if (!(partial_tolerance_rel > 0.0 && partial_tolerance_rel < 1.0)) return "partial_tolerance_rel: must be in (0, 1)";
   if (!(max_multi_face_mismatch_rel > 0.0)) return "max_multi_face_mismatch_rel: must be positive";
+  if (!(edge_sigma_px >= 0.0 && edge_sigma_px < 100.0)) return "edge_sigma_px: must be in [0, 100)";
+  if (!(plane_offset_sigma_rel >= 0.0 && plane_offset_sigma_rel < 10.0))
+    return "plane_offset_sigma_rel: must be in [0, 10)";
+  if (!(upright_tolerance_deg > 0.0 && upright_tolerance_deg <= 45.0))
+    return "upright_tolerance_deg: must be in (0, 45]";
+  if (!(up_sigma_deg >= 0.0 && up_sigma_deg < 45.0)) return "up_sigma_deg: must be in [0, 45)";
   if (!(catalog_sigma_m >= 0.0) || !(min_sigma_m > 0.0) || !(min_sigma_rad > 0.0))
     return "catalog_sigma_m / min_sigma_m / min_sigma_rad: must be positive";
   return std::string();
@@ -150,10 +156,19 @@ std::string faceName(const Eigen::Vector3d& normal_in_box)
   return name;
 }
 
-/// Variance of one edge position: scatter of its supporting pixels around the line plus pixel quantisation.
-double edgeVariance(const FaceRectangle& f, int support)
+/// Variance of one edge position: scatter of its supporting pixels around the line, pixel quantisation, and the
+/// edge's systematic offset (edge_sigma_px), which no number of supporting pixels averages away.
+double edgeVariance(const FaceRectangle& f, int support, const CuboidPoseConfig& config)
 {
-  return f.edge_rms * f.edge_rms / std::max(1, support) + f.pixel_size_m * f.pixel_size_m / 12.0;
+  const double bias = config.edge_sigma_px * f.pixel_size_m;
+  return f.edge_rms * f.edge_rms / std::max(1, support) + f.pixel_size_m * f.pixel_size_m / 12.0 + bias * bias;
+}
+
+/// Variance of a face plane's offset along its normal: the mean of its inliers, and its systematic offset.
+double planeOffsetVariance(const FaceRectangle& f, const CuboidPoseConfig& config)
+{
+  const double bias = config.plane_offset_sigma_rel * f.plane_rms;
+  return f.plane_rms * f.plane_rms / std::max(1, f.n_inliers) + bias * bias;
 }
 
 void fillCovariance(const Eigen::Matrix3d& frame, const Eigen::Vector3d& var_t, const Eigen::Vector3d& var_r,
@@ -176,7 +191,8 @@ void fillCovariance(const Eigen::Matrix3d& frame, const Eigen::Vector3d& var_t, 
 
 /// Rotation variance about frame axis m from face f (spin about its normal from its edges, or tilt
 /// about an in-plane axis from the plane fit): slope variance of a line fit, 12 sigma^2 / (n L^2).
-double rotationVariance(const FaceRectangle& f, const Eigen::Matrix3d& frame, int normal_axis, int m)
+double rotationVariance(const FaceRectangle& f, const Eigen::Matrix3d& frame, int normal_axis, int m,
+                        const CuboidPoseConfig& config)
 {
   if (m == normal_axis)
   {
@@ -189,15 +205,18 @@ double rotationVariance(const FaceRectangle& f, const Eigen::Matrix3d& frame, in
       const Extent along_a = extentAlong(f, frame.col(a)), along_b = extentAlong(f, frame.col(b));
       const double l = std::max(1e-3, along_a.length());
       const int n = along_b.lo_support + along_b.hi_support;
-      const double var =
-          12.0 * f.edge_rms * f.edge_rms / (l * l * std::max(1, n)) + f.pixel_size_m * f.pixel_size_m / (l * l);
+      // The two ends' systematic offsets turn the side by up to 2 biases over its length.
+      const double bias = config.edge_sigma_px * f.pixel_size_m;
+      const double var = 12.0 * f.edge_rms * f.edge_rms / (l * l * std::max(1, n)) +
+                         f.pixel_size_m * f.pixel_size_m / (l * l) + 2.0 * bias * bias / (l * l);
       info += 1.0 / var;
     }
     return 1.0 / info;
   }
   const int b = 3 - normal_axis - m;
   const double l = std::max(1e-3, extentAlong(f, frame.col(b)).length());
-  return 12.0 * f.plane_rms * f.plane_rms / (std::max(1, f.n_inliers) * l * l);
+  const double bias = config.plane_offset_sigma_rel * f.plane_rms;  // differing at the two ends: a tilt
+  return 12.0 * f.plane_rms * f.plane_rms / (std::max(1, f.n_inliers) * l * l) + 2.0 * bias * bias / (l * l);
 }
 
 CuboidEstimate faceOnly(const FaceRectangle& f, const CuboidPoseConfig& config)
@@ -222,11 +241,11 @@ CuboidEstimate faceOnly(const FaceRectangle& f, const CuboidPoseConfig& config)
   for (int m = 0; m < 2; ++m)
   {
     const Extent e = extentAlong(f, out.rotation.col(m));
-    var_t[m] = 0.25 * (edgeVariance(f, e.lo_support) + edgeVariance(f, e.hi_support));
-    var_r[m] = rotationVariance(f, out.rotation, 2, m);
+    var_t[m] = 0.25 * (edgeVariance(f, e.lo_support, config) + edgeVariance(f, e.hi_support, config));
+    var_r[m] = rotationVariance(f, out.rotation, 2, m, config);
   }
-  var_t[2] = f.plane_rms * f.plane_rms / std::max(1, f.n_inliers);
-  var_r[2] = rotationVariance(f, out.rotation, 2, 2);
+  var_t[2] = planeOffsetVariance(f, config);
+  var_r[2] = rotationVariance(f, out.rotation, 2, 2, config);
   fillCovariance(out.rotation, var_t, var_r, config, out.covariance);
   return out;
 }
@@ -239,13 +258,15 @@ struct Assignment
   double mismatch_abs = 0.0;
 };
 
+/// The best face assignment; z_axis >= 0: only those that put the box's z (height) on that frame axis.
 Assignment bestAssignment(const std::vector<const FaceRectangle*>& faces, const Eigen::Matrix3d& frame,
-                          const int* normal_axis, const Eigen::Vector3d& dims)
+                          const int* normal_axis, const Eigen::Vector3d& dims, int z_axis)
 {
   Assignment best;
   int perm[3] = {0, 1, 2};
   do
   {
+    if (z_axis >= 0 && perm[z_axis] != 2) continue;
     double worst = 0.0, worst_abs = 0.0, slack = 0.0;
     int n_slack = 0;
     for (std::size_t f = 0; f < faces.size(); ++f)
@@ -319,7 +340,7 @@ double centreAlong(const std::vector<const FaceRectangle*>& faces, const Eigen::
     const FaceRectangle& face = *faces[f];
     if (m == normal_axis[f])
     {
-      const double var = face.plane_rms * face.plane_rms / std::max(1, face.n_inliers);
+      const double var = planeOffsetVariance(face, config);
       if (var < best_var)
       {
         best_var = var;
@@ -328,7 +349,7 @@ double centreAlong(const std::vector<const FaceRectangle*>& faces, const Eigen::
       continue;
     }
     const Extent e = foldedExtent(faces, frame, normal_axis, f, m);
-    const double var_lo = edgeVariance(face, e.lo_support), var_hi = edgeVariance(face, e.hi_support);
+    const double var_lo = edgeVariance(face, e.lo_support, config), var_hi = edgeVariance(face, e.hi_support, config);
     double c, var;
     if (!e.lo_cut && !e.hi_cut)
     {
@@ -415,16 +436,64 @@ void summariseFaces(const std::vector<const FaceRectangle*>& faces, CuboidEstima
   out.fill_ratio = faces[0]->fill_ratio;
 }
 
+/// The fit frame's axis nearest up, and how far from it (deg).
+int uprightAxis(const Eigen::Matrix3d& frame, const CuboidPoseConfig& config, double* off_deg)
+{
+  const Eigen::Vector3d up = config.up.normalized();
+  int best = 0;
+  for (int m = 1; m < 3; ++m)
+    if (std::abs(frame.col(m).dot(up)) > std::abs(frame.col(best).dot(up))) best = m;
+  *off_deg = std::acos(std::min(1.0, std::abs(frame.col(best).dot(up)))) * 180.0 / M_PI;
+  return best;
+}
+
+/// The rotation nearest `rotation` whose z axis lies along +-up (the yaw kept), and the rotation covariance: the
+/// yaw's variance from `cr`, up_sigma about the horizontal axes.
+void turnUpright(const CuboidPoseConfig& config, Eigen::Matrix3d& rotation, std::array<double, 36>& cov)
+{
+  const Eigen::Vector3d up = config.up.normalized();
+  const Eigen::Vector3d z = rotation.col(2).dot(up) >= 0.0 ? up : Eigen::Vector3d(-up);
+  const Eigen::Vector3d x = (rotation.col(0) - rotation.col(0).dot(z) * z).normalized();
+  rotation.col(0) = x;
+  rotation.col(1) = z.cross(x);
+  rotation.col(2) = z;
+  Eigen::Matrix3d cr;
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j) cr(i, j) = cov[(i + 3) * 6 + j + 3];
+  const double var_yaw = up.dot(cr * up), sigma = config.up_sigma_deg * M_PI / 180.0 + config.min_sigma_rad;
+  cr = var_yaw * up * up.transpose() + sigma * sigma * (Eigen::Matrix3d::Identity() - up * up.transpose());
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j) cov[(i + 3) * 6 + j + 3] = cr(i, j);
+}
+
 CuboidEstimate fitKnown(const std::vector<const FaceRectangle*>& faces, const Eigen::Vector3d& dims,
                         const CuboidPoseConfig& config, const Eigen::Matrix3d* reference, Assignment& assignment)
 {
   const int nf = static_cast<int>(faces.size());
   int normal_axis[3] = {2, 0, 0};
   const Eigen::Matrix3d frame = fitFrame(faces, normal_axis);
-  assignment = bestAssignment(faces, frame, normal_axis, dims);
+  int z_axis = -1;
+  CuboidEstimate out;
+  if (config.upright)
+  {
+    // An upright box shows faces whose sides or normal are along up; a face far from that is a plane fitted
+    // across two faces (small boxes' grazing tops) or a tilted box: no pose rather than a wrong one.
+    double off_deg = 0.0;
+    z_axis = uprightAxis(frame, config, &off_deg);
+    if (off_deg > config.upright_tolerance_deg)
+    {
+      std::ostringstream msg;
+      msg.precision(3);
+      msg << "the face's nearest axis is " << off_deg << " deg from up (upright tolerance "
+          << config.upright_tolerance_deg << ")";
+      out.status = FitStatus::kNotUpright;
+      out.message = msg.str();
+      return out;
+    }
+  }
+  assignment = bestAssignment(faces, frame, normal_axis, dims, z_axis);
   const int* perm = assignment.perm;
 
-  CuboidEstimate out;
   out.known_class = true;
   out.faces_used = nf;
   out.dimensions = dims;
@@ -438,7 +507,7 @@ CuboidEstimate fitKnown(const std::vector<const FaceRectangle*>& faces, const Ei
     centre_coord[m] = centreAlong(faces, frame, normal_axis, m, dims[perm[m]], config, out.partial, best_var);
     var_t[m] = best_var;
     double best_rot = std::numeric_limits<double>::infinity();
-    for (int f = 0; f < nf; ++f) best_rot = std::min(best_rot, rotationVariance(*faces[f], frame, normal_axis[f], m));
+    for (int f = 0; f < nf; ++f) best_rot = std::min(best_rot, rotationVariance(*faces[f], frame, normal_axis[f], m, config));
     var_r[m] = best_rot;
   }
 
@@ -451,8 +520,9 @@ CuboidEstimate fitKnown(const std::vector<const FaceRectangle*>& faces, const Ei
     out.message = "umeyama gave a non-finite pose";
     return out;
   }
-  summariseFaces(faces, out);
   fillCovariance(frame, var_t, var_r, config, out.covariance);
+  if (z_axis >= 0) turnUpright(config, out.rotation, out.covariance);
+  summariseFaces(faces, out);
   return out;
 }
 }  // namespace

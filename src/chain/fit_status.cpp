@@ -30,6 +30,8 @@ const char* toString(FitStatus status)
       return "no_plane";
     case FitStatus::kDegenerate:
       return "degenerate";
+    case FitStatus::kNotUpright:
+      return "not_upright";
   }
   return "unknown";
 }

@@ -256,8 +256,10 @@ inline float depthOf(const CloudView& cloud, int u, int v)
 {
   if (cloud.isDepthImage()) return cloud.depthAt(u, v);
   float z;
-  std::memcpy(&z, cloud.data + static_cast<std::size_t>(v) * cloud.row_step +
-                      static_cast<std::size_t>(u) * cloud.point_step + cloud.z_offset, 4);
+  std::memcpy(&z,
+              cloud.data + static_cast<std::size_t>(v) * cloud.row_step +
+                  static_cast<std::size_t>(u) * cloud.point_step + cloud.z_offset,
+              4);
   return z;
 }
 

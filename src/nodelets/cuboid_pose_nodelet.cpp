@@ -9,6 +9,7 @@
 #include "substation_perception/ros/cuboid_markers.h"
 #include "substation_perception/ros/reconfigurable_config.h"
 #include "substation_perception/ros/stage_nodelet.h"
+#include "substation_perception/ros/up_from_tf.h"
 
 #include <substation_perception/CuboidArray.h>
 #include <substation_perception/CuboidPoseReconfigureConfig.h>
@@ -46,6 +47,12 @@ private:
     pnh_->param<std::string>("tf_prefix", tf_prefix_, "cuboid_");
     pnh_->param("queue_size", queue_size_, 10);
     pnh_->param("track_timeout", track_timeout_, 1.0);
+    std::string up_frame;
+    pnh_->param<std::string>("up_frame", up_frame, "");
+    up_.start(up_frame, "CuboidPose");
+    if (settings.pose.upright)
+      NODELET_INFO("CuboidPose: enclosures upright, up from %s",
+                   up_frame.empty() ? "the camera held level (-y; set ~up_frame)" : up_frame.c_str());
     cuboid_pub_ = advertise<CuboidArray>(*nh_, "cuboids", 1);
     marker_pub_ = advertise<visualization_msgs::MarkerArray>(*nh_, "cuboid_markers", 1);
     tf_.reset(new tf2_ros::TransformBroadcaster());
@@ -66,7 +73,7 @@ private:
   void process(const RectangleArrayConstPtr& rects)
   {
     boost::mutex::scoped_lock lock(mutex_);  // the track map and the stamp; one frame at a time
-    const CuboidPoseSettings settings = settings_.get();
+    CuboidPoseSettings settings = settings_.get();
     CuboidArrayPtr out = boost::make_shared<CuboidArray>();
     out->header = rects->header;
     if (!last_stamp_.isZero() && rects->header.stamp < last_stamp_)
@@ -84,6 +91,12 @@ private:
       tracks_.clear();
     }
     last_stamp_ = rects->header.stamp;
+    if (settings.pose.upright && up_.enabled())
+    {
+      const Eigen::Vector3d up = up_.at(rects->header, "fitted without the upright prior");
+      settings.pose.upright = !up.isZero();
+      if (settings.pose.upright) settings.pose.up = up;
+    }
 
     for (const ObjectRectangles& obj : rects->objects)
     {
@@ -149,6 +162,7 @@ private:
   }
 
   ReconfigurableConfig<CuboidPoseSettings, CuboidPoseReconfigureConfig> settings_;
+  UpFromTf up_;
   core::Catalog catalog_;  // read once in onInit, then only read
   std::string tf_prefix_;
   int queue_size_ = 10;

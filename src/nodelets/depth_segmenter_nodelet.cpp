@@ -11,6 +11,7 @@
 #include "substation_perception/ros/depth_segmenter_params.h"
 #include "substation_perception/ros/segmentation_messages.h"
 #include "substation_perception/ros/stage_nodelet.h"
+#include "substation_perception/ros/up_from_tf.h"
 #include "substation_perception/segment/depth_segmenter.h"
 
 #include <message_filters/subscriber.h>
@@ -21,9 +22,6 @@
 #include <sensor_msgs/PointCloud2.h>
 #include <substation_perception/InstanceSegmentation.h>
 
-#include <tf2_eigen/tf2_eigen.h>
-#include <tf2_ros/buffer.h>
-#include <tf2_ros/transform_listener.h>
 #include <pluginlib/class_list_macros.hpp>
 
 #include <boost/bind/bind.hpp>
@@ -49,16 +47,13 @@ private:
                        segmenter_.reset(new core::DepthSegmenter(config, catalog));
                      });
     // ~up_frame: a frame whose +z is up (map, odom, base_footprint). With it, floor planes are told from box tops.
-    pnh_->param<std::string>("up_frame", up_frame_, "");
+    std::string up_frame;
+    pnh_->param<std::string>("up_frame", up_frame, "");
+    up_.start(up_frame, "DepthSegmenter");
     // ~depth_input: a driver's depth image and camera_info instead of the cloud (no colour then: depth alone).
     pnh_->param("depth_input", depth_input_, false);
-    if (!up_frame_.empty())
-    {
-      tf_buffer_.reset(new tf2_ros::Buffer(ros::Duration(10.0)));
-      tf_listener_.reset(new tf2_ros::TransformListener(*tf_buffer_));
-    }
     NODELET_INFO("DepthSegmenter: %zu catalog classes, %d px cells, up from %s", catalog.classes().size(),
-                 config.cell_px, up_frame_.empty() ? "nowhere (floor told by size only)" : up_frame_.c_str());
+                 config.cell_px, up_frame.empty() ? "nowhere (floor told by size only)" : up_frame.c_str());
     pub_ = advertise<InstanceSegmentation>(*nh_, "segmentation", 1);
     // For rviz's Image display; made only while someone watches. Also subscribes the cloud (NodeletLazy).
     image_pub_ = advertise<sensor_msgs::Image>(*nh_, "segmentation_image", 1);
@@ -108,7 +103,8 @@ private:
     if (!problem.empty())  // points that cannot be read give an empty label image (0 x 0) with their header
       return publishEmpty(pub_, toMessage(core::InstanceMasks::empty(0, 0), frame.header()), topic + ": " + problem);
     core::DepthSegmenterStats stats;
-    const core::InstanceMasks masks = segmenter_->segment(view, &stats, up(frame.header()), colour);
+    const core::InstanceMasks masks =
+        segmenter_->segment(view, &stats, up_.at(frame.header(), "floor told by size only"), colour);
     if (stats.valid_cells == 0)
       return publishEmpty(pub_, toMessage(masks, frame.header()), topic + ": no valid point in the cloud");
     NODELET_DEBUG("DepthSegmenter: %d instances (%d unknown) from %d faces in %.1f ms", stats.instances, stats.unknown,
@@ -117,31 +113,8 @@ private:
     if (image_pub_.getNumSubscribers() > 0) image_pub_.publish(overlayImage(masks, frame.header(), colour));
   }
 
-  /// Up in the cloud's frame, or zero when there is no ~up_frame or tf does not have it (said once a period).
-  /// Never waits for tf in the callback: the cloud's stamp when tf has it, else the newest transform (the
-  /// direction of up changes little between the two; only the floor test uses it).
-  Eigen::Vector3d up(const std_msgs::Header& header)
-  {
-    if (!tf_buffer_) return Eigen::Vector3d::Zero();
-    const ros::Time when =
-        tf_buffer_->canTransform(header.frame_id, up_frame_, header.stamp) ? header.stamp : ros::Time();
-    try
-    {
-      return tf2::transformToEigen(tf_buffer_->lookupTransform(header.frame_id, up_frame_, when)).linear().col(2);
-    }
-    catch (const tf2::TransformException& e)
-    {
-      if (throttle_.pass("tf"))
-        NODELET_WARN("DepthSegmenter: no transform %s -> %s (%s): floor told by size only this frame",
-                     up_frame_.c_str(), header.frame_id.c_str(), e.what());
-      return Eigen::Vector3d::Zero();
-    }
-  }
-
   std::unique_ptr<core::DepthSegmenter> segmenter_;
-  std::string up_frame_;
-  std::unique_ptr<tf2_ros::Buffer> tf_buffer_;
-  std::unique_ptr<tf2_ros::TransformListener> tf_listener_;
+  UpFromTf up_;
   bool depth_input_ = false;
   ros::Subscriber sub_;
   using Policy = message_filters::sync_policies::ExactTime<sensor_msgs::Image, sensor_msgs::CameraInfo>;

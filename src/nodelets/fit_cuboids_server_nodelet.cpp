@@ -8,6 +8,7 @@
 #include "substation_perception/ros/chain_params.h"
 #include "substation_perception/ros/conversions.h"
 #include "substation_perception/ros/keyed_throttle.h"
+#include "substation_perception/ros/up_from_tf.h"
 
 #include <substation_perception/FitCuboids.h>
 
@@ -40,6 +41,9 @@ private:
       NODELET_ERROR("FitCuboidsServer not started: %s", e.what());
       throw;
     }
+    std::string up_frame;
+    pnh.param<std::string>("up_frame", up_frame, "");
+    up_.start(up_frame, "FitCuboidsServer");
     server_ = getNodeHandle().advertiseService("fit_cuboids", &FitCuboidsServerNodelet::serve, this);
     NODELET_INFO("FitCuboidsServer: service %s ready (%zu catalog classes)", server_.getService().c_str(),
                  catalog_.classes().size());
@@ -63,7 +67,14 @@ private:
     }
     std::vector<core::Detection2D> detections;
     for (const Detection& d : req.segmentation.detections) detections.push_back(fromDetectionMsg(d));
-    const core::FrameFit fit = core::fitCuboids(cloud, labels, detections, catalog_, config_);
+    core::CuboidPipelineConfig config = config_;
+    if (config.cuboid_pose.upright && up_.enabled())
+    {
+      const Eigen::Vector3d up = up_.at(req.cloud.header, "fitted without the upright prior");
+      config.cuboid_pose.upright = !up.isZero();
+      if (config.cuboid_pose.upright) config.cuboid_pose.up = up;
+    }
+    const core::FrameFit fit = core::fitCuboids(cloud, labels, detections, catalog_, config);
     for (const core::InstanceFit& i : fit.instances)
     {
       res.status.push_back(statusText(i.status, i.message));
@@ -79,6 +90,7 @@ private:
 
   core::CuboidPipelineConfig config_;
   core::Catalog catalog_;
+  UpFromTf up_;
   ros::ServiceServer server_;
   KeyedThrottle throttle_;
 };

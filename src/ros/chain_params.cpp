@@ -66,6 +66,11 @@ core::CuboidPoseConfig readCuboidPoseConfig(const ros::NodeHandle& pnh)
   core::CuboidPoseConfig c;
   pnh.param("partial_tolerance", c.partial_tolerance_rel, c.partial_tolerance_rel);
   pnh.param("symmetry_tolerance", c.symmetry_tolerance_rel, c.symmetry_tolerance_rel);
+  pnh.param("upright", c.upright, c.upright);
+  pnh.param("upright_tolerance", c.upright_tolerance_deg, c.upright_tolerance_deg);
+  pnh.param("up_sigma", c.up_sigma_deg, c.up_sigma_deg);
+  pnh.param("edge_sigma_px", c.edge_sigma_px, c.edge_sigma_px);
+  pnh.param("plane_offset_sigma", c.plane_offset_sigma_rel, c.plane_offset_sigma_rel);
   return validated(c, pnh);
 }
 

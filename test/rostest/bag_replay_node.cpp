@@ -16,7 +16,6 @@
 
 #include <substation_perception/CuboidArray.h>
 
-#include <Eigen/Geometry>
 #include <gtest/gtest.h>
 #include <ros/ros.h>
 #include <rosbag/bag.h>
@@ -24,6 +23,7 @@
 #include <sensor_msgs/CameraInfo.h>
 #include <sensor_msgs/Image.h>
 #include <sensor_msgs/image_encodings.h>
+#include <Eigen/Geometry>
 
 #include <boost/make_shared.hpp>
 
@@ -48,8 +48,8 @@ namespace
 {
 const std::string kRoot = SP_SHARED_DIR "/data/boxes";
 const std::string kCamera = "/camera/";
-const double kStart = 1000.0;   // the bag's first stamp (s)
-const double kPeriod = 0.25;    // between frames (s)
+const double kStart = 1000.0;  // the bag's first stamp (s)
+const double kPeriod = 0.25;   // between frames (s)
 
 bool exists(const std::string& path)
 {
@@ -217,12 +217,13 @@ TEST(BagReplay, RealScenesReplayedThroughRobotLaunchFitAsFitSceneDoes)
         EXPECT_EQ(c->class_name, fit.class_name);
         EXPECT_EQ(c->face, fit.cuboid.face);
         const Eigen::Vector3d p(c->pose.pose.position.x, c->pose.pose.position.y, c->pose.pose.position.z);
-        const Eigen::Quaterniond q(c->pose.pose.orientation.w, c->pose.pose.orientation.x,
-                                   c->pose.pose.orientation.y, c->pose.pose.orientation.z);
+        const Eigen::Quaterniond q(c->pose.pose.orientation.w, c->pose.pose.orientation.x, c->pose.pose.orientation.y,
+                                   c->pose.pose.orientation.z);
         const double t = (p - fit.cuboid.position).norm();
         const double r = Eigen::AngleAxisd(fit.cuboid.rotation.transpose() * q.toRotationMatrix()).angle() * 180 / M_PI;
-        const double d = (Eigen::Vector3d(c->dimensions.x, c->dimensions.y, c->dimensions.z) -
-                          fit.cuboid.dimensions).cwiseAbs().maxCoeff();
+        const double d = (Eigen::Vector3d(c->dimensions.x, c->dimensions.y, c->dimensions.z) - fit.cuboid.dimensions)
+                             .cwiseAbs()
+                             .maxCoeff();
         worst_t = std::max(worst_t, t);
         worst_r = std::max(worst_r, r);
         worst_d = std::max(worst_d, d);
@@ -231,9 +232,10 @@ TEST(BagReplay, RealScenesReplayedThroughRobotLaunchFitAsFitSceneDoes)
       EXPECT_EQ(array->cuboids.size(), ok);
     }
   }
-  std::printf("bag replay (2 plays, %zu frames): %d cuboids against fit_scene's, largest differences %.3f mm, "
-              "%.4f deg, dimensions %.3f mm\n",
-              expected.size(), compared, 1e3 * worst_t, worst_r, 1e3 * worst_d);
+  std::printf(
+      "bag replay (2 plays, %zu frames): %d cuboids against fit_scene's, largest differences %.3f mm, "
+      "%.4f deg, dimensions %.3f mm\n",
+      expected.size(), compared, 1e3 * worst_t, worst_r, 1e3 * worst_d);
   // The same frames through the same code: equal up to the float message fields.
   EXPECT_LT(worst_t, 1e-4);
   EXPECT_LT(worst_r, 0.01);

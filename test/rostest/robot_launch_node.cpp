@@ -10,6 +10,8 @@
 #include <sensor_msgs/Image.h>
 #include <visualization_msgs/MarkerArray.h>
 
+#include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <vector>
 
@@ -47,6 +49,31 @@ TEST(RobotLaunch, RealsensePresetFitsCuboidsFromTheAlignedDepth)
               trans[trans.size() / 2] * 1e3, rot[rot.size() / 2]);
   EXPECT_LT(trans[trans.size() / 2], 0.02);
   EXPECT_LT(rot[rot.size() / 2], 2.0);
+  // upright:=true up_frame:=map: every enclosure stands on the floor, so a fit's z is the truth's (map's up), to
+  // within how far the camera turned between the frame and the newest tf when tf did not yet have the frame's.
+  const auto truths = truth.byStamp();
+  int level = 0, whole = 0;
+  double worst = 0.0;
+  for (const auto& f : fits)
+  {
+    const auto it = truths.find(f->header.stamp.toSec());
+    if (it == truths.end()) continue;
+    for (const sp::Cuboid& c : f->cuboids)
+      for (const sp::Cuboid& t : it->second->cuboids)
+        if (t.id == c.id && !c.partial)
+        {
+          ++whole;
+          const Eigen::Vector3d z_fit = sp::fromPoseMsg(c.pose.pose).linear().col(2);
+          const Eigen::Vector3d z_true = sp::fromPoseMsg(t.pose.pose).linear().col(2);
+          const double deg = std::acos(std::min(1.0, std::abs(z_fit.dot(z_true)))) * 180.0 / M_PI;
+          worst = std::max(worst, deg);
+          level += deg < 0.5 ? 1 : 0;
+        }
+  }
+  std::printf(
+      "robot.launch upright:=true: %d of %d whole fits level within 0.5 deg (z along tf's up), worst %.3f deg\n", level,
+      whole, worst);
+  EXPECT_GE(level, whole * 95 / 100);
   // The map: its registry from the cuboids and tf, its OctoMap from the depth images.
   const auto e = enclosures.snapshot();
   ASSERT_FALSE(e.empty());

@@ -65,7 +65,7 @@ struct ViewResult
   bool cut_by_border = false;  ///< ground truth: the box is cut by the image border
   int faces_used = 0;
   int visible_pixels = 0;
-  double chain_ms = 0.0;  ///< the whole frame's fitCuboids call
+  double chain_ms = 0.0;      ///< the whole frame's fitCuboids call
   double hidden_share = 0.0;  ///< occluded share of the box's pixels (views with an occluder)
   /// Mahalanobis distances of the position and rotation errors under the reported covariance (camera frame;
   /// rotation error as the rotation vector of R_est S R_gt^T, S the closest box symmetry).
@@ -163,7 +163,7 @@ inline Scene buildScene(const ViewSpec& spec, const Catalog& catalog, Eigen::Iso
     // A panel halfway to the camera looks twice its width: half the box's visible width, shifted so that it
     // covers hide_share of it from one side. Its inner edge is where the box goes on behind it.
     const Eigen::Vector3d side = dir.cross(Eigen::Vector3d::UnitZ()).normalized();  // the camera's left
-    const double a = 0.5;                                                             // of the way to the camera
+    const double a = 0.5;                                                           // of the way to the camera
     const double visible_w = std::abs(dims.x() * std::cos((spec.azimuth_deg) * M_PI / 180.0)) +
                              std::abs(dims.y() * std::sin((spec.azimuth_deg) * M_PI / 180.0));
     const double w = visible_w * (1.0 - a);
@@ -173,8 +173,8 @@ inline Scene buildScene(const ViewSpec& spec, const Catalog& catalog, Eigen::Iso
     panel.class_name = "clutter";
     panel.dimensions = Eigen::Vector3d(w, 0.03, 4.0);
     const Eigen::Vector3d at = centre + a * spec.range * dir - spec.hide_side * offset * side;
-    panel.T_map_object = poseYaw(Eigen::Vector3d(at.x(), at.y(), 2.0),
-                                 std::atan2(dir.y(), dir.x()) * 180.0 / M_PI + 90.0);
+    panel.T_map_object =
+        poseYaw(Eigen::Vector3d(at.x(), at.y(), 2.0), std::atan2(dir.y(), dir.x()) * 180.0 / M_PI + 90.0);
     scene.objects.push_back(panel);
   }
   T_map_cam = opticalPose(lookAt(cam, centre, spec.roll_deg, spec.aim_off_yaw_deg, spec.aim_off_pitch_deg));
@@ -266,7 +266,9 @@ inline ViewResult evaluateView(const ViewSpec& spec, const Catalog& catalog, con
   Eigen::Isometry3d T_map_cam;
   const Scene scene = buildScene(spec, catalog, T_map_cam);
   const SceneRenderer renderer(scene, camera, noise, spec.seed);
-  for (ViewResult r : scoreFrame(renderer, T_map_cam, spec.seed, spec.degradation, catalog, config, min_pixels))
+  CuboidPipelineConfig c = config;
+  if (c.cuboid_pose.upright) c.cuboid_pose.up = T_map_cam.linear().transpose() * Eigen::Vector3d::UnitZ();  // tf's up
+  for (ViewResult r : scoreFrame(renderer, T_map_cam, spec.seed, spec.degradation, catalog, c, min_pixels))
   {
     if (r.id != 1) continue;
     if (spec.occluder || spec.hide_share > 0.0)
@@ -298,21 +300,21 @@ enum class Category
   kPartial,       ///< cut by the image border or behind a pole
   kDegradedMask,  ///< fully visible, but the mask eroded, dilated or shifted by a few pixels
   // The harder set of issue 14, closer to substation work (success within 1 % of range and 2 deg):
-  kFar,           ///< one face nearly head-on at 4-6 m
-  kOblique,       ///< a face seen at 40-70 deg from its normal
-  kOccluded,      ///< a panel in front hides 20-60 % of the face (views outside that share are skipped)
-  kCutByBorder,   ///< 20-60 % of the box outside the image
-  kAdjacentRow,   ///< in a row of its class 0.5-3 cm apart, seen at up to 35 deg, masks dilated 2 px
-  kNearCubic,     ///< small boxes whose sides are within 15 % of each other (the near-cubic classes)
-  kNetworkMask,   ///< fully visible, the mask dilated or eroded 1-4 px and shifted 1-3 px, as a network's
+  kFar,          ///< one face nearly head-on at 4-6 m
+  kOblique,      ///< a face seen at 40-70 deg from its normal
+  kOccluded,     ///< a panel in front hides 20-60 % of the face (views outside that share are skipped)
+  kCutByBorder,  ///< 20-60 % of the box outside the image
+  kAdjacentRow,  ///< in a row of its class 0.5-3 cm apart, seen at up to 35 deg, masks dilated 2 px
+  kNearCubic,    ///< small boxes whose sides are within 15 % of each other (the near-cubic classes)
+  kNetworkMask,  ///< fully visible, the mask dilated or eroded 1-4 px and shifted 1-3 px, as a network's
 };
 
 /// \brief The categories of the harder set.
 inline std::vector<Category> hardCategories()
 {
-  return {Category::kFullyVisible, Category::kAdjacentRow, Category::kCorner,   Category::kOblique,
-          Category::kFar,          Category::kNearCubic,   Category::kOccluded, Category::kCutByBorder,
-          Category::kNetworkMask};
+  return {Category::kFullyVisible, Category::kAdjacentRow, Category::kCorner,
+          Category::kOblique,      Category::kFar,         Category::kNearCubic,
+          Category::kOccluded,     Category::kCutByBorder, Category::kNetworkMask};
 }
 
 /// \brief Categories whose views must show the whole box (a view cut by the border is skipped).
@@ -525,8 +527,8 @@ inline bool succeededStrict(const ViewResult& r)
 struct Summary
 {
   int views = 0, fitted = 0, face_ok = 0, success = 0, partial = 0;
-  int strict = 0;             ///< succeededStrict
-  int wrong_face_unflagged = 0;  ///< a wrong face reported as whole (not partial)
+  int strict = 0;                           ///< succeededStrict
+  int wrong_face_unflagged = 0;             ///< a wrong face reported as whole (not partial)
   std::vector<double> t, t_rel, r, t_near;  ///< errors of the fitted views; t_near: range <= 2 m
   std::vector<double> t_maha, r_maha;       ///< Mahalanobis distances of the errors (right faces only)
   std::vector<double> ms;

@@ -32,6 +32,19 @@ struct CuboidPoseConfig
   /// A second / third face is used only when the best face assignment explains every side within
   /// this relative mismatch; otherwise the pose rests on the dominant face alone.
   double max_multi_face_mismatch_rel = 0.3;
+  /// Enclosures stand upright: the catalog z (height) is along `up`, which must then be the true up in the camera
+  /// frame (from tf: CuboidPose's ~up_frame). The faces are matched only with box z on the fit axis nearest up,
+  /// and the pose is turned so that its z lies exactly along up (its tilt is then up's uncertainty, up_sigma_deg).
+  /// Where no fit axis is within upright_tolerance_deg of up (a tilted box, a wrong up), the prior is not used.
+  bool upright = false;
+  double upright_tolerance_deg = 35.0;
+  double up_sigma_deg = 0.5;       ///< of `up` (a level robot base, an IMU)
+  /// The covariance's systematic terms, which no number of points averages away: an edge is off by about
+  /// edge_sigma_px pixels (mask and depth edges, flying pixels), a face plane's offset by plane_offset_sigma_rel of
+  /// its point RMS. Calibrated on the simulator (doc/cuboid_fitting.md, "Covariance"); 0 leaves the statistical
+  /// terms alone, which cover the true error in half the fits or fewer.
+  double edge_sigma_px = 1.5;
+  double plane_offset_sigma_rel = 0.1;
   double catalog_sigma_m = 0.002;  ///< standard deviation of the true box edges around the catalog
   double min_sigma_m = 0.0005;     ///< covariance floors (translation, rotation)
   double min_sigma_rad = 0.0005;

@@ -25,6 +25,7 @@ enum class FitStatus : std::uint8_t
   kTooFewPoints,  ///< fewer points than min_points after depth gating / RANSAC
   kNoPlane,       ///< no plane with enough inliers
   kDegenerate,    ///< the face rectangle or pose is degenerate (collinear points, zero extent)
+  kNotUpright,    ///< upright enclosures: no side of the measured face is near up (a bad plane, or a tilted box)
 };
 
 /// \brief Short stable name of a status, e.g. "all_invalid" (snake case, for logs and JSON).

@@ -268,6 +268,69 @@ TEST(CuboidPose, CovarianceIsSymmetricPositiveAndLargestWhereTheFitKnowsLeast)
   EXPECT_GT(p.covariance[1 * 6 + 1], 100.0 * e.covariance[1 * 6 + 1]);  // camera y = the box height
 }
 
+TEST(CuboidPose, UprightPriorMatchesHeightToUpAndLevelsThePose)
+{
+  // A near-cubic box's front (0.40 x 0.35) measured 1.5 cm long on its height reads as its top (0.40 x 0.37) by
+  // the sides alone. Upright with up known, height is the side along up: the front, and the pose's z exactly up
+  // though the face was measured 2 deg tilted.
+  const Eigen::Vector3d dims(0.40, 0.37, 0.35);
+  const Eigen::Vector3d up = Eigen::AngleAxisd(0.1, Eigen::Vector3d::UnitZ()) * -Eigen::Vector3d::UnitY();
+  Eigen::Matrix3d R;  // box z along up, the front (-y) facing the camera
+  R.col(2) = up;
+  R.col(1) = Eigen::Vector3d::UnitZ();
+  R.col(0) = R.col(1).cross(R.col(2));
+  const Eigen::Vector3d t(0.1, 0.0, 3.0);
+  sp::FaceRectangle front = faceOf(R, t, dims, 1, -1);
+  // Measured: the height side 1.5 cm long, the plane tilted 2 deg about the horizontal side.
+  const Eigen::Matrix3d tilt = sp::testing::rot(R.col(0), 2.0);
+  const bool height_is_u = std::abs(front.axis_u.dot(up)) > 0.5;
+  (height_is_u ? front.extents.x() : front.extents.y()) += 0.015;
+  if (front.extents.x() < front.extents.y())
+  {
+    std::swap(front.extents.x(), front.extents.y());
+    const Eigen::Vector3d u = front.axis_u;
+    front.axis_u = front.axis_v;
+    front.axis_v = -u;
+  }
+  front.normal = tilt * front.normal;
+  front.axis_u = tilt * front.axis_u;
+  front.axis_v = tilt * front.axis_v;
+  const Eigen::Vector3d hu = 0.5 * front.extents.x() * front.axis_u, hv = 0.5 * front.extents.y() * front.axis_v;
+  front.corners = {{front.center + hu + hv, front.center - hu + hv, front.center - hu - hv, front.center + hu - hv}};
+  front.key_points = {{front.center + hu, front.center - hu, front.center + hv, front.center - hv, front.center}};
+
+  sp::CuboidPoseConfig plain;
+  plain.up = up;
+  sp::CuboidPoseConfig upright = plain;
+  upright.upright = true;
+  const sp::CuboidEstimate a = sp::estimateCuboid({front}, &dims, plain);
+  const sp::CuboidEstimate b = sp::estimateCuboid({front}, &dims, upright);
+  ASSERT_TRUE(a.ok() && b.ok());
+  EXPECT_NE(a.face[1], 'y') << "the sides alone: " << a.face;
+  EXPECT_EQ(b.face[1], 'y') << b.face;
+  EXPECT_NEAR(std::abs(b.rotation.col(2).dot(up)), 1.0, 1e-12);  // level
+  EXPECT_LT(rotationErrorDeg(b.rotation, R, dims), 0.01);        // the tilt gone, the yaw kept
+  // Its covariance: the tilt is up's uncertainty (0.5 deg), not the face's.
+  Eigen::Matrix3d cr;
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j) cr(i, j) = b.covariance[(i + 3) * 6 + j + 3];
+  const double sigma_tilt = std::sqrt(R.col(0).dot(cr * R.col(0))) * 180.0 / M_PI;
+  EXPECT_NEAR(sigma_tilt, 0.5, 0.05);
+
+  // No side or normal of the face within 35 deg of up (a plane fitted across two faces, a tilted box): no pose
+  // rather than a wrong one, saying why.
+  sp::CuboidPoseConfig tilted = upright;
+  tilted.up = sp::testing::rot(R.col(0), 45.0) * up;
+  const sp::CuboidEstimate c = sp::estimateCuboid({front}, &dims, tilted);
+  EXPECT_EQ(c.status, sp::FitStatus::kNotUpright);
+  EXPECT_NE(c.message.find("from up"), std::string::npos) << c.message;
+  tilted.upright = false;
+  EXPECT_TRUE(sp::estimateCuboid({front}, &dims, tilted).ok());
+  sp::CuboidPoseConfig bad = upright;
+  bad.upright_tolerance_deg = 60.0;
+  EXPECT_THROW(sp::estimateCuboid({front}, &dims, bad), sp::ConfigError);
+}
+
 TEST(CuboidPose, BadInputGivesAStatus)
 {
   const sp::CuboidPoseConfig config;

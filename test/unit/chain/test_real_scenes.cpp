@@ -77,7 +77,10 @@ const Fitted& fitted(const char* name)
   return cache.emplace(name, std::move(f)).first->second;
 }
 
-const Fitted& fitted(const std::string& name) { return fitted(name.c_str()); }
+const Fitted& fitted(const std::string& name)
+{
+  return fitted(name.c_str());
+}
 
 const sp::InstanceFit& instance(const Fitted& f, int id)
 {

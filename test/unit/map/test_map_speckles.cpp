@@ -46,8 +46,7 @@ MapFigures figures(sp::OccupancyMap map)
     for (int dx = -1; dx <= 1 && alone; ++dx)
       for (int dy = -1; dy <= 1 && alone; ++dy)
         for (int dz = -1; dz <= 1 && alone; ++dz)
-          if ((dx | dy | dz) != 0 &&
-              map.occupancy(v.centre.cast<double>() + res * Eigen::Vector3d(dx, dy, dz)) > 0.5)
+          if ((dx | dy | dz) != 0 && map.occupancy(v.centre.cast<double>() + res * Eigen::Vector3d(dx, dy, dz)) > 0.5)
             alone = false;
     f.isolated += alone;
   }
@@ -99,8 +98,9 @@ TEST(MapSpeckles, UnderOnePercentIsolatedAfterFortySecondsOfTheDemo)
   unfiltered.edge_jump_rel = 0.0;
   const MapFigures before = demoMap(unfiltered, scene);
   const MapFigures after = demoMap(sp::OccupancyMapConfig(), scene);
-  std::printf("40 s of the demo (bay, 80 frames): occupied voxels, isolated, enclosure-surface voxels of the noise-free "
-              "map kept\n");
+  std::printf(
+      "40 s of the demo (bay, 80 frames): occupied voxels, isolated, enclosure-surface voxels of the noise-free "
+      "map kept\n");
   for (const MapFigures* f : {&before, &after})
     std::printf("  %-24s %6zu  %4zu (%.2f %%)  %.2f %%\n", f == &before ? "every point" : "depth edges left out",
                 f->occupied, f->isolated, 100.0 * f->isolated / f->occupied, 100.0 * enclosureRecall(exact, *f, scene));

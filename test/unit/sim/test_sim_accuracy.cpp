@@ -112,3 +112,71 @@ TEST(SimAccuracy, CabinetRowSceneFromConfig)
   ASSERT_GT(whole.views, 0);
   EXPECT_GE(whole.successRate(), 0.8);
 }
+
+TEST(SimAccuracy, UprightPriorTellsNearCubicFaces)
+{
+  // Small near-cubic boxes (sides within 15 %): by their sides alone a front is taken for a top about one time in
+  // seven. With up known (tf), box z must lie on the fit axis nearest up and the pose is turned level.
+  const sp::Catalog catalog = withNearCubicClasses(sp::Catalog());
+  sp::CuboidPipelineConfig plain, upright;
+  upright.cuboid_pose.upright = true;
+  Summary s_plain, s_up;
+  std::uint64_t seed = 7000;
+  for (const auto& c : catalog.classes())
+    for (int i = 0; i < 40; ++i, ++seed)
+    {
+      const ViewSpec v = makeView(Category::kNearCubic, c.first, catalog, seed);
+      const ViewResult a = evaluateView(v, catalog, plain);
+      if (a.cut_by_border) continue;
+      s_plain.add(a);
+      s_up.add(evaluateView(v, catalog, upright));
+    }
+  std::printf(
+      "near-cubic: face right %.1f %% -> %.1f %% with the upright prior; success %.1f %% -> %.1f %%; "
+      "median rotation %.2f -> %.2f deg\n",
+      100.0 * s_plain.faceRate(), 100.0 * s_up.faceRate(), 100.0 * s_plain.strictRate(), 100.0 * s_up.strictRate(),
+      median(s_plain.r), median(s_up.r));
+  ASSERT_GE(s_up.views, 60);
+  EXPECT_GE(s_up.faceRate(), 0.97);
+  EXPECT_GT(s_up.faceRate(), s_plain.faceRate() + 0.05);
+  EXPECT_GE(s_up.strictRate(), 0.95);
+  EXPECT_LT(median(s_up.r), median(s_plain.r));
+}
+
+TEST(SimAccuracy, CovarianceCoversTheTrueError)
+{
+  // Over the harder set (all its categories, upright with tf's up), the true error must lie within the reported
+  // "2 sigma" (3-D Mahalanobis <= 2.83) in >= 90 % of the right-face fits, and the covariance be at most 3x too
+  // large on the median. Without the systematic terms (edge_sigma_px, plane_offset_sigma_rel) it covers about 40 %.
+  const sp::Catalog catalog = withNearCubicClasses(sp::Catalog::load(std::string(SP_SOURCE_DIR) + "/config/catalog.yaml"));
+  sp::CuboidPipelineConfig config, statistical;
+  config.cuboid_pose.upright = statistical.cuboid_pose.upright = true;
+  statistical.cuboid_pose.edge_sigma_px = statistical.cuboid_pose.plane_offset_sigma_rel = 0.0;
+  Summary all, stat;
+  std::uint64_t seed = 300000;
+  for (const Category category : hardCategories())
+    for (const auto& c : catalog.classes())
+    {
+      if (nearCubicClass(c.first) != (category == Category::kNearCubic)) continue;
+      for (int i = 0; i < 8; ++i, ++seed)
+      {
+        const ViewSpec v = makeView(category, c.first, catalog, seed);
+        const ViewResult r = evaluateView(v, catalog, config);
+        if (!r.rendered || wholeViewCategory(category) == r.cut_by_border) continue;
+        all.add(r);
+        stat.add(evaluateView(v, catalog, statistical));
+      }
+    }
+  std::printf("covariance over %zu right-face fits: position %.1f %% within 2 sigma (inflation %.2f), rotation %.1f %% "
+              "(%.2f); the statistical terms alone: %.1f %% (%.2f), %.1f %% (%.2f)\n",
+              all.t_maha.size(), 100.0 * Summary::coverage(all.t_maha), Summary::inflation(all.t_maha),
+              100.0 * Summary::coverage(all.r_maha), Summary::inflation(all.r_maha),
+              100.0 * Summary::coverage(stat.t_maha), Summary::inflation(stat.t_maha),
+              100.0 * Summary::coverage(stat.r_maha), Summary::inflation(stat.r_maha));
+  ASSERT_GE(all.t_maha.size(), 280u);
+  EXPECT_GE(Summary::coverage(all.t_maha), 0.9);
+  EXPECT_GE(Summary::coverage(all.r_maha), 0.9);
+  EXPECT_LE(Summary::inflation(all.t_maha), 3.0);
+  EXPECT_LE(Summary::inflation(all.r_maha), 3.0);
+  EXPECT_LT(Summary::coverage(stat.t_maha), 0.7) << "the systematic terms are what makes it cover";
+}

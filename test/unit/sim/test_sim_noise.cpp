@@ -265,8 +265,10 @@ TEST(SimNoise, EdgesAgainstNoReturnGiveNoneNotAFarDepth)
     const float z = flying.z(i), z0 = exact.z(i);
     if (std::isfinite(z) && (z < noise.min_range_m || z > noise.max_range_m)) ++out_of_range;
     if (!std::isfinite(z0)) continue;
-    if (!std::isfinite(z)) ++dropped;
-    else if (std::abs(z - z0) > 1e-4f) ++blended;
+    if (!std::isfinite(z))
+      ++dropped;
+    else if (std::abs(z - z0) > 1e-4f)
+      ++blended;
   }
   std::printf("edge pixels: %d blended, %d dropped next to no return, %d out of range\n", blended, dropped,
               out_of_range);

@@ -1,0 +1,39 @@
+/// \file
+/// \brief Up in a camera's frame from tf: the +z of a frame that is level (map, odom, base_footprint), for the stages
+/// that use gravity (the DepthSegmenter's floor test, CuboidPose's upright enclosures).
+#pragma once
+
+#include "substation_perception/ros/keyed_throttle.h"
+
+#include <std_msgs/Header.h>
+#include <tf2_ros/buffer.h>
+#include <tf2_ros/transform_listener.h>
+
+#include <Eigen/Core>
+
+#include <memory>
+#include <string>
+
+namespace substation_perception
+{
+class UpFromTf
+{
+public:
+  /// \brief Listens to tf when up_frame is not empty; `user` starts the warnings ("CuboidPose").
+  void start(const std::string& up_frame, const std::string& user);
+  bool enabled() const { return !up_frame_.empty(); }
+  const std::string& frame() const { return up_frame_; }
+
+  /// \brief Up (unit) in header.frame_id, or zero without ~up_frame or when tf lacks the transform (one throttled
+  /// warning naming both frames and what is done without it: `without`). Never waits for tf: the stamp's
+  /// transform when tf has it, else the newest (up turns little between the two).
+  Eigen::Vector3d at(const std_msgs::Header& header, const char* without);
+
+private:
+  std::string up_frame_, user_;
+  std::unique_ptr<tf2_ros::Buffer> buffer_;
+  std::unique_ptr<tf2_ros::TransformListener> listener_;
+  KeyedThrottle throttle_;
+};
+
+}  // namespace substation_perception

@@ -1,0 +1,37 @@
+#include "substation_perception/ros/up_from_tf.h"
+
+#include <ros/console.h>
+#include <tf2_eigen/tf2_eigen.h>
+
+namespace substation_perception
+{
+void UpFromTf::start(const std::string& up_frame, const std::string& user)
+{
+  up_frame_ = up_frame;
+  user_ = user;
+  if (up_frame_.empty()) return;
+  buffer_.reset(new tf2_ros::Buffer(ros::Duration(10.0)));
+  listener_.reset(new tf2_ros::TransformListener(*buffer_));
+}
+
+Eigen::Vector3d UpFromTf::at(const std_msgs::Header& header, const char* without)
+{
+  if (!buffer_) return Eigen::Vector3d::Zero();
+  const ros::Time when = buffer_->canTransform(header.frame_id, up_frame_, header.stamp) ? header.stamp : ros::Time();
+  try
+  {
+    return tf2::transformToEigen(buffer_->lookupTransform(header.frame_id, up_frame_, when))
+        .linear()
+        .col(2)
+        .normalized();
+  }
+  catch (const tf2::TransformException& e)
+  {
+    if (throttle_.pass("tf"))
+      ROS_WARN("%s: no transform %s -> %s (%s): %s this frame", user_.c_str(), up_frame_.c_str(),
+               header.frame_id.c_str(), e.what(), without);
+    return Eigen::Vector3d::Zero();
+  }
+}
+
+}  // namespace substation_perception
