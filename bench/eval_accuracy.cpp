@@ -4,6 +4,7 @@
 //
 //   eval_accuracy [--views N] [--scene-frames N] [--stride S] [--refit-sample N] [--no-baseline]
 //   eval_accuracy --hard [--views N] [--no-baseline] [--upright-tolerance DEG]
+//   --upright: the first tables with ~upright (up from the camera pose, as tf gives it)
 //
 // N views per catalog class and category (default 30). A fit succeeds when it names the right face and is
 // within 2 % of the range and 2 degrees (modulo the box symmetries). --hard: issue 14's harder category set
@@ -129,11 +130,17 @@ int main(int argc, char** argv)
   bool baseline = true, hard = false;
   bool views_given = false;
   double upright_tolerance = 0.0;
+  bool upright = false;  // --upright: "ours" with ~upright and up from the camera pose
   for (int i = 1; i < argc; ++i)
   {
     if (!std::strcmp(argv[i], "--hard"))
     {
       hard = true;
+      continue;
+    }
+    if (!std::strcmp(argv[i], "--upright"))
+    {
+      upright = true;
       continue;
     }
     if (!std::strcmp(argv[i], "--upright-tolerance") && i + 1 < argc)
@@ -156,10 +163,11 @@ int main(int argc, char** argv)
       baseline = false;
     else
     {
-      std::fprintf(stderr,
-                   "usage: %s [--hard [--upright-tolerance DEG]] [--views N] [--scene-frames N] [--stride S] "
-                   "[--refit-sample N] [--no-baseline]\n",
-                   argv[0]);
+      std::fprintf(
+          stderr,
+          "usage: %s [--hard [--upright-tolerance DEG]] [--upright] [--views N] [--scene-frames N] [--stride S] "
+          "[--refit-sample N] [--no-baseline]\n",
+          argv[0]);
       return 2;
     }
   }
@@ -167,6 +175,7 @@ int main(int argc, char** argv)
   sp::CuboidPipelineConfig ours;
   ours.mask_crop.stride = stride;
   ours.plane_segmentation.refit_sample_size = refit_sample;
+  ours.cuboid_pose.upright = upright;
   const sp::CuboidPipelineConfig paper = paperLike();
   if (hard) return runHard(views_given ? views : 60, baseline, catalog, ours, paper, upright_tolerance);
   std::printf(
@@ -225,9 +234,11 @@ int main(int argc, char** argv)
     for (int f = 0; f < scene_frames; ++f)
     {
       const double t = scene.camera_path.duration() * f / scene_frames;
+      const Eigen::Isometry3d T = scene.camera_path.poseAt(t);
+      sp::CuboidPipelineConfig c = ours;
+      if (c.cuboid_pose.upright) c.cuboid_pose.up = T.linear().transpose() * Eigen::Vector3d::UnitZ();  // tf's up
       const std::vector<ViewResult> results =
-          scoreFrame(renderer, scene.camera_path.poseAt(t), static_cast<std::uint64_t>(f),
-                     sp::SegmentationDegradation(), scene.catalog, ours, 2000);
+          scoreFrame(renderer, T, static_cast<std::uint64_t>(f), sp::SegmentationDegradation(), scene.catalog, c, 2000);
       for (const ViewResult& r : results)
       {
         if (r.range > max_range) continue;  // beyond the sensor: no valid point, not a failure of the chain

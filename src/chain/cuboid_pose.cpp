@@ -507,7 +507,8 @@ CuboidEstimate fitKnown(const std::vector<const FaceRectangle*>& faces, const Ei
     centre_coord[m] = centreAlong(faces, frame, normal_axis, m, dims[perm[m]], config, out.partial, best_var);
     var_t[m] = best_var;
     double best_rot = std::numeric_limits<double>::infinity();
-    for (int f = 0; f < nf; ++f) best_rot = std::min(best_rot, rotationVariance(*faces[f], frame, normal_axis[f], m, config));
+    for (int f = 0; f < nf; ++f)
+      best_rot = std::min(best_rot, rotationVariance(*faces[f], frame, normal_axis[f], m, config));
     var_r[m] = best_rot;
   }
 

@@ -148,7 +148,8 @@ TEST(SimAccuracy, CovarianceCoversTheTrueError)
   // Over the harder set (all its categories, upright with tf's up), the true error must lie within the reported
   // "2 sigma" (3-D Mahalanobis <= 2.83) in >= 90 % of the right-face fits, and the covariance be at most 3x too
   // large on the median. Without the systematic terms (edge_sigma_px, plane_offset_sigma_rel) it covers about 40 %.
-  const sp::Catalog catalog = withNearCubicClasses(sp::Catalog::load(std::string(SP_SOURCE_DIR) + "/config/catalog.yaml"));
+  const sp::Catalog catalog =
+      withNearCubicClasses(sp::Catalog::load(std::string(SP_SOURCE_DIR) + "/config/catalog.yaml"));
   sp::CuboidPipelineConfig config, statistical;
   config.cuboid_pose.upright = statistical.cuboid_pose.upright = true;
   statistical.cuboid_pose.edge_sigma_px = statistical.cuboid_pose.plane_offset_sigma_rel = 0.0;
@@ -167,12 +168,12 @@ TEST(SimAccuracy, CovarianceCoversTheTrueError)
         stat.add(evaluateView(v, catalog, statistical));
       }
     }
-  std::printf("covariance over %zu right-face fits: position %.1f %% within 2 sigma (inflation %.2f), rotation %.1f %% "
-              "(%.2f); the statistical terms alone: %.1f %% (%.2f), %.1f %% (%.2f)\n",
-              all.t_maha.size(), 100.0 * Summary::coverage(all.t_maha), Summary::inflation(all.t_maha),
-              100.0 * Summary::coverage(all.r_maha), Summary::inflation(all.r_maha),
-              100.0 * Summary::coverage(stat.t_maha), Summary::inflation(stat.t_maha),
-              100.0 * Summary::coverage(stat.r_maha), Summary::inflation(stat.r_maha));
+  std::printf(
+      "covariance over %zu right-face fits: position %.1f %% within 2 sigma (inflation %.2f), rotation %.1f %% "
+      "(%.2f); the statistical terms alone: %.1f %% (%.2f), %.1f %% (%.2f)\n",
+      all.t_maha.size(), 100.0 * Summary::coverage(all.t_maha), Summary::inflation(all.t_maha),
+      100.0 * Summary::coverage(all.r_maha), Summary::inflation(all.r_maha), 100.0 * Summary::coverage(stat.t_maha),
+      Summary::inflation(stat.t_maha), 100.0 * Summary::coverage(stat.r_maha), Summary::inflation(stat.r_maha));
   ASSERT_GE(all.t_maha.size(), 280u);
   EXPECT_GE(Summary::coverage(all.t_maha), 0.9);
   EXPECT_GE(Summary::coverage(all.r_maha), 0.9);

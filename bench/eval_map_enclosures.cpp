@@ -1,0 +1,123 @@
+// eval_map_enclosures: the map's enclosures against the simulator's ground truth after the demo's first 40 s on the
+// bay scene, without ROS: every frame rendered along the camera path, fitted by the chain and fused by the
+// registry (partial fits left out, as the nodelet's ~use_partial: false). Prints each enclosure's fused error.
+//
+//   eval_map_enclosures [--rate HZ (10)] [--seconds S (40)] [--upright]
+#include "sim_eval_support.h"  // rotationErrorDeg
+#include "substation_perception/chain/cuboid_pipeline.h"
+#include "substation_perception/map/enclosure_registry.h"
+#include "substation_perception/sim/renderer.h"
+#include "substation_perception/sim/scene.h"
+#include "substation_perception/sim/segmentation.h"
+
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <string>
+#include <vector>
+
+namespace sp = substation_perception::core;
+
+namespace
+{
+/// A fit in the map frame, its covariance rotated with it (the nodelet's conversion).
+sp::EnclosureObservation toMap(const sp::InstanceFit& fit, const Eigen::Isometry3d& T_map_cam, double stamp)
+{
+  sp::EnclosureObservation o;
+  o.class_name = fit.class_name;
+  o.dimensions = fit.cuboid.dimensions;
+  const Eigen::Isometry3d t = T_map_cam * fit.cuboid.pose();
+  o.position = t.translation();
+  o.rotation = t.linear();
+  const Eigen::Matrix3d r = T_map_cam.linear();
+  for (int b = 0; b < 2; ++b)
+  {
+    Eigen::Matrix3d m;
+    for (int i = 0; i < 3; ++i)
+      for (int k = 0; k < 3; ++k) m(i, k) = fit.cuboid.covariance[(3 * b + i) * 6 + 3 * b + k];
+    m = r * m * r.transpose();
+    for (int i = 0; i < 3; ++i)
+      for (int k = 0; k < 3; ++k) o.covariance[(3 * b + i) * 6 + 3 * b + k] = m(i, k);
+  }
+  o.face = fit.cuboid.face;
+  o.stamp = stamp;
+  return o;
+}
+}  // namespace
+
+int main(int argc, char** argv)
+{
+  double rate = 10.0, seconds = 40.0;
+  bool upright = false;
+  for (int i = 1; i < argc; ++i)
+  {
+    if (!std::strcmp(argv[i], "--rate") && i + 1 < argc)
+      rate = std::atof(argv[++i]);
+    else if (!std::strcmp(argv[i], "--seconds") && i + 1 < argc)
+      seconds = std::atof(argv[++i]);
+    else if (!std::strcmp(argv[i], "--upright"))
+      upright = true;
+    else
+    {
+      std::fprintf(stderr, "usage: %s [--rate HZ] [--seconds S] [--upright]\n", argv[0]);
+      return 2;
+    }
+  }
+  const sp::Scene scene = sp::loadScene(std::string(SP_SOURCE_DIR) + "/config/scenes/substation_bay.yaml");
+  const sp::CameraIntrinsics camera;
+  const sp::SceneRenderer renderer(scene, camera, sp::DepthNoiseModel(), 1);  // the demo's seed
+  const int n = camera.width * camera.height;
+  std::vector<float> points(4 * static_cast<std::size_t>(n));
+  std::vector<std::uint16_t> labels(static_cast<std::size_t>(n));
+  sp::FrameBuffers buffers;
+  buffers.points = points.data();
+  buffers.labels = labels.data();
+  const sp::CloudView cloud = sp::CloudView::packedXyz(points.data(), camera.width, camera.height);
+  const sp::LabelView label_view = sp::LabelView::mono16(labels.data(), camera.width, camera.height);
+  sp::EnclosureRegistry registry;
+  sp::CuboidPipelineConfig config;
+  config.cuboid_pose.upright = upright;
+  int frame = 0;
+  for (double t = 0.0; t < seconds; t += 1.0 / rate, ++frame)
+  {
+    const Eigen::Isometry3d T = scene.camera_path.poseAt(t);
+    renderer.render(T, static_cast<std::uint64_t>(frame), buffers);
+    const auto truth = renderer.groundTruth(T, labels.data());
+    const std::vector<sp::Detection2D> detections = sp::makeSegmentation(
+        labels.data(), camera.width, camera.height, truth, sp::SegmentationDegradation(), scene.catalog, 11, frame);
+    sp::CuboidPipelineConfig c = config;
+    c.cuboid_pose.up = T.linear().transpose() * Eigen::Vector3d::UnitZ();  // tf's up
+    const sp::FrameFit fit = sp::fitCuboids(cloud, label_view, detections, scene.catalog, c);
+    for (const sp::InstanceFit& f : fit.instances)
+      if (f.ok() && f.cuboid.known_class && !f.cuboid.partial) registry.observe(toMap(f, T, t));
+    registry.expire(t);
+  }
+  std::printf("bay scene, %.0f s at %.0f Hz (%d frames), upright %s: each enclosure's nearest confirmed entry\n",
+              seconds, rate, frame, upright ? "on" : "off");
+  std::printf("  %-20s %-14s %8s %8s %6s\n", "enclosure", "class", "pos_mm", "rot_deg", "seen");
+  int within = 0, total = 0, confirmed = 0;
+  for (const sp::Enclosure& e : registry.enclosures()) confirmed += e.confirmed ? 1 : 0;
+  for (const sp::SceneObject* g : scene.enclosures())
+  {
+    const sp::Enclosure* best = nullptr;
+    double d = 1e9;
+    for (const sp::Enclosure& e : registry.enclosures())
+      if (e.confirmed && (e.position - g->T_map_object.translation()).norm() < d)
+      {
+        d = (e.position - g->T_map_object.translation()).norm();
+        best = &e;
+      }
+    ++total;
+    within += d <= 0.03 ? 1 : 0;
+    if (best == nullptr)
+    {
+      std::printf("  %-20s %-14s %8s\n", g->name.c_str(), g->class_name.c_str(), "missing");
+      continue;
+    }
+    std::printf("  %-20s %-14s %8.1f %8.2f %6d\n", g->name.c_str(), g->class_name.c_str(), 1000.0 * d,
+                sp::sim_eval::rotationErrorDeg(best->rotation, g->T_map_object.linear(), g->dimensions),
+                best->times_seen);
+  }
+  std::printf("%d of %d enclosures within 3 cm; %d confirmed entries\n", within, total, confirmed);
+  return 0;
+}
