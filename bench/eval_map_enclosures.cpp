@@ -3,6 +3,7 @@
 // registry (partial fits left out, as the nodelet's ~use_partial: false). Prints each enclosure's fused error.
 //
 //   eval_map_enclosures [--rate HZ (10)] [--seconds S (40)] [--upright]
+#include "fit_in_map.h"
 #include "sim_eval_support.h"  // rotationErrorDeg
 #include "substation_perception/chain/cuboid_pipeline.h"
 #include "substation_perception/map/enclosure_registry.h"
@@ -17,33 +18,6 @@
 #include <vector>
 
 namespace sp = substation_perception::core;
-
-namespace
-{
-/// A fit in the map frame, its covariance rotated with it (the nodelet's conversion).
-sp::EnclosureObservation toMap(const sp::InstanceFit& fit, const Eigen::Isometry3d& T_map_cam, double stamp)
-{
-  sp::EnclosureObservation o;
-  o.class_name = fit.class_name;
-  o.dimensions = fit.cuboid.dimensions;
-  const Eigen::Isometry3d t = T_map_cam * fit.cuboid.pose();
-  o.position = t.translation();
-  o.rotation = t.linear();
-  const Eigen::Matrix3d r = T_map_cam.linear();
-  for (int b = 0; b < 2; ++b)
-  {
-    Eigen::Matrix3d m;
-    for (int i = 0; i < 3; ++i)
-      for (int k = 0; k < 3; ++k) m(i, k) = fit.cuboid.covariance[(3 * b + i) * 6 + 3 * b + k];
-    m = r * m * r.transpose();
-    for (int i = 0; i < 3; ++i)
-      for (int k = 0; k < 3; ++k) o.covariance[(3 * b + i) * 6 + 3 * b + k] = m(i, k);
-  }
-  o.face = fit.cuboid.face;
-  o.stamp = stamp;
-  return o;
-}
-}  // namespace
 
 int main(int argc, char** argv)
 {
@@ -89,7 +63,7 @@ int main(int argc, char** argv)
     c.cuboid_pose.up = T.linear().transpose() * Eigen::Vector3d::UnitZ();  // tf's up
     const sp::FrameFit fit = sp::fitCuboids(cloud, label_view, detections, scene.catalog, c);
     for (const sp::InstanceFit& f : fit.instances)
-      if (f.ok() && f.cuboid.known_class && !f.cuboid.partial) registry.observe(toMap(f, T, t));
+      if (f.ok() && f.cuboid.known_class && !f.cuboid.partial) registry.observe(sp::fitInMap(f, T, t));
     registry.expire(t);
   }
   std::printf("bay scene, %.0f s at %.0f Hz (%d frames), upright %s: each enclosure's nearest confirmed entry\n",

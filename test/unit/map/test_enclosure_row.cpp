@@ -2,6 +2,7 @@
 // rendered, fitted by the cuboid chain (fitCuboids) and fused in the map frame. Every ground-truth cabinet must
 // end up in the registry exactly once, within 3 cm and 2 degrees, and the error must shrink with sightings.
 // Prints the table of doc/enclosure_map.md.
+#include "fit_in_map.h"
 #include "substation_perception/chain/cuboid_pipeline.h"
 #include "substation_perception/map/enclosure_registry.h"
 #include "substation_perception/sim/renderer.h"
@@ -27,29 +28,6 @@ double rotationErrorDeg(const Eigen::Matrix3d& estimate, const Eigen::Matrix3d& 
     best = std::min(
         best, std::abs(Eigen::AngleAxisd(Eigen::Matrix3d(truth.transpose() * estimate * s)).angle()) * 180.0 / M_PI);
   return best;
-}
-
-sp::EnclosureObservation toMap(const sp::InstanceFit& fit, const Eigen::Isometry3d& T_map_cam, double stamp)
-{
-  sp::EnclosureObservation o;
-  o.class_name = fit.class_name;
-  o.dimensions = fit.cuboid.dimensions;
-  const Eigen::Isometry3d t = T_map_cam * fit.cuboid.pose();
-  o.position = t.translation();
-  o.rotation = t.linear();
-  const Eigen::Matrix3d r = T_map_cam.linear();
-  for (int b = 0; b < 2; ++b)
-  {
-    Eigen::Matrix3d m;
-    for (int i = 0; i < 3; ++i)
-      for (int k = 0; k < 3; ++k) m(i, k) = fit.cuboid.covariance[(3 * b + i) * 6 + 3 * b + k];
-    m = r * m * r.transpose();
-    for (int i = 0; i < 3; ++i)
-      for (int k = 0; k < 3; ++k) o.covariance[(3 * b + i) * 6 + 3 * b + k] = m(i, k);
-  }
-  o.face = fit.cuboid.face;
-  o.stamp = stamp;
-  return o;
 }
 }  // namespace
 
@@ -93,7 +71,7 @@ TEST(EnclosureRow, EveryCabinetOnceWithinThreeCentimetresAndTwoDegrees)
       // image border or hidden behind its neighbour is not observable along the cut side.
       if (!fit.ok() || !fit.cuboid.known_class || fit.cuboid.partial) continue;
       ++fits;
-      const sp::ObserveResult r = registry.observe(toMap(fit, T_map_cam, t));
+      const sp::ObserveResult r = registry.observe(sp::fitInMap(fit, T_map_cam, t));
       ASSERT_TRUE(r.accepted) << r.problem;
       if (r.conflicting) continue;
       const auto gt = std::find_if(truth.begin(), truth.end(),
