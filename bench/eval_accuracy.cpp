@@ -55,16 +55,18 @@ void header()
 
 void hardHeader()
 {
-  std::printf("%-20s %-9s %5s %6s %6s %7s %7s | %7s %6s %6s | %8s | %9s %9s\n", "category", "config", "views", "fitted",
-              "face%", "succ1%", "succ2%", "t_med", "r_med", "r_p90", "badface%", "cov2s t/r", "infl t/r");
+  std::printf("%-20s %-9s %5s %6s %6s %7s %7s | %7s %6s %6s | %8s %6s | %9s %9s\n", "category", "config", "views",
+              "fitted", "face%", "succ1%", "succ2%", "t_med", "r_med", "r_p90", "badface%", "ambig%", "cov2s t/r",
+              "infl t/r");
 }
 
 void hardRow(const char* name, const char* config, const Summary& s)
 {
-  std::printf("%-20s %-9s %5d %6d %6.1f %7.1f %7.1f | %7.1f %6.2f %6.2f | %8.1f | %4.0f/%-4.0f %4.1f/%-4.1f\n", name,
-              config, s.views, s.fitted, 100.0 * s.faceRate(), 100.0 * s.strictRate(), 100.0 * s.successRate(),
+  std::printf("%-20s %-9s %5d %6d %6.1f %7.1f %7.1f | %7.1f %6.2f %6.2f | %8.1f %6.1f | %4.0f/%-4.0f %4.1f/%-4.1f\n",
+              name, config, s.views, s.fitted, 100.0 * s.faceRate(), 100.0 * s.strictRate(), 100.0 * s.successRate(),
               1000.0 * median(s.t), median(s.r), percentile(s.r, 0.9),
-              s.fitted ? 100.0 * s.wrong_face_unflagged / s.fitted : 0.0, 100.0 * Summary::coverage(s.t_maha),
+              s.fitted ? 100.0 * s.wrong_face_unflagged / s.fitted : 0.0,
+              s.fitted ? 100.0 * s.ambiguous / s.fitted : 0.0, 100.0 * Summary::coverage(s.t_maha),
               100.0 * Summary::coverage(s.r_maha), Summary::inflation(s.t_maha), Summary::inflation(s.r_maha));
 }
 
@@ -78,7 +80,8 @@ int runHard(int views, bool baseline, const sp::Catalog& base, const sp::CuboidP
   const sp::Catalog catalog = withNearCubicClasses(base);
   std::printf(
       "Harder set (issue 14): success within 1 %% of the range and 2 deg (succ2%%: within 2 %%, the table above's); "
-      "badface%% = a wrong face reported as whole; cov2s = right-face fits whose error is within the reported 2 "
+      "badface%% = a wrong face reported as whole and not ambiguous; ambig%% = fits flagged ambiguous; cov2s = "
+      "right-face fits whose error is within the reported 2 "
       "sigma (3-D Mahalanobis <= 2.83; target >= 90 %%), infl = how many times too large the covariance is on the "
       "median (1 = calibrated; target <= 3).\n\n");
   hardHeader();

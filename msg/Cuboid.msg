@@ -10,6 +10,8 @@ geometry_msgs/Vector3 dimensions   # [x, y, z] in metres (catalog, or measured s
 string face                        # visible faces by outward normal in the box frame, e.g. "-y" or "-y,+x"; "measured" when unknown
 uint8 faces_used                   # planes that constrained the pose (1-3)
 bool partial                       # the face was cut by the image border or occluded
+bool ambiguous                     # another face or orientation fits the measured sides nearly as well (whole fits)
+float32 face_margin                # that margin: difference of the two hypotheses' worst relative side mismatch
 bool dimensions_known              # false: class not in the catalog, only the face was measured
 float32 dimension_error            # max |measured side - catalog side| over the whole sides seen (m)
 float32 fill_ratio                 # share of the face rectangle covered by inliers (0-1)

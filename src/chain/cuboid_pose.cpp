@@ -254,6 +254,7 @@ struct Assignment
 {
   int perm[3] = {0, 1, 2};  // frame axis m <-> box axis perm[m]
   double score = std::numeric_limits<double>::infinity();
+  double second = std::numeric_limits<double>::infinity();  ///< the next best assignment's score
   double mismatch_rel = 0.0;
   double mismatch_abs = 0.0;
 };
@@ -293,10 +294,15 @@ Assignment bestAssignment(const std::vector<const FaceRectangle*>& faces, const 
     const double score = worst - 0.02 * (n_slack > 0 ? slack / n_slack : 0.0);
     if (score < best.score - 1e-12)
     {
+      best.second = best.score;
       best.score = score;
       best.mismatch_rel = worst;
       best.mismatch_abs = worst_abs;
       std::copy(perm, perm + 3, best.perm);
+    }
+    else
+    {
+      best.second = std::min(best.second, score);
     }
   } while (std::next_permutation(perm, perm + 3));
   return best;
@@ -523,6 +529,15 @@ CuboidEstimate fitKnown(const std::vector<const FaceRectangle*>& faces, const Ei
   }
   fillCovariance(frame, var_t, var_r, config, out.covariance);
   if (z_axis >= 0) turnUpright(config, out.rotation, out.covariance);
+  // The margin to the next face / orientation against the sides' noise (two edges of edge_sigma_px each, on the
+  // shortest catalog side): within 2 sigma, the sides do not tell the two apart.
+  if (std::isfinite(assignment.second))
+  {
+    out.face_margin = assignment.second - assignment.score;
+    const double noise_rel =
+        std::sqrt(2.0) * std::max(config.edge_sigma_px, 0.5) * faces[0]->pixel_size_m / dims.minCoeff();
+    out.ambiguous = !out.partial && out.face_margin < noise_rel;
+  }
   summariseFaces(faces, out);
   return out;
 }

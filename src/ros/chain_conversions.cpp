@@ -171,6 +171,8 @@ Cuboid toCuboidMsg(const core::CuboidEstimate& e, std::uint16_t id, const std::s
   c.face = e.face;
   c.faces_used = static_cast<std::uint8_t>(e.faces_used);
   c.partial = e.partial;
+  c.ambiguous = e.ambiguous;
+  c.face_margin = static_cast<float>(e.face_margin);
   c.dimensions_known = e.known_class;
   c.dimension_error = static_cast<float>(e.dimension_mismatch);
   c.fill_ratio = static_cast<float>(e.fill_ratio);

@@ -62,6 +62,7 @@ struct ViewResult
   double r_err_deg = 0.0;      ///< rotation error modulo the box symmetries
   bool face_ok = false;        ///< the dominant face was matched to the right catalog face
   bool partial = false;        ///< the chain flagged the result partial
+  bool ambiguous = false;      ///< the chain flagged its face ambiguous
   bool cut_by_border = false;  ///< ground truth: the box is cut by the image border
   int faces_used = 0;
   int visible_pixels = 0;
@@ -228,6 +229,7 @@ inline std::vector<ViewResult> scoreFit(
       const Eigen::Vector3d normal = f.rectangles.front().normal;
       r.face_ok = dominantAxis(f.cuboid.rotation.transpose() * normal) == dominantAxis(r_gt.transpose() * normal);
       r.partial = f.cuboid.partial;
+      r.ambiguous = f.cuboid.ambiguous;
       r.faces_used = f.cuboid.faces_used;
     }
     out.push_back(r);
@@ -528,7 +530,8 @@ struct Summary
 {
   int views = 0, fitted = 0, face_ok = 0, success = 0, partial = 0;
   int strict = 0;                           ///< succeededStrict
-  int wrong_face_unflagged = 0;             ///< a wrong face reported as whole (not partial)
+  int wrong_face_unflagged = 0;             ///< a wrong face reported as whole and not ambiguous
+  int ambiguous = 0;                        ///< fits flagged ambiguous
   std::vector<double> t, t_rel, r, t_near;  ///< errors of the fitted views; t_near: range <= 2 m
   std::vector<double> t_maha, r_maha;       ///< Mahalanobis distances of the errors (right faces only)
   std::vector<double> ms;
@@ -544,7 +547,8 @@ struct Summary
     success += succeeded(v) ? 1 : 0;
     strict += succeededStrict(v) ? 1 : 0;
     partial += v.partial ? 1 : 0;
-    wrong_face_unflagged += !v.face_ok && !v.partial ? 1 : 0;
+    wrong_face_unflagged += !v.face_ok && !v.partial && !v.ambiguous ? 1 : 0;
+    ambiguous += v.ambiguous ? 1 : 0;
     if (v.face_ok)
     {
       t_maha.push_back(v.t_mahalanobis);

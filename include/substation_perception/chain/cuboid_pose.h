@@ -38,7 +38,7 @@ struct CuboidPoseConfig
   /// Where no fit axis is within upright_tolerance_deg of up (a tilted box, a wrong up), the prior is not used.
   bool upright = false;
   double upright_tolerance_deg = 35.0;
-  double up_sigma_deg = 0.5;       ///< of `up` (a level robot base, an IMU)
+  double up_sigma_deg = 0.5;  ///< of `up` (a level robot base, an IMU)
   /// The covariance's systematic terms, which no number of points averages away: an edge is off by about
   /// edge_sigma_px pixels (mask and depth edges, flying pixels), a face plane's offset by plane_offset_sigma_rel of
   /// its point RMS. Calibrated on the simulator (doc/cuboid_fitting.md, "Covariance"); 0 leaves the statistical
@@ -68,7 +68,11 @@ struct CuboidEstimate
   /// class without catalog dimensions.
   std::string face;
   int faces_used = 0;
-  bool partial = false;             ///< some matched side is shorter than the catalog side (cut / occluded)
+  bool partial = false;  ///< some matched side is shorter than the catalog side (cut / occluded)
+  /// Another face or orientation explains the sides nearly as well: face_margin (the difference of their worst
+  /// relative side mismatches) under twice the sides' noise at this range. Not set for partial fits.
+  bool ambiguous = false;
+  double face_margin = 0.0;
   double dimension_mismatch = 0.0;  ///< max |measured - catalog| over whole sides (cut sides: the excess only), m
   double fill_ratio = 0.0;          ///< of the dominant face (AxisSearch)
   double rms_residual = 0.0;        ///< point-to-plane RMS over the faces used (m)

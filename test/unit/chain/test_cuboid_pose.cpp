@@ -331,6 +331,32 @@ TEST(CuboidPose, UprightPriorMatchesHeightToUpAndLevelsThePose)
   EXPECT_THROW(sp::estimateCuboid({front}, &dims, bad), sp::ConfigError);
 }
 
+TEST(CuboidPose, FacesTheSidesCannotTellApartAreFlaggedAmbiguous)
+{
+  // A cabinet's front is far from every other face: not ambiguous. A near-cubic box's front measured 36 cm high
+  // (its height is 35, its depth 37): the front and the top explain it equally well, within the sides' noise
+  // (1.5 px a side, 4 mm pixels): ambiguous, with the small margin.
+  std::mt19937_64 rng(5);
+  const Eigen::Matrix3d R = facing(1, -1, rng);
+  const sp::CuboidPoseConfig config;
+  const sp::CuboidEstimate clear =
+      sp::estimateCuboid({faceOf(R, Eigen::Vector3d(0, 0, 3), kCabinet, 1, -1)}, &kCabinet, config);
+  ASSERT_TRUE(clear.ok());
+  EXPECT_FALSE(clear.ambiguous) << "margin " << clear.face_margin;
+  EXPECT_GT(clear.face_margin, 0.2);
+
+  const Eigen::Vector3d cubic(0.40, 0.37, 0.35);
+  sp::FaceRectangle front = faceOf(R, Eigen::Vector3d(0, 0, 3), cubic, 1, -1);
+  front.extents.y() = 0.36;  // the 0.35 side read 1 cm long
+  const Eigen::Vector3d hu = 0.5 * front.extents.x() * front.axis_u, hv = 0.5 * front.extents.y() * front.axis_v;
+  front.corners = {{front.center + hu + hv, front.center - hu + hv, front.center - hu - hv, front.center + hu - hv}};
+  const sp::CuboidEstimate close = sp::estimateCuboid({front}, &cubic, config);
+  ASSERT_TRUE(close.ok());
+  EXPECT_TRUE(close.ambiguous) << "margin " << close.face_margin;
+  EXPECT_LT(close.face_margin, 0.01);
+  EXPECT_FALSE(close.partial);
+}
+
 TEST(CuboidPose, BadInputGivesAStatus)
 {
   const sp::CuboidPoseConfig config;
