@@ -50,6 +50,25 @@ protected:
     pub.publish(out);
   }
 
+  /// \brief NodeletLazy's, and then: subscribe at once when a publisher already has a subscriber. Debian 11's roscpp
+  /// (1.15.9) calls no connect callback for a subscriber in the same process that existed before the advertise (a
+  /// nodelet loaded after its consumer in one manager), so NodeletLazy alone would never subscribe there.
+  void onInitPostProcess() override
+  {
+    NodeletLazy::onInitPostProcess();
+    if (!lazy_) return;
+    boost::mutex::scoped_lock lock(connection_mutex_);
+    if (connection_status_ == nodelet_topic_tools::SUBSCRIBED) return;
+    for (const ros::Publisher& pub : publishers_)
+      if (pub.getNumSubscribers() > 0)
+      {
+        subscribe();
+        connection_status_ = nodelet_topic_tools::SUBSCRIBED;
+        ever_subscribed_ = true;
+        return;
+      }
+  }
+
   KeyedThrottle throttle_;
 };
 
