@@ -529,8 +529,9 @@ CuboidEstimate fitKnown(const std::vector<const FaceRectangle*>& faces, const Ei
   }
   fillCovariance(frame, var_t, var_r, config, out.covariance);
   if (z_axis >= 0) turnUpright(config, out.rotation, out.covariance);
-  // The margin to the next face / orientation against the sides' noise (two edges of edge_sigma_px each, on the
-  // shortest catalog side): within 2 sigma, the sides do not tell the two apart.
+  // The margin to the next face / orientation against the sides' noise (two edges of edge_sigma_px each, at least
+  // half a pixel even with the covariance's term off, on the shortest catalog side): under it, the sides do not
+  // tell the two apart.
   if (std::isfinite(assignment.second))
   {
     out.face_margin = assignment.second - assignment.score;

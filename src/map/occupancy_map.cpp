@@ -251,18 +251,6 @@ void castRay(const octomap::OcTree& tree, const octomap::point3d& origin, const 
     visit(k, index);
   }
 }
-/// The depth of pixel (u, v), NaN where invalid.
-inline float depthOf(const CloudView& cloud, int u, int v)
-{
-  if (cloud.isDepthImage()) return cloud.depthAt(u, v);
-  float z;
-  std::memcpy(&z,
-              cloud.data + static_cast<std::size_t>(v) * cloud.row_step +
-                  static_cast<std::size_t>(u) * cloud.point_step + cloud.z_offset,
-              4);
-  return z;
-}
-
 /// True when a 4-neighbour of (u, v) holds a depth more than jump_rel * z away: the pixel sits on a depth edge, where
 /// a camera's flying pixels (depths between the two surfaces) are; inserted, they become voxels in the air.
 inline bool onDepthEdge(const CloudView& cloud, int u, int v, float z, float jump_rel)
@@ -272,7 +260,7 @@ inline bool onDepthEdge(const CloudView& cloud, int u, int v, float z, float jum
   for (int k = 0; k < 4; ++k)
   {
     if (nu[k] < 0 || nu[k] >= cloud.width || nv[k] < 0 || nv[k] >= cloud.height) continue;
-    const float zn = depthOf(cloud, nu[k], nv[k]);
+    const float zn = cloud.zAt(nu[k], nv[k]);
     if (std::abs(zn - z) > jump) return true;  // false for NaN: a neighbour without a return says nothing
   }
   return false;

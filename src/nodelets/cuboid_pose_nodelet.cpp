@@ -91,12 +91,7 @@ private:
       tracks_.clear();
     }
     last_stamp_ = rects->header.stamp;
-    if (settings.pose.upright && up_.enabled())
-    {
-      const Eigen::Vector3d up = up_.at(rects->header, "fitted without the upright prior");
-      settings.pose.upright = !up.isZero();
-      if (settings.pose.upright) settings.pose.up = up;
-    }
+    up_.applyTo(rects->header, &settings.pose);
 
     for (const ObjectRectangles& obj : rects->objects)
     {

@@ -68,12 +68,7 @@ private:
     std::vector<core::Detection2D> detections;
     for (const Detection& d : req.segmentation.detections) detections.push_back(fromDetectionMsg(d));
     core::CuboidPipelineConfig config = config_;
-    if (config.cuboid_pose.upright && up_.enabled())
-    {
-      const Eigen::Vector3d up = up_.at(req.cloud.header, "fitted without the upright prior");
-      config.cuboid_pose.upright = !up.isZero();
-      if (config.cuboid_pose.upright) config.cuboid_pose.up = up;
-    }
+    up_.applyTo(req.cloud.header, &config.cuboid_pose);
     const core::FrameFit fit = core::fitCuboids(cloud, labels, detections, catalog_, config);
     for (const core::InstanceFit& i : fit.instances)
     {

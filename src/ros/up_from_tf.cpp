@@ -34,4 +34,12 @@ Eigen::Vector3d UpFromTf::at(const std_msgs::Header& header, const char* without
   }
 }
 
+void UpFromTf::applyTo(const std_msgs::Header& header, core::CuboidPoseConfig* pose)
+{
+  if (!pose->upright || !enabled()) return;
+  const Eigen::Vector3d up = at(header, "fitted without the upright prior");
+  pose->upright = !up.isZero();
+  if (pose->upright) pose->up = up;
+}
+
 }  // namespace substation_perception

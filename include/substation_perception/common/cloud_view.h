@@ -126,9 +126,15 @@ struct CloudView
 
   float x(int index) const { return isDepthImage() ? point(index).x() : readFloat(index, x_offset); }
   float y(int index) const { return isDepthImage() ? point(index).y() : readFloat(index, y_offset); }
-  float z(int index) const
+  float z(int index) const { return zAt(index % width, index / width); }
+  /// \brief z (the depth, m) of pixel (u, v) in either layout, NaN where a depth image has no return.
+  float zAt(int u, int v) const
   {
-    return isDepthImage() ? depthAt(index % width, index / width) : readFloat(index, z_offset);
+    if (isDepthImage()) return depthAt(u, v);
+    float f;
+    std::memcpy(&f, data + static_cast<std::size_t>(v) * row_step + static_cast<std::size_t>(u) * point_step + z_offset,
+                sizeof(float));
+    return f;
   }
 
   /// \brief The depth (m) of a depth image's pixel, NaN where invalid.

@@ -3,6 +3,7 @@
 /// that use gravity (the DepthSegmenter's floor test, CuboidPose's upright enclosures).
 #pragma once
 
+#include "substation_perception/chain/cuboid_pose.h"
 #include "substation_perception/ros/keyed_throttle.h"
 
 #include <std_msgs/Header.h>
@@ -28,6 +29,9 @@ public:
   /// warning naming both frames and what is done without it: `without`). Never waits for tf: the stamp's
   /// transform when tf has it, else the newest (up turns little between the two).
   Eigen::Vector3d at(const std_msgs::Header& header, const char* without);
+  /// \brief For upright enclosures (pose->upright with ~up_frame): pose->up from tf; a frame tf cannot place is
+  /// fitted without the prior (upright cleared). Without ~up_frame pose->up stays the camera held level.
+  void applyTo(const std_msgs::Header& header, core::CuboidPoseConfig* pose);
 
 private:
   std::string up_frame_, user_;
