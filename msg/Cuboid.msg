@@ -10,6 +10,15 @@ geometry_msgs/Vector3 dimensions   # [x, y, z] in metres (catalog, or measured s
 string face                        # visible faces by outward normal in the box frame, e.g. "-y" or "-y,+x"; "measured" when unknown
 uint8 faces_used                   # planes that constrained the pose (1-3)
 bool partial                       # the face was cut by the image border or occluded
+# How the faces seen bound the box towards +x, -x, +y, -y, +z, -z of the box frame (box_bounds): where the box
+# ends was measured (FACE, EDGE, FOLD), or its extent there is the catalog's (OCCLUDED, BORDER, UNSEEN).
+uint8 BOUND_UNSEEN=0               # nothing of the box seen towards it
+uint8 BOUND_EDGE=1                 # a true edge of a face: background farther behind
+uint8 BOUND_FOLD=2                 # an edge onto a neighbouring face of the box
+uint8 BOUND_OCCLUDED=3             # a face side hidden by something nearer: the box may go on behind it
+uint8 BOUND_BORDER=4               # a face side cut by the image border
+uint8 BOUND_FACE=5                 # a face plane fitted there
+uint8[6] box_bounds
 bool ambiguous                     # another face or orientation fits the measured sides nearly as well (whole fits)
 float32 face_margin                # that margin: difference of the two hypotheses' worst relative side mismatch
 bool dimensions_known              # false: class not in the catalog, only the face was measured

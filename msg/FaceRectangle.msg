@@ -7,7 +7,13 @@ float32 extent_u                   # side lengths along axis_u and axis_v (m), e
 float32 extent_v
 geometry_msgs/Point[5] key_points  # the paper's 5 key points: +u end, -u end, +v end, -v end, centre
 geometry_msgs/Point[4] corners     # +u+v, -u+v, -u-v, +u-v: counter-clockwise seen from the camera
-bool[4] side_cut                   # side +u, -u, +v, -v is cut (image border, occlusion): not the box edge
+# What lies beyond a side (side_bound), as in Cuboid.msg
+uint8 BOUND_EDGE=1                 # a true edge: background farther behind, the box ends here
+uint8 BOUND_FOLD=2                 # the box's neighbouring face goes on from here: the box ends here
+uint8 BOUND_OCCLUDED=3             # something nearer hides what lies beyond: the box may go on behind it
+uint8 BOUND_BORDER=4               # cut by the image border: the box may go on outside the image
+uint8[4] side_bound                # per side +u, -u, +v, -v: BOUND_*
+bool[4] side_cut                   # side +u, -u, +v, -v is cut (BOUND_OCCLUDED or BOUND_BORDER): not the box edge
 uint32[4] side_support             # boundary pixels supporting each side
 float32 edge_rms                   # RMS distance of those pixels to their sides (m)
 float32 fill_ratio                 # share of the rectangle covered by the inliers (0-1)

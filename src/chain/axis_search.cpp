@@ -18,6 +18,26 @@ namespace substation_perception
 {
 namespace core
 {
+const char* toString(Bound b)
+{
+  switch (b)
+  {
+    case Bound::kUnseen:
+      return "unseen";
+    case Bound::kEdge:
+      return "edge";
+    case Bound::kFold:
+      return "fold";
+    case Bound::kOccluded:
+      return "occluded";
+    case Bound::kBorder:
+      return "border";
+    case Bound::kFace:
+      return "face";
+  }
+  return "?";
+}
+
 std::string AxisSearchConfig::validate() const
 {
   if (!(edge_band_px > 0.0)) return "edge_band_px: must be positive";
@@ -515,9 +535,11 @@ SideEvidence probeSides(const CloudView& cloud, const detail::PointReader& reade
   const Eigen::Vector2d* const step = image.step;
   double sum_d2 = 0.0;
   int n_support = 0;
-  const int probe = config.mask_erode_px + config.occlusion_probe_px;
+  // The outermost kept pixel of a strided segment can lie stride - 1 pixels short of the mask's edge (and of the
+  // image border): a probe that does not reach that far lands on the face itself, and every row of a side misses
+  // the occluder alike.
+  const int probe = config.mask_erode_px + config.occlusion_probe_px + stride - 1;
   const int fold_probe = config.mask_erode_px + 3 * config.occlusion_probe_px;
-  // The outermost kept pixel of a strided segment can lie stride - 1 pixels short of the border.
   const int margin = config.border_margin_px + stride - 1;
   const Eigen::Vector3f nf = n.cast<float>();
   const float offset = static_cast<float>(face_offset);
@@ -569,10 +591,12 @@ void restoreEdges(const SideEvidence& ev, const SideImage& image, int stride, co
   {
     const int support = out.side_support[k];
     out.side_cut[k] = support > 0 && ev.border[k] + ev.occluded[k] >= config.cut_fraction * support;
+    const bool folded = support > 0 && 2 * ev.fold[k] >= support;
+    out.side_bound[k] = out.side_cut[k] ? (ev.border[k] >= ev.occluded[k] ? Bound::kBorder : Bound::kOccluded)
+                                        : (folded ? Bound::kFold : Bound::kEdge);
     if (support > 0 && ev.border[k] >= config.cut_fraction * support) continue;  // nothing to add at the border
     // Add back the erosion (square kernel: r * (|m_x| + |m_y|) pixels along the image normal), except at a
     // fold, and the half-pixel discretisation, converted to metres along the plane.
-    const bool folded = support > 0 && 2 * ev.fold[k] >= support;
     const Eigen::Vector2d& m = image.image_normal[k];
     const double shift_px = (folded ? 0.0 : config.mask_erode_px * (std::abs(m.x()) + std::abs(m.y()))) +
                             stride * config.pixel_bias_px * std::max(std::abs(m.x()), std::abs(m.y()));
@@ -601,10 +625,12 @@ double writeRectangle(const Sides& sides, const PlaneFrame& frame, const std::ve
     map[3] = 0;
   }
   const std::array<bool, 4> cut = out.side_cut;
+  const std::array<Bound, 4> bound = out.side_bound;
   const std::array<int, 4> support = out.side_support;
   for (int k = 0; k < 4; ++k)
   {
     out.side_cut[k] = cut[map[k]];
+    out.side_bound[k] = bound[map[k]];
     out.side_support[k] = support[map[k]];
   }
   const Eigen::Vector3d& c0 = frame.c0;

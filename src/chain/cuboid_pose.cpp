@@ -219,6 +219,47 @@ double rotationVariance(const FaceRectangle& f, const Eigen::Matrix3d& frame, in
   return 12.0 * f.plane_rms * f.plane_rms / (std::max(1, f.n_inliers) * l * l) + 2.0 * bias * bias / (l * l);
 }
 
+/// How telling a bound is: a face plane, then an end seen (edge, fold), then a side that may go on.
+int boundRank(Bound b)
+{
+  switch (b)
+  {
+    case Bound::kFace:
+      return 4;
+    case Bound::kEdge:
+    case Bound::kFold:
+      return 3;
+    case Bound::kOccluded:
+      return 2;
+    case Bound::kBorder:
+      return 1;
+    case Bound::kUnseen:
+      break;
+  }
+  return 0;
+}
+
+/// The faces' planes and sides as bounds of the box along its six directions (out.rotation must be final).
+void boundBox(const std::vector<const FaceRectangle*>& faces, CuboidEstimate& out)
+{
+  out.box_bounds.fill(Bound::kUnseen);
+  const auto put = [&out](const Eigen::Vector3d& direction_in_cam, Bound b)
+  {
+    const Eigen::Vector3d d = out.rotation.transpose() * direction_in_cam;
+    int k = 0;
+    for (int j = 1; j < 3; ++j)
+      if (std::abs(d[j]) > std::abs(d[k])) k = j;
+    Bound& slot = out.box_bounds[2 * k + (d[k] >= 0.0 ? 0 : 1)];
+    if (boundRank(b) > boundRank(slot)) slot = b;
+  };
+  for (const FaceRectangle* f : faces)
+  {
+    put(f->normal, Bound::kFace);
+    const Eigen::Vector3d outward[4] = {f->axis_u, -f->axis_u, f->axis_v, -f->axis_v};
+    for (int k = 0; k < 4; ++k) put(outward[k], f->side_bound[k]);
+  }
+}
+
 CuboidEstimate faceOnly(const FaceRectangle& f, const CuboidPoseConfig& config)
 {
   CuboidEstimate out;
@@ -247,6 +288,7 @@ CuboidEstimate faceOnly(const FaceRectangle& f, const CuboidPoseConfig& config)
   var_t[2] = planeOffsetVariance(f, config);
   var_r[2] = rotationVariance(f, out.rotation, 2, 2, config);
   fillCovariance(out.rotation, var_t, var_r, config, out.covariance);
+  boundBox({&f}, out);
   return out;
 }
 
@@ -540,6 +582,7 @@ CuboidEstimate fitKnown(const std::vector<const FaceRectangle*>& faces, const Ei
     out.ambiguous = !out.partial && out.face_margin < noise_rel;
   }
   summariseFaces(faces, out);
+  boundBox(faces, out);
   return out;
 }
 }  // namespace

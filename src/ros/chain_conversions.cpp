@@ -106,6 +106,17 @@ core::PlaneFace fromFacePlaneMsg(const FacePlane& m)
   return face;
 }
 
+// The core's Bound and the messages' BOUND_* constants are one numbering.
+static_assert(static_cast<int>(core::Bound::kEdge) == Cuboid::BOUND_EDGE &&
+                  static_cast<int>(core::Bound::kFold) == Cuboid::BOUND_FOLD &&
+                  static_cast<int>(core::Bound::kOccluded) == Cuboid::BOUND_OCCLUDED &&
+                  static_cast<int>(core::Bound::kBorder) == Cuboid::BOUND_BORDER &&
+                  static_cast<int>(core::Bound::kFace) == Cuboid::BOUND_FACE &&
+                  static_cast<int>(core::Bound::kUnseen) == Cuboid::BOUND_UNSEEN &&
+                  static_cast<int>(Cuboid::BOUND_BORDER) == FaceRectangle::BOUND_BORDER &&
+                  static_cast<int>(Cuboid::BOUND_OCCLUDED) == FaceRectangle::BOUND_OCCLUDED,
+              "Bound numbering differs from Cuboid.msg / FaceRectangle.msg");
+
 FaceRectangle toFaceRectangleMsg(const core::FaceRectangle& r)
 {
   FaceRectangle m;
@@ -120,6 +131,7 @@ FaceRectangle toFaceRectangleMsg(const core::FaceRectangle& r)
   {
     m.corners[i] = toPoint(r.corners[i]);
     m.side_cut[i] = r.side_cut[i];
+    m.side_bound[i] = static_cast<std::uint8_t>(r.side_bound[i]);
     m.side_support[i] = static_cast<std::uint32_t>(r.side_support[i]);
   }
   m.edge_rms = static_cast<float>(r.edge_rms);
@@ -146,6 +158,10 @@ core::FaceRectangle fromFaceRectangleMsg(const FaceRectangle& m)
   {
     r.corners[i] = fromPoint(m.corners[i]);
     r.side_cut[i] = m.side_cut[i];
+    // A message from before side_bound (all 0) or out of range: the side_cut it does carry.
+    r.side_bound[i] = m.side_bound[i] >= FaceRectangle::BOUND_EDGE && m.side_bound[i] <= FaceRectangle::BOUND_BORDER
+                          ? static_cast<core::Bound>(m.side_bound[i])
+                          : (m.side_cut[i] ? core::Bound::kOccluded : core::Bound::kEdge);
     r.side_support[i] = static_cast<int>(m.side_support[i]);
   }
   r.edge_rms = m.edge_rms;
@@ -171,6 +187,7 @@ Cuboid toCuboidMsg(const core::CuboidEstimate& e, std::uint16_t id, const std::s
   c.face = e.face;
   c.faces_used = static_cast<std::uint8_t>(e.faces_used);
   c.partial = e.partial;
+  for (int i = 0; i < 6; ++i) c.box_bounds[i] = static_cast<std::uint8_t>(e.box_bounds[i]);
   c.ambiguous = e.ambiguous;
   c.face_margin = static_cast<float>(e.face_margin);
   c.dimensions_known = e.known_class;

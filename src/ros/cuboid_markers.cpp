@@ -21,6 +21,20 @@ std_msgs::ColorRGBA classColor(const std::string& class_name, float alpha)
   return color;
 }
 
+std_msgs::ColorRGBA sideColor(std::uint8_t bound)
+{
+  std_msgs::ColorRGBA color;
+  color.a = 1.0f;
+  color.r = 1.0f;
+  if (bound == FaceRectangle::BOUND_OCCLUDED)
+    color.g = 0.5f;
+  else if (bound == FaceRectangle::BOUND_BORDER)
+    color.g = 0.1f;
+  else
+    color.g = 0.9f;  // edge, fold (and a message without side_bound)
+  return color;
+}
+
 visualization_msgs::MarkerArrayPtr makeCuboidMarkers(const CuboidArray& cuboids, const RectangleArray* rectangles,
                                                      const std::string& ns)
 {
@@ -61,17 +75,26 @@ visualization_msgs::MarkerArrayPtr makeCuboidMarkers(const CuboidArray& cuboids,
     for (const FaceRectangle& r : obj.rectangles)
     {
       if (!r.status.empty()) continue;
+      // The four sides, each in the colour of what lies beyond it: where the box really ends (a true edge or a
+      // fold) yellow, occluded orange, cut by the image border red.
       visualization_msgs::Marker outline;
       outline.header = rectangles->header;
       outline.ns = ns + "/faces";
       outline.id = next_id++;
-      outline.type = visualization_msgs::Marker::LINE_STRIP;
+      outline.type = visualization_msgs::Marker::LINE_LIST;
       outline.pose.orientation.w = 1.0;
       outline.scale.x = 0.01;
-      outline.color.r = 1.0f;
-      outline.color.g = 0.9f;
-      outline.color.a = 1.0f;
-      for (int i = 0; i < 5; ++i) outline.points.push_back(r.corners[i % 4]);
+      outline.color.r = outline.color.g = outline.color.b = outline.color.a = 1.0f;
+      static const int side_corners[4][2] = {{0, 3}, {1, 2}, {0, 1}, {2, 3}};  // +u, -u, +v, -v
+      for (int k = 0; k < 4; ++k)
+      {
+        const std_msgs::ColorRGBA color = sideColor(r.side_bound[k]);
+        for (const int corner : side_corners[k])
+        {
+          outline.points.push_back(r.corners[corner]);
+          outline.colors.push_back(color);
+        }
+      }
       out->markers.push_back(outline);
 
       visualization_msgs::Marker keys = outline;

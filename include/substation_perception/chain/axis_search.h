@@ -73,6 +73,27 @@ enum FaceSide
   kSideVMinus = 3
 };
 
+/// \brief What lies beyond a side of a face rectangle (or of the box along one of its directions), i.e. whether
+/// the box ends there. Values as the messages' BOUND_* constants.
+enum class Bound : std::uint8_t
+{
+  kUnseen = 0,    ///< nothing of the box was seen towards it (box directions only)
+  kEdge = 1,      ///< a true edge: background farther behind, the box ends here
+  kFold = 2,      ///< the box's neighbouring face (seen at a slant) goes on from here: the box ends here
+  kOccluded = 3,  ///< something nearer hides what lies beyond: the box may go on behind it
+  kBorder = 4,    ///< cut by the image border: the box may go on outside the image
+  kFace = 5,      ///< a measured face plane (box directions only)
+};
+
+/// \brief True for the bounds that fix the box's extent (its end was seen).
+inline bool boundIsEnd(Bound b)
+{
+  return b == Bound::kEdge || b == Bound::kFold || b == Bound::kFace;
+}
+
+/// \brief "edge", "fold", "occluded", "border", "face" or "unseen".
+const char* toString(Bound b);
+
 /// \brief The rectangle of one face in the camera frame. Maps onto the Rectangle message.
 struct FaceRectangle
 {
@@ -87,8 +108,9 @@ struct FaceRectangle
   std::array<Eigen::Vector3d, 5> key_points;
   /// Corners (+u+v, -u+v, -u-v, +u-v): counter-clockwise seen from the camera side of the normal.
   std::array<Eigen::Vector3d, 4> corners;
-  /// Per side (FaceSide order): true when the face is cut there (image border or occluded), so the
-  /// side is not the object's edge; and how many boundary pixels support the side.
+  /// Per side (FaceSide order): what lies beyond it; side_cut = occluded or at the image border, so the side is
+  /// not the object's edge; and how many boundary pixels support the side.
+  std::array<Bound, 4> side_bound = {{Bound::kEdge, Bound::kEdge, Bound::kEdge, Bound::kEdge}};
   std::array<bool, 4> side_cut = {{false, false, false, false}};
   std::array<int, 4> side_support = {{0, 0, 0, 0}};
   double edge_rms = 0.0;  ///< RMS distance of the supporting boundary points to their sides (m)

@@ -69,6 +69,11 @@ struct CuboidEstimate
   std::string face;
   int faces_used = 0;
   bool partial = false;  ///< some matched side is shorter than the catalog side (cut / occluded)
+  /// How the faces seen bound the box towards +x, -x, +y, -y, +z, -z of the box frame: a face plane, a true edge or
+  /// a fold (the box ends there: measured), occluded or at the image border (the extent there is the catalog's),
+  /// or unseen. Where several faces bound the same direction, the most telling bound is kept.
+  std::array<Bound, 6> box_bounds = {
+      {Bound::kUnseen, Bound::kUnseen, Bound::kUnseen, Bound::kUnseen, Bound::kUnseen, Bound::kUnseen}};
   /// Another face or orientation explains the sides nearly as well: face_margin (the difference of their worst
   /// relative side mismatches) under twice the sides' noise at this range. Not set for partial fits.
   bool ambiguous = false;

@@ -26,12 +26,15 @@ struct Fitted
 
 /// The dominant face's rectangle of a box (mask eroded by 2 px and decimated by `stride`, as in the chain;
 /// AxisSearch reads the stride off the inliers).
-Fitted fit(const std::vector<SynthBox>& boxes, double noise = 0.0, std::uint64_t seed = 1, int stride = 2)
+/// exact_stride: that stride whatever the mask's size (else it is the largest, as MaskCrop's adaptive stride).
+Fitted fit(const std::vector<SynthBox>& boxes, double noise = 0.0, std::uint64_t seed = 1, int stride = 2,
+           bool exact_stride = false)
 {
   Fitted out;
   out.frame = sp::testing::render(boxes, {}, noise, seed);
   sp::MaskCropConfig crop_config;
   crop_config.stride = stride;
+  if (exact_stride) crop_config.stride_min_pixels = 0;
   const sp::MaskCropResult crop = sp::cropMask(out.frame.cloud(), out.frame.labelView(), 1, crop_config);
   EXPECT_TRUE(crop.ok()) << crop.message;
   out.planes = sp::segmentPlanes(out.frame.cloud(), crop.indices, sp::PlaneSegmentationConfig());
@@ -181,7 +184,14 @@ TEST(AxisSearch, SideOnTheImageBorderIsCut)
   ASSERT_TRUE(f.rect.ok());
   // axis_u is vertical; the cut side is the one whose outward direction points to camera -x.
   const Eigen::Vector3d out[4] = {f.rect.axis_u, -f.rect.axis_u, f.rect.axis_v, -f.rect.axis_v};
-  for (int k = 0; k < 4; ++k) EXPECT_EQ(f.rect.side_cut[k], out[k].x() < -0.9) << "side " << k;
+  for (int k = 0; k < 4; ++k)
+  {
+    EXPECT_EQ(f.rect.side_cut[k], out[k].x() < -0.9) << "side " << k;
+    // 1.5 m left of the axis the camera sees the box's right-hand face at a slant: a fold on that side.
+    const sp::Bound expected =
+        out[k].x() < -0.9 ? sp::Bound::kBorder : (out[k].x() > 0.9 ? sp::Bound::kFold : sp::Bound::kEdge);
+    EXPECT_EQ(f.rect.side_bound[k], expected) << "side " << k << ": " << sp::toString(f.rect.side_bound[k]);
+  }
   EXPECT_LT(f.rect.extents.y(), 0.7);
 }
 
@@ -195,10 +205,45 @@ TEST(AxisSearch, OccludedSideIsCut)
   post.id = 0;
   post.dims = Eigen::Vector3d(0.5, 3.0, 0.1);
   post.t = Eigen::Vector3d(0.45, 0.0, 2.0);
-  const Fitted f = fit({b, post});
+  // Every stride MaskCrop picks (1-8), the post's edge at every phase to the stride grid (steps of ~1.3 px): the
+  // outermost kept pixel lies up to stride - 1 pixels short of the mask's edge, and the probe must still reach past
+  // it onto the post (at stride 4 it did not).
+  for (const int stride : {1, 2, 4, 8})
+  {
+    for (int phase = 0; phase < 6; ++phase)
+    {
+      post.t.x() = 0.45 + 0.005 * phase;
+      const Fitted f = fit({b, post}, 0.0, 1, stride, true);
+      ASSERT_TRUE(f.rect.ok());
+      const Eigen::Vector3d out[4] = {f.rect.axis_u, -f.rect.axis_u, f.rect.axis_v, -f.rect.axis_v};
+      for (int k = 0; k < 4; ++k)
+      {
+        EXPECT_EQ(f.rect.side_cut[k], out[k].x() > 0.9) << "stride " << stride << ", phase " << phase << ", side " << k;
+        EXPECT_EQ(f.rect.side_bound[k], out[k].x() > 0.9 ? sp::Bound::kOccluded : sp::Bound::kEdge)
+            << "stride " << stride << ", phase " << phase << ", side " << k << ": "
+            << sp::toString(f.rect.side_bound[k]);
+      }
+    }
+  }
+}
+
+TEST(AxisSearch, SideOntoTheBoxsOtherFaceIsAFold)
+{
+  // Seen on its corner: the dominant face's side towards the second face is a fold, the others true edges.
+  SynthBox b;
+  b.R = sp::testing::uprightFacing(35.0);
+  b.t = Eigen::Vector3d(0.0, 0.0, 3.3);
+  const Fitted f = fit({b});
   ASSERT_TRUE(f.rect.ok());
+  ASSERT_GE(f.planes.faces.size(), 2u);
+  const Eigen::Vector3d towards = (f.planes.faces[1].centroid - f.rect.center).normalized();
   const Eigen::Vector3d out[4] = {f.rect.axis_u, -f.rect.axis_u, f.rect.axis_v, -f.rect.axis_v};
-  for (int k = 0; k < 4; ++k) EXPECT_EQ(f.rect.side_cut[k], out[k].x() > 0.9) << "side " << k;
+  int k_fold = 0;
+  for (int k = 1; k < 4; ++k)
+    if (out[k].dot(towards) > out[k_fold].dot(towards)) k_fold = k;
+  for (int k = 0; k < 4; ++k)
+    EXPECT_EQ(f.rect.side_bound[k], k == k_fold ? sp::Bound::kFold : sp::Bound::kEdge)
+        << "side " << k << ": " << sp::toString(f.rect.side_bound[k]);
 }
 
 TEST(AxisSearch, DegenerateFacesGiveAStatus)

@@ -64,10 +64,12 @@ sp::FaceRectangle cutU(sp::FaceRectangle r, double keep)
     r.axis_u = r.axis_v;
     r.axis_v = -u;
     r.side_cut = {{false, false, false, true}};  // the old +u side is now -v
+    r.side_bound[3] = sp::Bound::kBorder;
   }
   else
   {
     r.side_cut = {{true, false, false, false}};
+    r.side_bound[0] = sp::Bound::kBorder;
   }
   const Eigen::Vector3d hu = 0.5 * r.extents.x() * r.axis_u, hv = 0.5 * r.extents.y() * r.axis_v;
   r.key_points = {{r.center + hu, r.center - hu, r.center + hv, r.center - hv, r.center}};
@@ -182,6 +184,31 @@ TEST(CuboidPose, FaceCutByTheImageBorderIsAnchoredAtItsRealEdgeAndPartial)
   EXPECT_NEAR(e.dimension_mismatch, 0.0, 1e-9) << "a cut side is only a lower bound";
 }
 
+TEST(CuboidPose, BoxBoundsSayWhereTheBoxWasSeenToEnd)
+{
+  const Eigen::Matrix3d R = sp::testing::uprightFacing(15.0, 5.0);
+  const Eigen::Vector3d t(0.0, 0.0, 3.0);
+  // The front face (box -y), its top (box +z) cut by the image border or hidden behind something nearer.
+  for (const sp::Bound cut_bound : {sp::Bound::kBorder, sp::Bound::kOccluded})
+  {
+    sp::FaceRectangle face = cutU(faceOf(R, t, kCabinet, 1, -1), 0.55);
+    face.side_bound[0] = cut_bound;
+    const sp::CuboidEstimate e = sp::estimateCuboid({face}, &kCabinet, sp::CuboidPoseConfig());
+    ASSERT_TRUE(e.ok());
+    // The estimate's box frame is the canonical one of its symmetric equivalents: name its directions by the
+    // truth's camera directions.
+    for (int j = 0; j < 6; ++j)
+    {
+      const Eigen::Vector3d d = (j % 2 == 0 ? 1.0 : -1.0) * e.rotation.col(j / 2);
+      sp::Bound expected = sp::Bound::kEdge;  // the bottom and the two vertical sides
+      if (d.dot(R.col(2)) > 0.9) expected = cut_bound;
+      if (d.dot(-R.col(1)) > 0.9) expected = sp::Bound::kFace;
+      if (d.dot(R.col(1)) > 0.9) expected = sp::Bound::kUnseen;  // the back
+      EXPECT_EQ(e.box_bounds[j], expected) << "direction " << j << ": " << sp::toString(e.box_bounds[j]);
+    }
+  }
+}
+
 TEST(CuboidPose, FaceClearlySmallerThanTheCatalogIsPartialEvenWithoutACutSide)
 {
   const Eigen::Matrix3d R = sp::testing::uprightFacing(0.0);
@@ -213,6 +240,9 @@ TEST(CuboidPose, TwoAndThreeFacesConstrainThePoseTogether)
     EXPECT_LT(rotationErrorDeg(e.rotation, R, kCabinet), 1e-6);
     EXPECT_LT((e.position - t).norm(), 1e-9);
     EXPECT_EQ(std::count(e.face.begin(), e.face.end(), ','), static_cast<long>(n) - 1) << e.face;
+    EXPECT_EQ(std::count(e.box_bounds.begin(), e.box_bounds.end(), sp::Bound::kFace), static_cast<long>(n));
+    // The far sides of the faces bound the box's other directions: nothing is unseen.
+    EXPECT_EQ(std::count(e.box_bounds.begin(), e.box_bounds.end(), sp::Bound::kUnseen), 0);
   }
 }
 

@@ -1,6 +1,9 @@
-// Core <-> message conversions: ground-truth poses round-trip through the Cuboid message, and the
-// in-place views of PointCloud2 / label images accept what they should and name what they reject.
+// Core <-> message conversions: ground-truth poses round-trip through the Cuboid message, face sides' and box
+// bounds travel in the messages and colour the markers, and the in-place views of PointCloud2 / label images accept
+// what they should and name what they reject.
+#include "substation_perception/ros/chain_conversions.h"
 #include "substation_perception/ros/conversions.h"
+#include "substation_perception/ros/cuboid_markers.h"
 
 #include <gtest/gtest.h>
 
@@ -187,4 +190,60 @@ TEST(Conversions, LabelViewAcceptsMono8AndMono16Only)
   img.data[6] = 9;
   ASSERT_EQ(sp::makeLabelView(img, &v), "");
   EXPECT_EQ(v.at(2, 1), 9);
+}
+
+TEST(Conversions, SideAndBoxBoundsTravelInTheMessagesAndColourTheFaceOutline)
+{
+  namespace core = sp::core;
+  core::FaceRectangle r;
+  r.side_bound = {{core::Bound::kEdge, core::Bound::kFold, core::Bound::kOccluded, core::Bound::kBorder}};
+  r.side_cut = {{false, false, true, true}};
+  r.corners = {
+      {Eigen::Vector3d(1, 1, 3), Eigen::Vector3d(-1, 1, 3), Eigen::Vector3d(-1, -1, 3), Eigen::Vector3d(1, -1, 3)}};
+  const sp::FaceRectangle m = sp::toFaceRectangleMsg(r);
+  EXPECT_EQ(m.side_bound[0], sp::FaceRectangle::BOUND_EDGE);
+  EXPECT_EQ(m.side_bound[1], sp::FaceRectangle::BOUND_FOLD);
+  EXPECT_EQ(m.side_bound[2], sp::FaceRectangle::BOUND_OCCLUDED);
+  EXPECT_EQ(m.side_bound[3], sp::FaceRectangle::BOUND_BORDER);
+  EXPECT_EQ(sp::fromFaceRectangleMsg(m).side_bound, r.side_bound);
+
+  // A message that carries no side_bound (all 0, as from an older publisher): side_cut decides.
+  sp::FaceRectangle old = m;
+  old.side_bound.fill(0);
+  const core::FaceRectangle back = sp::fromFaceRectangleMsg(old);
+  EXPECT_EQ(back.side_bound[0], core::Bound::kEdge);
+  EXPECT_EQ(back.side_bound[2], core::Bound::kOccluded);
+
+  core::CuboidEstimate e;
+  e.box_bounds = {{core::Bound::kEdge, core::Bound::kOccluded, core::Bound::kFace, core::Bound::kUnseen,
+                   core::Bound::kBorder, core::Bound::kFold}};
+  const sp::Cuboid c = sp::toCuboidMsg(e, 3, "cabinet_large", 0.9f, 1000);
+  const std::uint8_t expected[6] = {sp::Cuboid::BOUND_EDGE,   sp::Cuboid::BOUND_OCCLUDED, sp::Cuboid::BOUND_FACE,
+                                    sp::Cuboid::BOUND_UNSEEN, sp::Cuboid::BOUND_BORDER,   sp::Cuboid::BOUND_FOLD};
+  for (int i = 0; i < 6; ++i) EXPECT_EQ(c.box_bounds[i], expected[i]) << "direction " << i;
+
+  // The face outline: one line per side, yellow where the box ends (edge, fold), orange occluded, red at the border.
+  sp::CuboidArray cuboids;
+  cuboids.cuboids.push_back(c);
+  sp::RectangleArray rects;
+  rects.objects.resize(1);
+  rects.objects[0].rectangles.push_back(m);
+  const visualization_msgs::MarkerArrayPtr markers = sp::makeCuboidMarkers(cuboids, &rects, "cuboids");
+  const visualization_msgs::Marker* outline = nullptr;
+  for (const visualization_msgs::Marker& mk : markers->markers)
+    if (mk.ns == "cuboids/faces") outline = &mk;
+  ASSERT_NE(outline, nullptr);
+  EXPECT_EQ(outline->type, visualization_msgs::Marker::LINE_LIST);
+  ASSERT_EQ(outline->points.size(), 8u);
+  ASSERT_EQ(outline->colors.size(), 8u);
+  const float green[4] = {0.9f, 0.9f, 0.5f, 0.1f};  // per side +u, -u, +v, -v (red is 1 for all)
+  for (int k = 0; k < 4; ++k)
+  {
+    EXPECT_FLOAT_EQ(outline->colors[2 * k].r, 1.0f);
+    EXPECT_FLOAT_EQ(outline->colors[2 * k].g, green[k]) << "side " << k;
+    EXPECT_FLOAT_EQ(outline->colors[2 * k + 1].g, green[k]) << "side " << k;
+  }
+  // The +u side runs between corners +u+v and +u-v.
+  EXPECT_DOUBLE_EQ(outline->points[0].x, 1.0);
+  EXPECT_DOUBLE_EQ(outline->points[1].x, 1.0);
 }
