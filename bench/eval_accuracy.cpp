@@ -88,7 +88,10 @@ int runHard(int views, bool baseline, const sp::Catalog& base, const sp::CuboidP
   std::uint64_t first = 100000;
   for (const Category category : hardCategories())
   {
-    Summary s_ours, s_up, s_paper;
+    Summary s_ours, s_up, s_paper, s_track;
+    // Where one frame's sides may fit several faces, the same view after an earlier frame of the box (its track).
+    const bool tracked =
+        category == Category::kOccluded || category == Category::kCutByBorder || category == Category::kNearCubic;
     std::vector<std::string> classes;
     for (const auto& c : catalog.classes())
       if (nearCubicClass(c.first) == (category == Category::kNearCubic)) classes.push_back(c.first);
@@ -108,11 +111,13 @@ int runHard(int views, bool baseline, const sp::Catalog& base, const sp::CuboidP
         s_ours.add(r);
         s_up.add(evaluateView(v, catalog, upright));
         if (baseline) s_paper.add(evaluateView(v, catalog, paper));
+        if (tracked) s_track.add(evaluateAfter(earlierView(v, category == Category::kNearCubic), v, catalog, upright));
       }
     }
     first = seed + 1000;
     hardRow(categoryName(category), "ours", s_ours);
     hardRow("", "upright", s_up);
+    if (tracked) hardRow("", "+ track", s_track);
     if (baseline) hardRow("", "paper-like", s_paper);
   }
   return 0;

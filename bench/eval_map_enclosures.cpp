@@ -2,7 +2,11 @@
 // bay scene, without ROS: every frame rendered along the camera path, fitted by the chain and fused by the
 // registry (partial fits left out, as the nodelet's ~use_partial: false). Prints each enclosure's fused error.
 //
-//   eval_map_enclosures [--rate HZ (10)] [--seconds S (40)] [--upright]
+//   eval_map_enclosures [--rate HZ (10)] [--seconds S (40)] [--upright] [--no-track] [--trace ID]
+//
+// As the nodelets do by default: CuboidPose's track (per id, in the map frame as with ~up_frame, 1 s timeout) picks
+// the face where a frame's sides fit several; the map leaves out partial fits (~use_partial false). --trace ID prints
+// every fit of that instance id (mapped or not) with its error against the ground truth.
 #include "fit_in_map.h"
 #include "sim_eval_support.h"  // rotationErrorDeg
 #include "substation_perception/chain/cuboid_pipeline.h"
@@ -14,6 +18,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <map>
 #include <string>
 #include <vector>
 
@@ -22,7 +27,8 @@ namespace sp = substation_perception::core;
 int main(int argc, char** argv)
 {
   double rate = 10.0, seconds = 40.0;
-  bool upright = false;
+  bool upright = false, track = true;
+  int trace = -1;
   for (int i = 1; i < argc; ++i)
   {
     if (!std::strcmp(argv[i], "--rate") && i + 1 < argc)
@@ -31,9 +37,13 @@ int main(int argc, char** argv)
       seconds = std::atof(argv[++i]);
     else if (!std::strcmp(argv[i], "--upright"))
       upright = true;
+    else if (!std::strcmp(argv[i], "--no-track"))
+      track = false;
+    else if (!std::strcmp(argv[i], "--trace") && i + 1 < argc)
+      trace = std::atoi(argv[++i]);
     else
     {
-      std::fprintf(stderr, "usage: %s [--rate HZ] [--seconds S] [--upright]\n", argv[0]);
+      std::fprintf(stderr, "usage: %s [--rate HZ] [--seconds S] [--upright] [--no-track] [--trace ID]\n", argv[0]);
       return 2;
     }
   }
@@ -51,6 +61,13 @@ int main(int argc, char** argv)
   sp::EnclosureRegistry registry;
   sp::CuboidPipelineConfig config;
   config.cuboid_pose.upright = upright;
+  struct Track
+  {
+    Eigen::Matrix3d R_map_box;
+    double stamp;
+    bool decided;
+  };
+  std::map<std::uint16_t, Track> tracks;
   int frame = 0;
   for (double t = 0.0; t < seconds; t += 1.0 / rate, ++frame)
   {
@@ -61,13 +78,39 @@ int main(int argc, char** argv)
         labels.data(), camera.width, camera.height, truth, sp::SegmentationDegradation(), scene.catalog, 11, frame);
     sp::CuboidPipelineConfig c = config;
     c.cuboid_pose.up = T.linear().transpose() * Eigen::Vector3d::UnitZ();  // tf's up
-    const sp::FrameFit fit = sp::fitCuboids(cloud, label_view, detections, scene.catalog, c);
-    for (const sp::InstanceFit& f : fit.instances)
-      if (f.ok() && f.cuboid.known_class && !f.cuboid.partial) registry.observe(sp::fitInMap(f, T, t));
+    sp::FrameFit fit = sp::fitCuboids(cloud, label_view, detections, scene.catalog, c);
+    for (sp::InstanceFit& f : fit.instances)
+    {
+      if (!f.ok()) continue;
+      const auto it = tracks.find(f.id);
+      if (track && it != tracks.end() && t - it->second.stamp <= 1.0)
+      {
+        // CuboidPose's track: the last pose of this id, turned into this camera frame.
+        const Eigen::Matrix3d reference = T.linear().transpose() * it->second.R_map_box;
+        f.cuboid = sp::estimateCuboid(f.rectangles, scene.catalog.find(f.class_name), c.cuboid_pose, &reference,
+                                      it->second.decided);
+        if (!f.cuboid.ok()) continue;
+      }
+      tracks[f.id] = Track{T.linear() * f.cuboid.rotation, t, f.cuboid.decided};
+      const bool mapped = f.cuboid.known_class && !f.cuboid.partial;
+      if (mapped) registry.observe(sp::fitInMap(f, T, t));
+      if (f.id == trace)
+        for (const sp::GroundTruthBox& g : truth)
+          if (g.instance_id == f.id)
+            std::printf("t %5.1f range %.2f face %-6s %s%s%s%s pos %6.1f mm rot %6.2f deg%s\n", t,
+                        g.T_cam_box.translation().norm(), f.cuboid.face.c_str(), f.cuboid.partial ? "partial " : "",
+                        f.cuboid.ambiguous ? "ambiguous " : "", f.cuboid.decided ? "decided " : "",
+                        f.cuboid.face_from_track ? "from-track " : "",
+                        1000.0 * (f.cuboid.position - g.T_cam_box.translation()).norm(),
+                        sp::sim_eval::rotationErrorDeg(f.cuboid.rotation, g.T_cam_box.linear(), g.dimensions),
+                        mapped ? "  mapped" : "");
+    }
     registry.expire(t);
   }
-  std::printf("bay scene, %.0f s at %.0f Hz (%d frames), upright %s: each enclosure's nearest confirmed entry\n",
-              seconds, rate, frame, upright ? "on" : "off");
+  std::printf(
+      "bay scene, %.0f s at %.0f Hz (%d frames), upright %s, track %s: each enclosure's nearest confirmed "
+      "entry\n",
+      seconds, rate, frame, upright ? "on" : "off", track ? "on" : "off");
   std::printf("  %-20s %-14s %8s %8s %6s\n", "enclosure", "class", "pos_mm", "rot_deg", "seen");
   int within = 0, total = 0, confirmed = 0;
   for (const sp::Enclosure& e : registry.enclosures()) confirmed += e.confirmed ? 1 : 0;

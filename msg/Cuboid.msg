@@ -21,6 +21,8 @@ uint8 BOUND_FACE=5                 # a face plane fitted there
 uint8[6] box_bounds
 bool ambiguous                     # another face or orientation fits the measured sides nearly as well (whole fits)
 float32 face_margin                # that margin: difference of the two hypotheses' worst relative side mismatch
+bool decided                       # the face rests on evidence: this frame's sides told it apart, or face_from_track
+bool face_from_track               # this frame's sides fit several faces; this instance's decided earlier pose picked it
 bool dimensions_known              # false: class not in the catalog, only the face was measured
 float32 dimension_error            # max |measured side - catalog side| over the whole sides seen (m)
 float32 fill_ratio                 # share of the face rectangle covered by inliers (0-1)

@@ -299,6 +299,20 @@ struct Assignment
   double second = std::numeric_limits<double>::infinity();  ///< the next best assignment's score
   double mismatch_rel = 0.0;
   double mismatch_abs = 0.0;
+  /// Every assignment tried (the permutations in std::next_permutation order) with its score and mismatches.
+  struct Candidate
+  {
+    int perm[3];
+    double score, mismatch_rel, mismatch_abs;
+  };
+  std::vector<Candidate> candidates;
+  void take(const Candidate& c)
+  {
+    std::copy(c.perm, c.perm + 3, perm);
+    score = c.score;
+    mismatch_rel = c.mismatch_rel;
+    mismatch_abs = c.mismatch_abs;
+  }
 };
 
 /// The best face assignment; z_axis >= 0: only those that put the box's z (height) on that frame axis.
@@ -334,6 +348,7 @@ Assignment bestAssignment(const std::vector<const FaceRectangle*>& faces, const 
     // faces. Among assignments that explain every side about equally well (within 2 %), prefer the larger
     // catalog face: an enclosure is mostly seen, and cut by the image border, on its big front.
     const double score = worst - 0.02 * (n_slack > 0 ? slack / n_slack : 0.0);
+    best.candidates.push_back(Assignment::Candidate{{perm[0], perm[1], perm[2]}, score, worst, worst_abs});
     if (score < best.score - 1e-12)
     {
       best.second = best.score;
@@ -515,7 +530,8 @@ void turnUpright(const CuboidPoseConfig& config, Eigen::Matrix3d& rotation, std:
 }
 
 CuboidEstimate fitKnown(const std::vector<const FaceRectangle*>& faces, const Eigen::Vector3d& dims,
-                        const CuboidPoseConfig& config, const Eigen::Matrix3d* reference, Assignment& assignment)
+                        const CuboidPoseConfig& config, const Eigen::Matrix3d* reference, bool reference_decided,
+                        Assignment& assignment)
 {
   const int nf = static_cast<int>(faces.size());
   int normal_axis[3] = {2, 0, 0};
@@ -540,6 +556,45 @@ CuboidEstimate fitKnown(const std::vector<const FaceRectangle*>& faces, const Ei
     }
   }
   assignment = bestAssignment(faces, frame, normal_axis, dims, z_axis);
+  // The margin to the next face / orientation against the sides' noise (two edges of edge_sigma_px each, at least
+  // half a pixel even with the covariance's term off, on the shortest catalog side): under it, the sides do not
+  // tell the two apart.
+  const double noise_rel =
+      std::sqrt(2.0) * std::max(config.edge_sigma_px, 0.5) * faces[0]->pixel_size_m / dims.minCoeff();
+  const double margin = std::isfinite(assignment.second) ? assignment.second - assignment.score : 0.0;
+  out.decided = std::isfinite(assignment.second) && margin >= noise_rel;
+  if (!out.decided && reference != nullptr && reference_decided)
+  {
+    // Among the assignments the sides cannot tell apart (within the noise, and the 2 % preference for the larger
+    // face cut sides get), the one nearest the track's decided rotation, if it is near (a box does not turn by 45
+    // deg between frames; farther, the track is not this box's).
+    const std::vector<Eigen::Matrix3d> symmetries = boxSymmetries(dims, config.symmetry_tolerance_rel);
+    double nearest = 45.0 * M_PI / 180.0;
+    const Assignment::Candidate* chosen = nullptr;
+    for (const Assignment::Candidate& c : assignment.candidates)
+    {
+      if (!(c.score <= assignment.score + noise_rel + 0.02)) continue;
+      Eigen::Matrix3d axes_in_box = Eigen::Matrix3d::Zero();
+      for (int m = 0; m < 3; ++m) axes_in_box(c.perm[m], m) = 1.0;
+      Eigen::Matrix3d rotation = frame * axes_in_box.transpose();
+      if (rotation.determinant() < 0.0) rotation.col(c.perm[2]) *= -1.0;
+      for (const Eigen::Matrix3d& sym : symmetries)
+      {
+        const double angle = Eigen::AngleAxisd(Eigen::Matrix3d(reference->transpose() * rotation * sym)).angle();
+        if (angle < nearest)
+        {
+          nearest = angle;
+          chosen = &c;
+        }
+      }
+    }
+    if (chosen != nullptr)
+    {
+      out.face_from_track = !std::equal(chosen->perm, chosen->perm + 3, assignment.perm);
+      assignment.take(*chosen);
+      out.decided = true;  // as the track was
+    }
+  }
   const int* perm = assignment.perm;
 
   out.known_class = true;
@@ -571,16 +626,8 @@ CuboidEstimate fitKnown(const std::vector<const FaceRectangle*>& faces, const Ei
   }
   fillCovariance(frame, var_t, var_r, config, out.covariance);
   if (z_axis >= 0) turnUpright(config, out.rotation, out.covariance);
-  // The margin to the next face / orientation against the sides' noise (two edges of edge_sigma_px each, at least
-  // half a pixel even with the covariance's term off, on the shortest catalog side): under it, the sides do not
-  // tell the two apart.
-  if (std::isfinite(assignment.second))
-  {
-    out.face_margin = assignment.second - assignment.score;
-    const double noise_rel =
-        std::sqrt(2.0) * std::max(config.edge_sigma_px, 0.5) * faces[0]->pixel_size_m / dims.minCoeff();
-    out.ambiguous = !out.partial && out.face_margin < noise_rel;
-  }
+  out.face_margin = margin;
+  out.ambiguous = !out.partial && !out.decided;
   summariseFaces(faces, out);
   boundBox(faces, out);
   return out;
@@ -588,7 +635,7 @@ CuboidEstimate fitKnown(const std::vector<const FaceRectangle*>& faces, const Ei
 }  // namespace
 
 CuboidEstimate estimateCuboid(const std::vector<FaceRectangle>& faces, const Eigen::Vector3d* dimensions,
-                              const CuboidPoseConfig& config, const Eigen::Matrix3d* reference)
+                              const CuboidPoseConfig& config, const Eigen::Matrix3d* reference, bool reference_decided)
 {
   const std::string problem = config.validate();
   if (!problem.empty()) throw ConfigError("cuboid_pose", problem);
@@ -611,13 +658,13 @@ CuboidEstimate estimateCuboid(const std::vector<FaceRectangle>& faces, const Eig
     return out;
   }
   Assignment assignment;
-  CuboidEstimate out = fitKnown(usable, *dimensions, config, reference, assignment);
+  CuboidEstimate out = fitKnown(usable, *dimensions, config, reference, reference_decided, assignment);
   if (usable.size() > 1 && assignment.mismatch_rel > config.max_multi_face_mismatch_rel)
   {
     // The extra planes do not fit this box together with the dominant face (a neighbour, clutter):
     // fall back to the dominant face alone.
     usable.resize(1);
-    out = fitKnown(usable, *dimensions, config, reference, assignment);
+    out = fitKnown(usable, *dimensions, config, reference, reference_decided, assignment);
   }
   return out;
 }

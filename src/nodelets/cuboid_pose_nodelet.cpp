@@ -92,6 +92,10 @@ private:
     }
     last_stamp_ = rects->header.stamp;
     up_.applyTo(rects->header, &settings.pose);
+    // With ~up_frame the tracks are kept in that (fixed) frame, so that they follow the camera's turns; else in
+    // the camera frame (right while the camera turns little within track_timeout).
+    Eigen::Matrix3d R_cam_fixed = Eigen::Matrix3d::Identity();
+    const bool fixed = up_.enabled() && up_.rotation(rects->header, "tracks in the camera frame", &R_cam_fixed);
 
     for (const ObjectRectangles& obj : rects->objects)
     {
@@ -105,10 +109,13 @@ private:
           throttle_.pass("rectangles: unknown class " + obj.class_name))
         NODELET_WARN("rectangles: class '%s' (id %u) is not in the catalog: face pose only", obj.class_name.c_str(),
                      obj.id);
-      // The canonical frame among a box's symmetric equivalents follows the same id's last pose.
-      const Track* track = findTrack(obj.id, obj.class_name, rects->header.stamp);
-      const core::CuboidEstimate e =
-          core::estimateCuboid(faces, dims, settings.pose, track != nullptr ? &track->rotation : nullptr);
+      // The canonical frame among a box's symmetric equivalents follows the same id's last pose, and where this
+      // frame's sides fit several faces, a decided last pose picks the face.
+      const Track* track = findTrack(obj.id, obj.class_name, rects->header.stamp, fixed);
+      Eigen::Matrix3d reference;
+      if (track != nullptr) reference = fixed ? Eigen::Matrix3d(R_cam_fixed * track->rotation) : track->rotation;
+      const core::CuboidEstimate e = core::estimateCuboid(
+          faces, dims, settings.pose, track != nullptr ? &reference : nullptr, track != nullptr && track->decided);
       if (!e.ok())
       {
         if (throttle_.pass("rectangles: id " + std::to_string(obj.id) + core::toString(e.status)))
@@ -116,7 +123,9 @@ private:
         continue;
       }
       out->cuboids.push_back(toCuboidMsg(e, obj.id, obj.class_name, obj.score, obj.n_points));
-      tracks_[obj.id] = Track{obj.class_name, e.rotation, rects->header.stamp};
+      tracks_[obj.id] =
+          Track{obj.class_name, fixed ? Eigen::Matrix3d(R_cam_fixed.transpose() * e.rotation) : e.rotation,
+                rects->header.stamp, e.decided, fixed};
     }
 
     if (settings.publish_tf && !out->cuboids.empty()) publishTf(*out);
@@ -127,14 +136,16 @@ private:
   struct Track
   {
     std::string class_name;
-    Eigen::Matrix3d rotation;
+    Eigen::Matrix3d rotation;  ///< R_cam_box, or R_fixed_box when in_fixed
     ros::Time stamp;
+    bool decided;  ///< the rotation rests on a face the sides decided (in that frame or in an earlier one)
+    bool in_fixed;
   };
 
-  const Track* findTrack(std::uint16_t id, const std::string& class_name, const ros::Time& stamp) const
+  const Track* findTrack(std::uint16_t id, const std::string& class_name, const ros::Time& stamp, bool fixed) const
   {
     const auto it = tracks_.find(id);
-    if (it == tracks_.end() || it->second.class_name != class_name) return nullptr;
+    if (it == tracks_.end() || it->second.class_name != class_name || it->second.in_fixed != fixed) return nullptr;
     if ((stamp - it->second.stamp).toSec() > track_timeout_) return nullptr;
     return &it->second;
   }

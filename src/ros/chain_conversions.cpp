@@ -190,6 +190,8 @@ Cuboid toCuboidMsg(const core::CuboidEstimate& e, std::uint16_t id, const std::s
   for (int i = 0; i < 6; ++i) c.box_bounds[i] = static_cast<std::uint8_t>(e.box_bounds[i]);
   c.ambiguous = e.ambiguous;
   c.face_margin = static_cast<float>(e.face_margin);
+  c.decided = e.decided;
+  c.face_from_track = e.face_from_track;
   c.dimensions_known = e.known_class;
   c.dimension_error = static_cast<float>(e.dimension_mismatch);
   c.fill_ratio = static_cast<float>(e.fill_ratio);

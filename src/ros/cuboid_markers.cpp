@@ -60,8 +60,8 @@ visualization_msgs::MarkerArrayPtr makeCuboidMarkers(const CuboidArray& cuboids,
     visualization_msgs::Marker text = box;
     text.ns = ns + "/labels";
     text.type = visualization_msgs::Marker::TEXT_VIEW_FACING;
-    text.text =
-        c.class_name + " " + std::to_string(c.id) + (c.partial ? " (partial)" : "") + (c.ambiguous ? " (face?)" : "");
+    text.text = c.class_name + " " + std::to_string(c.id) + (c.partial ? " (partial)" : "") +
+                (c.ambiguous ? " (face?)" : "") + (c.face_from_track ? " (tracked face)" : "");
     text.scale.x = text.scale.y = 0.0;
     text.scale.z = 0.1;
     text.color.r = text.color.g = text.color.b = text.color.a = 1.0f;

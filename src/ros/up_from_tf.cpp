@@ -14,24 +14,28 @@ void UpFromTf::start(const std::string& up_frame, const std::string& user)
   listener_.reset(new tf2_ros::TransformListener(*buffer_));
 }
 
-Eigen::Vector3d UpFromTf::at(const std_msgs::Header& header, const char* without)
+bool UpFromTf::rotation(const std_msgs::Header& header, const char* without, Eigen::Matrix3d* R_cam_fixed)
 {
-  if (!buffer_) return Eigen::Vector3d::Zero();
+  if (!buffer_) return false;
   const ros::Time when = buffer_->canTransform(header.frame_id, up_frame_, header.stamp) ? header.stamp : ros::Time();
   try
   {
-    return tf2::transformToEigen(buffer_->lookupTransform(header.frame_id, up_frame_, when))
-        .linear()
-        .col(2)
-        .normalized();
+    *R_cam_fixed = tf2::transformToEigen(buffer_->lookupTransform(header.frame_id, up_frame_, when)).linear();
+    return true;
   }
   catch (const tf2::TransformException& e)
   {
     if (throttle_.pass("tf"))
       ROS_WARN("%s: no transform %s -> %s (%s): %s this frame", user_.c_str(), up_frame_.c_str(),
                header.frame_id.c_str(), e.what(), without);
-    return Eigen::Vector3d::Zero();
+    return false;
   }
+}
+
+Eigen::Vector3d UpFromTf::at(const std_msgs::Header& header, const char* without)
+{
+  Eigen::Matrix3d r;
+  return rotation(header, without, &r) ? Eigen::Vector3d(r.col(2).normalized()) : Eigen::Vector3d::Zero();
 }
 
 void UpFromTf::applyTo(const std_msgs::Header& header, core::CuboidPoseConfig* pose)

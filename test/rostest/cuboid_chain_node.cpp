@@ -1,5 +1,6 @@
 // rostest of the cuboid chain's wiring, all nodelets in this process's nodelet::Loader (one manager).
 #include "substation_perception/chain/cuboid_pose.h"
+#include "substation_perception/ros/chain_conversions.h"
 #include "substation_perception/ros/conversions.h"
 
 #include <substation_perception/CuboidArray.h>
@@ -17,6 +18,8 @@
 #include <ros/ros.h>
 #include <rosgraph_msgs/Log.h>
 #include <sensor_msgs/PointCloud2.h>
+#include <tf2_eigen/tf2_eigen.h>
+#include <tf2_ros/transform_broadcaster.h>
 
 #include <algorithm>
 #include <cmath>
@@ -379,6 +382,170 @@ TEST_F(BadInput, StampsOutOfOrder)
   EXPECT_TRUE(out->segments.empty());
   EXPECT_TRUE(g_log.saw(rosgraph_msgs::Log::WARN, "points:", "out of order"));
   expectStillRunning();
+}
+
+// ------------------------------------------------------------------------------------------------ track
+// A third CuboidPose in /track, fed rectangles by hand: a cabinet's side seen whole, then cut by the image border
+// to a width that its front fits too. The second frame's face comes from the first's (the track).
+
+/// The rectangle of the box's -x face (box at R, t in the camera frame; catalog cabinet_large 0.8 x 0.6 x 2.0),
+/// `seen` of its 0.6 m width from its -y edge, the rest cut by the image border.
+sp::core::FaceRectangle sideOfCabinet(const Eigen::Matrix3d& R, const Eigen::Vector3d& t, double seen)
+{
+  sp::core::FaceRectangle r;
+  r.normal = -R.col(0);
+  r.axis_u = R.col(2);                  // the 2.0 m height
+  r.axis_v = r.normal.cross(r.axis_u);  // box +y
+  r.center = t - 0.4 * R.col(0) + (0.5 * seen - 0.3) * R.col(1);
+  r.extents = Eigen::Vector2d(2.0, seen);
+  const Eigen::Vector3d hu = 1.0 * r.axis_u, hv = 0.5 * seen * r.axis_v;
+  r.key_points = {{r.center + hu, r.center - hu, r.center + hv, r.center - hv, r.center}};
+  r.corners = {{r.center + hu + hv, r.center - hu + hv, r.center - hu - hv, r.center + hu - hv}};
+  r.side_support = {{100, 100, 100, 100}};
+  if (seen < 0.6)
+  {
+    r.side_cut[sp::core::kSideVPlus] = true;
+    r.side_bound[sp::core::kSideVPlus] = sp::core::Bound::kBorder;
+  }
+  r.edge_rms = 0.002;
+  r.plane_rms = 0.003;
+  r.n_inliers = 20000;
+  r.pixel_size_m = 0.004;
+  r.fill_ratio = 0.97;
+  return r;
+}
+
+// A camera frame of its own: the simulated camera's tf names camera_color_optical_frame too.
+const char* const kTrackCamera = "track_camera_optical_frame";
+
+sp::CuboidConstPtr fitRectangles(ros::Publisher& pub, Recorder<sp::CuboidArray>& out, std::uint16_t id,
+                                 const sp::core::FaceRectangle& face, const ros::Time& stamp)
+{
+  sp::RectangleArray msg;
+  msg.header.stamp = stamp;
+  msg.header.frame_id = kTrackCamera;
+  sp::ObjectRectangles obj;
+  obj.id = id;
+  obj.class_name = "cabinet_large";
+  obj.rectangles.push_back(sp::toFaceRectangleMsg(face));
+  msg.objects.push_back(obj);
+  pub.publish(msg);
+  for (int i = 0; i < 100; ++i)
+  {
+    const auto got = out.byStamp();
+    if (got.count(stamp.toSec()))
+    {
+      const sp::CuboidArrayConstPtr& a = got.at(stamp.toSec());
+      if (a->cuboids.size() != 1u) return nullptr;
+      return sp::CuboidConstPtr(a, &a->cuboids[0]);
+    }
+    ros::WallDuration(0.02).sleep();
+  }
+  return nullptr;
+}
+
+double rotationErrorDeg(const sp::Cuboid& c, const Eigen::Matrix3d& R)
+{
+  const Eigen::Matrix3d est = sp::fromPoseMsg(c.pose.pose).linear();
+  double best = 180.0;
+  for (const Eigen::Matrix3d& s : sp::core::boxSymmetries(Eigen::Vector3d(0.8, 0.6, 2.0), 1e-9))
+    best = std::min(best, Eigen::AngleAxisd(Eigen::Matrix3d(R.transpose() * est * s)).angle() * 180.0 / M_PI);
+  return best;
+}
+
+TEST(Track, AnEarlierWholeViewPicksTheFaceOfACutOne)
+{
+  load("/track/cuboid_pose", "CuboidPose");
+  ros::NodeHandle nh("/track");
+  ros::Publisher pub = nh.advertise<sp::RectangleArray>("rectangles", 5);
+  Recorder<sp::CuboidArray> cuboids;
+  cuboids.subscribe(nh, "cuboids");
+  ros::WallDuration(1.0).sleep();
+  // Box z up (camera -y), its -x face towards the camera; 3 m ahead.
+  Eigen::Matrix3d R;
+  R.col(0) = Eigen::Vector3d::UnitZ();   // box x away from the camera: its -x face looks at it
+  R.col(2) = -Eigen::Vector3d::UnitY();  // box z up
+  R.col(1) = R.col(2).cross(R.col(0));
+  const Eigen::Vector3d t(0.2, 0.0, 3.4);
+  const ros::Time t0(2000.0);
+
+  const sp::CuboidConstPtr whole = fitRectangles(pub, cuboids, 7, sideOfCabinet(R, t, 0.6), t0);
+  ASSERT_TRUE(whole != nullptr);
+  EXPECT_TRUE(whole->decided);
+  EXPECT_FALSE(whole->face_from_track);
+  EXPECT_LT(rotationErrorDeg(*whole, R), 0.01);
+
+  const sp::CuboidConstPtr cut = fitRectangles(pub, cuboids, 7, sideOfCabinet(R, t, 0.3), t0 + ros::Duration(0.1));
+  ASSERT_TRUE(cut != nullptr);
+  EXPECT_TRUE(cut->partial);
+  EXPECT_TRUE(cut->face_from_track);
+  EXPECT_TRUE(cut->decided);
+  EXPECT_LT(rotationErrorDeg(*cut, R), 0.01) << cut->face;
+  EXPECT_LT((sp::fromPoseMsg(cut->pose.pose).translation() - t).norm(), 1e-3);
+  EXPECT_EQ(cut->box_bounds.size(), 6u);
+
+  // Another id seen only cut: nothing to go by, the frame's own guess (the larger front), not decided.
+  const sp::CuboidConstPtr alone = fitRectangles(pub, cuboids, 8, sideOfCabinet(R, t, 0.3), t0 + ros::Duration(0.2));
+  ASSERT_TRUE(alone != nullptr);
+  EXPECT_FALSE(alone->face_from_track);
+  EXPECT_FALSE(alone->decided);
+  EXPECT_GT(rotationErrorDeg(*alone, R), 45.0);
+
+  // Past ~track_timeout (1 s) the track is gone: a cut view alone again.
+  const sp::CuboidConstPtr late = fitRectangles(pub, cuboids, 7, sideOfCabinet(R, t, 0.3), t0 + ros::Duration(2.0));
+  ASSERT_TRUE(late != nullptr);
+  EXPECT_FALSE(late->face_from_track);
+}
+
+TEST(Track, WithUpFrameTheTrackFollowsTheCameraTurningAway)
+{
+  // With ~up_frame (map) the track is kept in the map frame: between the two frames the camera turns 50 deg about
+  // the vertical, so that in the camera frame the box's earlier pose is nearer the wrong face than the right one.
+  load("/track_tf/cuboid_pose", "CuboidPose");
+  ros::NodeHandle nh("/track_tf");
+  ros::Publisher pub = nh.advertise<sp::RectangleArray>("rectangles", 5);
+  Recorder<sp::CuboidArray> cuboids;
+  cuboids.subscribe(nh, "cuboids");
+  tf2_ros::TransformBroadcaster tf;
+  ros::WallDuration(1.0).sleep();
+  Eigen::Matrix3d R_map_cam0;  // optical frame looking along map +x
+  R_map_cam0.col(0) = -Eigen::Vector3d::UnitY();
+  R_map_cam0.col(1) = -Eigen::Vector3d::UnitZ();
+  R_map_cam0.col(2) = Eigen::Vector3d::UnitX();
+  const Eigen::Matrix3d R_map_cam1 =
+      Eigen::AngleAxisd(50.0 * M_PI / 180.0, Eigen::Vector3d::UnitZ()).toRotationMatrix() * R_map_cam0;
+  const ros::Time t0(3000.0), t1 = t0 + ros::Duration(0.1);
+  const auto sendTf = [&](const Eigen::Matrix3d& R_map_cam, const ros::Time& stamp)
+  {
+    Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+    T.linear() = R_map_cam;
+    geometry_msgs::TransformStamped msg = tf2::eigenToTransform(T);
+    msg.header.stamp = stamp;
+    msg.header.frame_id = "map";
+    msg.child_frame_id = kTrackCamera;
+    tf.sendTransform(msg);
+  };
+  for (int i = 0; i < 3; ++i)
+  {
+    sendTf(R_map_cam0, t0);
+    sendTf(R_map_cam1, t1);
+    ros::WallDuration(0.1).sleep();
+  }
+  Eigen::Matrix3d R0;  // the box in the first camera frame, as in the test above
+  R0.col(0) = Eigen::Vector3d::UnitZ();
+  R0.col(2) = -Eigen::Vector3d::UnitY();
+  R0.col(1) = R0.col(2).cross(R0.col(0));
+  const Eigen::Vector3d t0_cam(0.2, 0.0, 3.4);
+  const Eigen::Matrix3d turn = R_map_cam1.transpose() * R_map_cam0;  // camera 0 -> camera 1
+  const Eigen::Matrix3d R1 = turn * R0;
+
+  const sp::CuboidConstPtr whole = fitRectangles(pub, cuboids, 7, sideOfCabinet(R0, t0_cam, 0.6), t0);
+  ASSERT_TRUE(whole != nullptr);
+  EXPECT_TRUE(whole->decided);
+  const sp::CuboidConstPtr cut = fitRectangles(pub, cuboids, 7, sideOfCabinet(R1, turn * t0_cam, 0.3), t1);
+  ASSERT_TRUE(cut != nullptr);
+  EXPECT_TRUE(cut->face_from_track);
+  EXPECT_LT(rotationErrorDeg(*cut, R1), 0.01) << cut->face;
 }
 
 }  // namespace

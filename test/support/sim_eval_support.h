@@ -293,6 +293,90 @@ inline ViewResult evaluateView(const ViewSpec& spec, const Catalog& catalog, con
   return ViewResult();
 }
 
+/// \brief The same view after an earlier frame of the same box (`before`: the robot's previous view of it): box 1's
+/// cuboid there, turned into this view's camera frame as tf would turn it, is what CuboidPose's track gives this
+/// frame (the reference, decided as that fit was); this frame's rectangles are then posed with it, as the CuboidPose
+/// nodelet does. The result is this frame's, scored as evaluateView's (hidden_share included).
+inline ViewResult evaluateAfter(const ViewSpec& before, const ViewSpec& spec, const Catalog& catalog,
+                                const CuboidPipelineConfig& config, const CameraIntrinsics& camera = CameraIntrinsics(),
+                                const DepthNoiseModel& noise = DepthNoiseModel(), int min_pixels = 400)
+{
+  const auto fitOf = [&](const ViewSpec& v, Eigen::Isometry3d& T_map_cam, FrameFit& fit,
+                         std::vector<GroundTruthBox, Eigen::aligned_allocator<GroundTruthBox>>& truth,
+                         CuboidPipelineConfig& c, int& all_pixels)
+  {
+    const Scene scene = buildScene(v, catalog, T_map_cam);
+    const SceneRenderer renderer(scene, camera, noise, v.seed);
+    c = config;
+    if (c.cuboid_pose.upright) c.cuboid_pose.up = T_map_cam.linear().transpose() * Eigen::Vector3d::UnitZ();
+    const int n = camera.width * camera.height;
+    std::vector<float> points(4 * static_cast<std::size_t>(n));
+    std::vector<std::uint16_t> labels(static_cast<std::size_t>(n));
+    FrameBuffers buffers;
+    buffers.points = points.data();
+    buffers.labels = labels.data();
+    renderer.render(T_map_cam, v.seed, buffers);
+    truth = renderer.groundTruth(T_map_cam, labels.data());
+    const std::vector<Detection2D> detections =
+        makeSegmentation(labels.data(), camera.width, camera.height, truth, v.degradation, catalog, v.seed, v.seed);
+    fit = fitCuboids(CloudView::packedXyz(points.data(), camera.width, camera.height),
+                     LabelView::mono16(labels.data(), camera.width, camera.height), detections, catalog, c);
+    all_pixels = static_cast<int>(std::count(labels.begin(), labels.end(), std::uint16_t{1}));
+  };
+  Eigen::Isometry3d T_map_cam0, T_map_cam1;
+  FrameFit fit0, fit1;
+  std::vector<GroundTruthBox, Eigen::aligned_allocator<GroundTruthBox>> truth0, truth1;
+  CuboidPipelineConfig c0, c1;
+  int pixels0 = 0, pixels1 = 0;
+  fitOf(before, T_map_cam0, fit0, truth0, c0, pixels0);
+  fitOf(spec, T_map_cam1, fit1, truth1, c1, pixels1);
+  const InstanceFit* earlier = nullptr;
+  for (const InstanceFit& f : fit0.instances)
+    if (f.id == 1 && f.ok()) earlier = &f;
+  for (InstanceFit& f : fit1.instances)
+  {
+    if (f.id != 1 || !f.ok() || earlier == nullptr) continue;
+    const Eigen::Matrix3d reference =
+        T_map_cam1.linear().transpose() * T_map_cam0.linear() * earlier->cuboid.rotation;  // tf's turn
+    f.cuboid =
+        estimateCuboid(f.rectangles, catalog.find(f.class_name), c1.cuboid_pose, &reference, earlier->cuboid.decided);
+  }
+  for (ViewResult r : scoreFit(fit1, truth1, min_pixels))
+  {
+    if (r.id != 1) continue;
+    if (spec.occluder || spec.hide_share > 0.0)
+    {
+      ViewSpec clear = spec;
+      clear.occluder = false;
+      clear.hide_share = 0.0;
+      Eigen::Isometry3d T;
+      FrameFit unused;
+      std::vector<GroundTruthBox, Eigen::aligned_allocator<GroundTruthBox>> unused_truth;
+      CuboidPipelineConfig unused_config;
+      int all = 0;
+      fitOf(clear, T, unused, unused_truth, unused_config, all);
+      r.hidden_share = all > 0 ? 1.0 - static_cast<double>(r.visible_pixels) / all : 0.0;
+    }
+    return r;
+  }
+  return ViewResult();
+}
+
+/// \brief The earlier view evaluateAfter() gives a view of the harder set: the box whole in the image (the camera
+/// turned onto it) for one cut by the border, the panel not yet in front for an occluded one, 1 m nearer for a
+/// near-cubic one; its own noise.
+inline ViewSpec earlierView(const ViewSpec& spec, bool nearer)
+{
+  ViewSpec v = spec;
+  if (nearer) v.range = std::max(1.0, spec.range - 1.0);
+  v.seed = spec.seed + 7777777;
+  v.aim_off_yaw_deg = 0.0;
+  v.aim_off_pitch_deg = 0.0;
+  v.hide_share = 0.0;
+  v.occluder = false;
+  return v;
+}
+
 /// \brief View categories of the accuracy evaluation (see makeView).
 enum class Category
 {

@@ -78,6 +78,12 @@ struct CuboidEstimate
   /// relative side mismatches) under twice the sides' noise at this range. Not set for partial fits.
   bool ambiguous = false;
   double face_margin = 0.0;
+  /// The sides told this face and orientation apart from every other (face_margin over the sides' noise): a whole
+  /// fit, or a partial one whose cut sides fit no other face. What CuboidPose's track keeps as evidence.
+  bool decided = false;
+  /// The sides did not decide, and the face and orientation were taken from the instance's decided earlier pose
+  /// (the `reference` with reference_decided): time resolved what this frame alone could not.
+  bool face_from_track = false;
   double dimension_mismatch = 0.0;  ///< max |measured - catalog| over whole sides (cut sides: the excess only), m
   double fill_ratio = 0.0;          ///< of the dominant face (AxisSearch)
   double rms_residual = 0.0;        ///< point-to-plane RMS over the faces used (m)
@@ -110,9 +116,13 @@ Eigen::Matrix3d canonicalRotation(const Eigen::Matrix3d& rotation, const Eigen::
 
 /// \brief Estimates the cuboid from the rectangles of one instance's faces (the dominant face first;
 /// extra faces must be near-orthogonal to it, as PlaneSegmentation returns them). `dimensions` is the
-/// catalog entry, nullptr for an unknown class. Throws ConfigError for an invalid config.
+/// catalog entry, nullptr for an unknown class. `reference`: the instance's earlier rotation in this camera frame
+/// (CuboidPose's track), which picks the canonical equivalent; with reference_decided (that rotation rested on a
+/// decided face), it also picks the face where this frame's sides fit several (a cut or occluded face, a near-cubic
+/// box at range) and lies within 45 deg of one of them. Throws ConfigError for an invalid config.
 CuboidEstimate estimateCuboid(const std::vector<FaceRectangle>& faces, const Eigen::Vector3d* dimensions,
-                              const CuboidPoseConfig& config, const Eigen::Matrix3d* reference = nullptr);
+                              const CuboidPoseConfig& config, const Eigen::Matrix3d* reference = nullptr,
+                              bool reference_decided = false);
 
 }  // namespace core
 }  // namespace substation_perception

@@ -29,6 +29,9 @@ public:
   /// warning naming both frames and what is done without it: `without`). Never waits for tf: the stamp's
   /// transform when tf has it, else the newest (up turns little between the two).
   Eigen::Vector3d at(const std_msgs::Header& header, const char* without);
+  /// \brief The rotation of up_frame in header.frame_id (R_cam_fixed), as at() finds it; false (with the same
+  /// throttled warning) without ~up_frame or the transform.
+  bool rotation(const std_msgs::Header& header, const char* without, Eigen::Matrix3d* R_cam_fixed);
   /// \brief For upright enclosures (pose->upright with ~up_frame): pose->up from tf; a frame tf cannot place is
   /// fitted without the prior (upright cleared). Without ~up_frame pose->up stays the camera held level.
   void applyTo(const std_msgs::Header& header, core::CuboidPoseConfig* pose);

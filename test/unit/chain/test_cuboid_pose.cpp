@@ -387,6 +387,52 @@ TEST(CuboidPose, FacesTheSidesCannotTellApartAreFlaggedAmbiguous)
   EXPECT_FALSE(close.partial);
 }
 
+TEST(CuboidPose, ADecidedTrackPicksTheFaceWhereTheCutSidesFitSeveral)
+{
+  // The cabinet's side (box -x, 0.6 x 2.0 m), half of its width cut by the image border: 0.3 m seen, which the side
+  // and the 0.8 m front fit alike. Alone the frame cannot tell them apart (and takes the larger front); the
+  // instance's decided pose of an earlier frame (8 deg off: the box turned in the image since) picks the side.
+  const Eigen::Matrix3d R = sp::testing::uprightFacing(80.0);
+  const Eigen::Vector3d t(0.1, 0.0, 3.0);
+  // The seen half: the face of a 0.8 x 0.3 x 2.0 box whose -y half it is; its +v side (box +y) is the cut one.
+  sp::FaceRectangle half = faceOf(R, t - 0.15 * R.col(1), Eigen::Vector3d(0.8, 0.3, 2.0), 0, -1);
+  ASSERT_GT(half.axis_v.dot(R.col(1)), 0.99);
+  half.side_cut[sp::kSideVPlus] = true;
+  half.side_bound[sp::kSideVPlus] = sp::Bound::kBorder;
+  const sp::CuboidPoseConfig config;
+
+  const sp::CuboidEstimate alone = sp::estimateCuboid({half}, &kCabinet, config);
+  ASSERT_TRUE(alone.ok());
+  EXPECT_TRUE(alone.partial);
+  EXPECT_FALSE(alone.decided) << "margin " << alone.face_margin;
+  EXPECT_GT(rotationErrorDeg(alone.rotation, R, kCabinet), 45.0) << "the frame alone takes the front";
+
+  const Eigen::Matrix3d earlier = sp::testing::rot(Eigen::Vector3d::UnitY(), 8.0) * R;
+  const sp::CuboidEstimate tracked = sp::estimateCuboid({half}, &kCabinet, config, &earlier, true);
+  ASSERT_TRUE(tracked.ok());
+  EXPECT_TRUE(tracked.face_from_track);
+  EXPECT_TRUE(tracked.decided);
+  EXPECT_LT(rotationErrorDeg(tracked.rotation, R, kCabinet), 1e-6);
+  EXPECT_LT((tracked.position - t).norm(), 1e-6) << "anchored at the side's real edge, the catalog width beyond it";
+
+  // An undecided earlier pose (itself a guess) only picks the symmetric equivalent: the frame's own face.
+  const sp::CuboidEstimate guessed = sp::estimateCuboid({half}, &kCabinet, config, &earlier, false);
+  EXPECT_FALSE(guessed.face_from_track);
+  EXPECT_GT(rotationErrorDeg(guessed.rotation, R, kCabinet), 45.0);
+  // A decided pose tipped 60 deg forward, far from every face the sides allow, is not this box's: ignored.
+  const Eigen::Matrix3d other = sp::testing::rot(Eigen::Vector3d::UnitX(), 60.0) * R;
+  const sp::CuboidEstimate unrelated = sp::estimateCuboid({half}, &kCabinet, config, &other, true);
+  EXPECT_FALSE(unrelated.face_from_track);
+  EXPECT_FALSE(unrelated.decided);
+  // A frame whose sides decide keeps its face whatever the track says.
+  const sp::FaceRectangle whole = faceOf(R, t, kCabinet, 0, -1);
+  const Eigen::Matrix3d front = sp::testing::uprightFacing(-10.0);
+  const sp::CuboidEstimate own = sp::estimateCuboid({whole}, &kCabinet, config, &front, true);
+  EXPECT_TRUE(own.decided);
+  EXPECT_FALSE(own.face_from_track);
+  EXPECT_LT(rotationErrorDeg(own.rotation, R, kCabinet), 1e-6);
+}
+
 TEST(CuboidPose, BadInputGivesAStatus)
 {
   const sp::CuboidPoseConfig config;
