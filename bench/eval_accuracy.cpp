@@ -2,7 +2,8 @@
 // fractions; the same views through a paper-like configuration for comparison; and the scenes of
 // config/scenes/*.yaml along their camera paths.
 //
-//   eval_accuracy [--views N] [--scene-frames N] [--stride S] [--refit-sample N] [--no-baseline]
+//   eval_accuracy [--views N] [--scene-frames N] [--stride S] [--refit-sample N] [--isotropic-refit]
+//                 [--no-baseline]
 //   eval_accuracy --hard [--views N] [--no-baseline] [--upright-tolerance DEG]
 //   --upright: the first tables with ~upright (up from the camera pose, as tf gives it)
 //
@@ -135,6 +136,7 @@ int main(int argc, char** argv)
 {
   int views = 30, scene_frames = 40, stride = sp::MaskCropConfig().stride;
   int refit_sample = sp::PlaneSegmentationConfig().refit_sample_size;
+  bool isotropic_refit = false;  // the refit's orthogonal regression instead of the noise along the view ray
   bool baseline = true, hard = false;
   bool views_given = false;
   double upright_tolerance = 0.0;
@@ -169,12 +171,14 @@ int main(int argc, char** argv)
       refit_sample = std::atoi(argv[++i]);
     else if (!std::strcmp(argv[i], "--no-baseline"))
       baseline = false;
+    else if (!std::strcmp(argv[i], "--isotropic-refit"))
+      isotropic_refit = true;
     else
     {
       std::fprintf(
           stderr,
           "usage: %s [--hard [--upright-tolerance DEG]] [--upright] [--views N] [--scene-frames N] [--stride S] "
-          "[--refit-sample N] [--no-baseline]\n",
+          "[--refit-sample N] [--isotropic-refit] [--no-baseline]\n",
           argv[0]);
       return 2;
     }
@@ -183,6 +187,7 @@ int main(int argc, char** argv)
   sp::CuboidPipelineConfig ours;
   ours.mask_crop.stride = stride;
   ours.plane_segmentation.refit_sample_size = refit_sample;
+  ours.plane_segmentation.noise_along_ray = !isotropic_refit;
   ours.cuboid_pose.upright = upright;
   const sp::CuboidPipelineConfig paper = paperLike();
   if (hard) return runHard(views_given ? views : 60, baseline, catalog, ours, paper, upright_tolerance);

@@ -65,8 +65,13 @@ struct Moments
     zz += wt * z * z;
   }
 
-  /// Least-squares plane; false when there is no weight or the points are collinear.
-  bool plane(Eigen::Vector3d& normal, double& offset, Eigen::Vector3d& centroid) const
+  /// Least-squares plane of points whose noise lies along `ray` (a depth camera's: along the view ray; nullptr:
+  /// isotropic noise, orthogonal regression); false
+  /// when there is no weight or the points are collinear. With scatter C = A + s^2 r r^T (A: the spread within
+  /// the plane, n its null direction), C n = s^2 (r . n) r, so the normal is C^-1 r exactly, however large the
+  /// noise. The smallest eigenvector of C (orthogonal regression) is that only for isotropic noise: where the depth
+  /// noise is as large as the face (small boxes at 4-6 m) it tilts towards the view ray's side, or turns edge-on.
+  bool plane(const Eigen::Vector3d* ray, Eigen::Vector3d& normal, double& offset, Eigen::Vector3d& centroid) const
   {
     if (!(w > 0.0)) return false;
     centroid = Eigen::Vector3d(sx, sy, sz) / w;
@@ -75,8 +80,19 @@ struct Moments
     c -= centroid * centroid.transpose();
     Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig;
     eig.computeDirect(c);
-    if (!(eig.eigenvalues()(1) > 0.0) || eig.eigenvalues()(1) < 1e-6 * eig.eigenvalues()(2)) return false;
-    normal = eig.eigenvectors().col(0).normalized();
+    const Eigen::Vector3d lambda = eig.eigenvalues();
+    if (!(lambda(1) > 0.0) || lambda(1) < 1e-6 * lambda(2)) return false;
+    if (ray == nullptr)
+    {
+      normal = eig.eigenvectors().col(0).normalized();
+      offset = -normal.dot(centroid);
+      return true;
+    }
+    // C^-1 r through the eigenvectors; a noise-free plane's zero eigenvalue floored (its direction then wins).
+    const Eigen::Vector3d along = eig.eigenvectors().transpose() * *ray;
+    Eigen::Vector3d n = Eigen::Vector3d::Zero();
+    for (int k = 0; k < 3; ++k) n += along(k) / std::max(lambda(k), 1e-12 * lambda(2)) * eig.eigenvectors().col(k);
+    normal = n.norm() > 0.0 ? Eigen::Vector3d(n.normalized()) : Eigen::Vector3d(eig.eigenvectors().col(0));
     offset = -normal.dot(centroid);
     return true;
   }
@@ -246,6 +262,7 @@ struct Sample
 {
   std::vector<float> x, y, z, inv_t, w;              // w = noise weight (t0 / t)^2
   Eigen::Vector3d centre = Eigen::Vector3d::Zero();  // in workspace coordinates
+  Eigen::Vector3d ray = Eigen::Vector3d::UnitZ();    // unit view ray to the centre: the depth noise's direction
   int padded = 0;
 
   void gather(const Workspace& ws, const std::vector<int>& points, float band_scale)
@@ -257,6 +274,8 @@ struct Sample
     centre.setZero();
     for (const int i : points) centre += ws.point(i).cast<double>();
     if (s > 0) centre /= s;
+    const Eigen::Vector3d from_camera = centre + ws.origin;  // the camera sits at -origin
+    if (from_camera.norm() > 0.0) ray = from_camera.normalized();
     const Eigen::Vector3f c = centre.cast<float>();
     for (int k = 0; k < s; ++k)
     {
@@ -273,7 +292,7 @@ struct Sample
 
 /// Iteratively reweighted least squares on a sample: Tukey weights (1 - (r/t)^2)^2 inside the band times
 /// the noise weight (t0 / t)^2. Moments in 4 float lanes over blocks of 256 points, summed in double.
-Plane refit(const Sample& sample, Plane plane, int iterations)
+Plane refit(const Sample& sample, Plane plane, int iterations, bool along_ray)
 {
   using namespace detail;
   // Work relative to the sample centre: d' = d + n . centre.
@@ -326,7 +345,7 @@ Plane refit(const Sample& sample, Plane plane, int iterations)
     weighted.yz = sum[8];
     weighted.zz = sum[9];
     Plane next;
-    if (!weighted.plane(next.n, next.d, next.centroid)) break;
+    if (!weighted.plane(along_ray ? &sample.ray : nullptr, next.n, next.d, next.centroid)) break;
     if (next.n.dot(plane.n) < 0.0)
     {
       next.n = -next.n;
@@ -640,7 +659,7 @@ Plane refitOwned(const Workspace& ws, float owner, int available, const Plane& p
 {
   subsample(ws, owner, available, config.refit_sample_size, rng, buffers.points);
   buffers.sample.gather(ws, buffers.points, static_cast<float>(config.refit_band_scale));
-  Plane refitted = refit(buffers.sample, plane, iterations);
+  Plane refitted = refit(buffers.sample, plane, iterations, config.noise_along_ray);
   orientTowardsCamera(refitted, ws.origin);
   return refitted;
 }

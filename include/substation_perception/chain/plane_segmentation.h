@@ -38,6 +38,9 @@ struct PlaneSegmentationConfig
   /// truncated that tightly creeps towards its start (a 3-point hypothesis), so it weighs points up to
   /// refit_band_scale bands away.
   double refit_band_scale = 1.5;
+  /// The refit takes the depth noise to lie along the view ray (a depth camera's), not equal in every direction
+  /// (orthogonal regression): the plane of a face whose noise is as large as the face itself stays the face.
+  bool noise_along_ray = true;
   int max_planes = 3;                         ///< 1 disables the search for side faces
   int min_inliers = 30;                       ///< every plane needs this many inliers ...
   double min_face_fraction = 0.04;            ///< ... and a second / third plane this fraction of the segment

@@ -12,6 +12,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <string>
@@ -135,13 +136,28 @@ TEST(DepthImageView, TheChainFitsTheSameCuboidsThroughTheDepthImage)
   const sp::FrameFit from_render =
       sp::fitCuboids(sp::CloudView::packedXyz(f.rendered.data(), f.camera.width, f.camera.height), f.labelView(),
                      detections, f.catalog, config);
+  // A partial fit's centre along its cut side is unobservable (it moves with any change of the input; the map
+  // leaves such fits out): there the face it saw is compared, its plane, within its single-frame precision (up to
+  // half a degree at 6 m, where a different refit sample is another draw of the noise).
+  int whole = 0, partial = 0;
   for (std::size_t i = 0; i < from_cloud.instances.size(); ++i)
   {
-    if (!from_cloud.instances[i].ok() || !from_render.instances[i].ok() ||
-        from_cloud.instances[i].cuboid.face != from_render.instances[i].cuboid.face)
+    const sp::InstanceFit& a = from_cloud.instances[i];
+    const sp::InstanceFit& b = from_render.instances[i];
+    if (!a.ok() || !b.ok() || a.cuboid.face != b.cuboid.face) continue;
+    if (!a.cuboid.partial && !b.cuboid.partial)
+    {
+      ++whole;
+      EXPECT_LT((a.cuboid.position - b.cuboid.position).norm(), 0.01) << "instance " << a.id;
       continue;
-    EXPECT_LT((from_cloud.instances[i].cuboid.position - from_render.instances[i].cuboid.position).norm(), 0.01);
+    }
+    ++partial;
+    const sp::FaceRectangle &fa = a.rectangles.front(), &fb = b.rectangles.front();
+    EXPECT_LT(std::acos(std::min(1.0, fa.normal.dot(fb.normal))) * 180.0 / M_PI, 1.0) << "instance " << a.id;
+    EXPECT_LT(std::abs(fa.normal.dot(fa.center - fb.center)), 0.005) << "instance " << a.id;
   }
+  EXPECT_GE(whole, 1);
+  EXPECT_GE(partial, 4);
 }
 
 TEST(DepthImageView, BoxDepthMeasuresTheSameDistances)

@@ -8,6 +8,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <set>
 
 namespace sp = substation_perception::core;
@@ -38,6 +39,21 @@ TEST(PlaneSegmentation, ThresholdGrowsWithRangeSquared)
   EXPECT_DOUBLE_EQ(c.threshold(3.0), c.distance_threshold);
 }
 
+/// The pixels of a box's -y face (from the noise-free render: a selection by the noisy points would cut the noise
+/// where it reaches past the face's sides, and tilt the fit).
+std::vector<int> frontFacePixels(const SynthBox& b)
+{
+  const SynthFrame clean = sp::testing::render({b});
+  std::vector<int> out;
+  for (int i = 0; i < clean.camera.width * clean.camera.height; ++i)
+  {
+    if (clean.labels[i] != b.id) continue;
+    const Eigen::Vector3d p(clean.points[4 * i], clean.points[4 * i + 1], clean.points[4 * i + 2]);
+    if (std::abs((b.R.transpose() * (p - b.t)).y() + 0.5 * b.dims.y()) < 1e-4) out.push_back(i);
+  }
+  return out;
+}
+
 TEST(PlaneSegmentation, FitsANoisyFaceWithTheNormalTowardsTheCamera)
 {
   for (const std::uint64_t seed : {1u, 2u, 3u})
@@ -52,7 +68,7 @@ TEST(PlaneSegmentation, FitsANoisyFaceWithTheNormalTowardsTheCamera)
     const sp::PlaneSegmentationConfig config;
     sp::PlaneSegmentationConfig one = config;
     one.max_planes = 1;
-    const sp::PlaneSegmentationResult r = sp::segmentPlanes(f.cloud(), segment(f, 1), one);
+    const sp::PlaneSegmentationResult r = sp::segmentPlanes(f.cloud(), frontFacePixels(b), one);
     ASSERT_TRUE(r.ok()) << r.message;
     ASSERT_EQ(r.faces.size(), 1u);
     const sp::PlaneFace& face = r.faces[0];
@@ -65,6 +81,36 @@ TEST(PlaneSegmentation, FitsANoisyFaceWithTheNormalTowardsTheCamera)
     EXPECT_GT(face.inlier_ratio, 0.5);
     EXPECT_TRUE(std::is_sorted(face.inliers.begin(), face.inliers.end()));
   }
+}
+
+TEST(PlaneSegmentation, FarFaceAtASlantKeepsItsNormalUnderDepthNoise)
+{
+  // At 5 m a D435's depth noise (6.5 cm) is a fifth of the face's spread: orthogonal regression, which takes the
+  // noise to be equal in every direction, turns the normal by ~1.5 deg towards the view ray's side; the refit with
+  // the noise along the ray does not (every point of the face, so that only the bias is left).
+  double along_ray = 0.0, isotropic = 0.0;
+  const int n = 5;
+  for (int seed = 1; seed <= n; ++seed)
+  {
+    SynthBox b;
+    b.R = sp::testing::uprightFacing(20.0, 10.0);
+    b.t = Eigen::Vector3d(0.1, 0.0, 5.0);
+    const SynthFrame f = sp::testing::render({b}, {}, kD435, static_cast<std::uint64_t>(seed));
+    for (const bool ray : {true, false})
+    {
+      sp::PlaneSegmentationConfig c;
+      c.max_planes = 1;
+      c.refit_sample_size = 0;
+      c.noise_along_ray = ray;
+      const sp::PlaneSegmentationResult r = sp::segmentPlanes(f.cloud(), frontFacePixels(b), c);
+      ASSERT_TRUE(r.ok()) << r.message;
+      (ray ? along_ray : isotropic) += angleDeg(r.faces[0].normal, -b.R.col(1)) / n;
+    }
+  }
+  std::printf("normal error at 5 m, 20 deg slant (mean of %d seeds): along the ray %.2f deg, isotropic %.2f deg\n", n,
+              along_ray, isotropic);
+  EXPECT_LT(along_ray, 0.3);
+  EXPECT_GT(isotropic, 1.0) << "the bias the ray model removes";
 }
 
 TEST(PlaneSegmentation, CornerViewGivesThreeOrthogonalDisjointFaces)
