@@ -513,6 +513,9 @@ SideImage sideImageOf(const Sides& sides, const PlaneFrame& frame, double fx, do
   return out;
 }
 
+/// Pixels without depth the occlusion probe steps over to the first valid one beyond.
+constexpr int kInvalidBandPx = 4;
+
 /// Per side, how many of its supporting boundary pixels lie at the image border, are occluded, or look
 /// onto a fold.
 struct SideEvidence
@@ -558,15 +561,21 @@ SideEvidence probeSides(const CloudView& cloud, const detail::PointReader& reade
       continue;
     }
     const int su = static_cast<int>(step[k].x()), sv = static_cast<int>(step[k].y());
-    if (inImage(b.u + su * probe, b.v + sv * probe))
+    // The first valid pixel from the probe on: a depth camera leaves a band without depth along an occluder's edge
+    // (the stereo shadow, mixed pixels), a few pixels wide.
+    bool nearer = false;
+    for (int d = probe; d <= probe + kInvalidBandPx && inImage(b.u + su * d, b.v + sv * d); ++d)
     {
-      const Eigen::Vector3f q = reader.pixel(b.u + su * probe, b.v + sv * probe);
+      const Eigen::Vector3f q = reader.pixel(b.u + su * d, b.v + sv * d);
+      if (!detail::usable(q)) continue;
       const double margin_m = std::max(config.occlusion_margin_m, config.occlusion_margin_rel * b.p.z());
-      if (detail::usable(q) && q.z() < b.p.z() - margin_m)
-      {
-        ++occluded[k];
-        continue;
-      }
+      nearer = q.z() < b.p.z() - margin_m;
+      break;
+    }
+    if (nearer)
+    {
+      ++occluded[k];
+      continue;
     }
     if (inImage(b.u + su * fold_probe, b.v + sv * fold_probe))
     {

@@ -8,6 +8,7 @@
 
 #include <gtest/gtest.h>
 
+#include <functional>
 #include <random>
 
 namespace sp = substation_perception::core;
@@ -27,11 +28,13 @@ struct Fitted
 /// The dominant face's rectangle of a box (mask eroded by 2 px and decimated by `stride`, as in the chain;
 /// AxisSearch reads the stride off the inliers).
 /// exact_stride: that stride whatever the mask's size (else it is the largest, as MaskCrop's adaptive stride).
+/// edit: changes the rendered frame before the fit (a sensor's artefacts).
 Fitted fit(const std::vector<SynthBox>& boxes, double noise = 0.0, std::uint64_t seed = 1, int stride = 2,
-           bool exact_stride = false)
+           bool exact_stride = false, const std::function<void(SynthFrame&)>& edit = nullptr)
 {
   Fitted out;
   out.frame = sp::testing::render(boxes, {}, noise, seed);
+  if (edit) edit(out.frame);
   sp::MaskCropConfig crop_config;
   crop_config.stride = stride;
   if (exact_stride) crop_config.stride_min_pixels = 0;
@@ -224,6 +227,40 @@ TEST(AxisSearch, OccludedSideIsCut)
             << sp::toString(f.rect.side_bound[k]);
       }
     }
+  }
+}
+
+TEST(AxisSearch, OccludedSideIsFoundAcrossABandWithoutDepth)
+{
+  // A depth camera leaves the pixels along an occluder's edge without depth (the stereo shadow, mixed pixels): here
+  // the last 3 pixels of the face before the post. The probe steps over them to the post.
+  SynthBox b;
+  b.R = sp::testing::uprightFacing(0.0);
+  b.t = Eigen::Vector3d(0.0, 0.0, 3.3);
+  SynthBox post;
+  post.id = 0;
+  post.dims = Eigen::Vector3d(0.5, 3.0, 0.1);
+  post.t = Eigen::Vector3d(0.45, 0.0, 2.0);
+  const auto shadow = [](SynthFrame& f)
+  {
+    for (int v = 0; v < f.camera.height; ++v)
+      for (int u = 3; u + 1 < f.camera.width; ++u)
+        if (f.labels[f.index(u, v)] == 1 && f.labels[f.index(u + 1, v)] == 0 &&
+            f.points[4 * f.index(u + 1, v) + 2] < f.points[4 * f.index(u, v) + 2] - 0.3f)
+          for (int k = 0; k < 3; ++k)
+          {
+            f.setInvalid(u - k, v);
+            f.setLabel(u - k, v, 0);
+          }
+  };
+  for (const int stride : {1, 4})
+  {
+    const Fitted f = fit({b, post}, 0.0, 1, stride, true, shadow);
+    ASSERT_TRUE(f.rect.ok());
+    const Eigen::Vector3d out[4] = {f.rect.axis_u, -f.rect.axis_u, f.rect.axis_v, -f.rect.axis_v};
+    for (int k = 0; k < 4; ++k)
+      EXPECT_EQ(f.rect.side_bound[k], out[k].x() > 0.9 ? sp::Bound::kOccluded : sp::Bound::kEdge)
+          << "stride " << stride << ", side " << k << ": " << sp::toString(f.rect.side_bound[k]);
   }
 }
 
