@@ -66,11 +66,10 @@ struct Moments
   }
 
   /// Least-squares plane of points whose noise lies along `ray` (a depth camera's: along the view ray; nullptr:
-  /// isotropic noise, orthogonal regression); false
-  /// when there is no weight or the points are collinear. With scatter C = A + s^2 r r^T (A: the spread within
-  /// the plane, n its null direction), C n = s^2 (r . n) r, so the normal is C^-1 r exactly, however large the
-  /// noise. The smallest eigenvector of C (orthogonal regression) is that only for isotropic noise: where the depth
-  /// noise is as large as the face (small boxes at 4-6 m) it tilts towards the view ray's side, or turns edge-on.
+  /// isotropic noise, orthogonal regression); false when there is no weight or the points are collinear. With
+  /// scatter C = A + s^2 r r^T (A: the spread within the plane, n its null direction), C n = s^2 (r . n) r, so the
+  /// normal is C^-1 r. The smallest eigenvector of C (orthogonal regression) is that only for isotropic noise: a
+  /// face at a slant tilts towards the view ray's side by ~s^2 / (its spread), 1.5 deg for a cabinet at 5 m.
   bool plane(const Eigen::Vector3d* ray, Eigen::Vector3d& normal, double& offset, Eigen::Vector3d& centroid) const
   {
     if (!(w > 0.0)) return false;
@@ -82,7 +81,14 @@ struct Moments
     eig.computeDirect(c);
     const Eigen::Vector3d lambda = eig.eigenvalues();
     if (!(lambda(1) > 0.0) || lambda(1) < 1e-6 * lambda(2)) return false;
-    if (ray == nullptr)
+    // The ray model only where the face is resolved (its smaller spread at least kResolved times the noise, in
+    // variance): a face no wider than its depth noise (a small box at 4-6 m) shows no orientation, and C^-1 r then
+    // turns towards r, facing the camera whatever the face does (bay scene beyond 4 m: rotation p90 23 deg; with
+    // the gate 5 deg). There orthogonal regression, unless it lies edge-on to the view ray (more than 80 deg off,
+    // where no depth camera sees a face): then the ray's plane, the only one the camera could have seen.
+    constexpr double kResolved = 10.0, kMinCosIncidence = 0.17;
+    const bool resolved = lambda(1) >= kResolved * lambda(0);
+    if (ray == nullptr || (!resolved && std::abs(eig.eigenvectors().col(0).dot(*ray)) >= kMinCosIncidence))
     {
       normal = eig.eigenvectors().col(0).normalized();
       offset = -normal.dot(centroid);
