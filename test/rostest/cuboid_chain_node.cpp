@@ -171,6 +171,9 @@ TEST_F(CuboidChain, ServiceGivesTheSameCuboidsAsTheTopics)
       const auto& a = srv.response.cuboids.cuboids[i].pose.pose.position;
       const auto& b = kv.second->cuboids[i].pose.pose.position;
       EXPECT_EQ(srv.response.cuboids.cuboids[i].id, kv.second->cuboids[i].id);
+      // The service fits each call alone; CuboidPose's track may have picked the face of an undecided fit.
+      EXPECT_FALSE(srv.response.cuboids.cuboids[i].face_from_track);
+      if (kv.second->cuboids[i].face_from_track) continue;
       EXPECT_NEAR(a.x, b.x, 1e-3);
       EXPECT_NEAR(a.y, b.y, 1e-3);
       EXPECT_NEAR(a.z, b.z, 1e-3);
