@@ -260,22 +260,50 @@ inline std::vector<ViewResult> scoreFrame(const SceneRenderer& renderer, const E
   return scoreFit(fit, truth, min_pixels);
 }
 
-/// \brief Renders a view and fits it; scores box 1 (rendered = false when it has too few pixels).
-inline ViewResult evaluateView(const ViewSpec& spec, const Catalog& catalog, const CuboidPipelineConfig& config,
-                               const CameraIntrinsics& camera = CameraIntrinsics(),
-                               const DepthNoiseModel& noise = DepthNoiseModel(), int min_pixels = 400)
+/// \brief A view rendered and fitted: the frame's fit, its ground truth, the camera pose and the config used (up
+/// from the camera pose, as tf gives it, when upright).
+struct FittedView
 {
-  Eigen::Isometry3d T_map_cam;
-  const Scene scene = buildScene(spec, catalog, T_map_cam);
+  FrameFit fit;
+  std::vector<GroundTruthBox, Eigen::aligned_allocator<GroundTruthBox>> truth;
+  Eigen::Isometry3d T_map_cam = Eigen::Isometry3d::Identity();
+  CuboidPipelineConfig config;
+};
+
+inline FittedView fitView(const ViewSpec& spec, const Catalog& catalog, const CuboidPipelineConfig& config,
+                          const CameraIntrinsics& camera, const DepthNoiseModel& noise)
+{
+  FittedView out;
+  const Scene scene = buildScene(spec, catalog, out.T_map_cam);
   const SceneRenderer renderer(scene, camera, noise, spec.seed);
-  CuboidPipelineConfig c = config;
-  if (c.cuboid_pose.upright) c.cuboid_pose.up = T_map_cam.linear().transpose() * Eigen::Vector3d::UnitZ();  // tf's up
-  for (ViewResult r : scoreFrame(renderer, T_map_cam, spec.seed, spec.degradation, catalog, c, min_pixels))
+  out.config = config;
+  if (out.config.cuboid_pose.upright)
+    out.config.cuboid_pose.up = out.T_map_cam.linear().transpose() * Eigen::Vector3d::UnitZ();  // tf's up
+  const int n = camera.width * camera.height;
+  std::vector<float> points(4 * static_cast<std::size_t>(n));
+  std::vector<std::uint16_t> labels(static_cast<std::size_t>(n));
+  FrameBuffers buffers;
+  buffers.points = points.data();
+  buffers.labels = labels.data();
+  renderer.render(out.T_map_cam, spec.seed, buffers);
+  out.truth = renderer.groundTruth(out.T_map_cam, labels.data());
+  const std::vector<Detection2D> detections = makeSegmentation(labels.data(), camera.width, camera.height, out.truth,
+                                                               spec.degradation, catalog, spec.seed, spec.seed);
+  out.fit = fitCuboids(CloudView::packedXyz(points.data(), camera.width, camera.height),
+                       LabelView::mono16(labels.data(), camera.width, camera.height), detections, catalog, out.config);
+  return out;
+}
+
+/// \brief Box 1's result of a fitted view (rendered = false when it has too few pixels), with the share of its
+/// pixels that the view's occluder hides (from a render without it).
+inline ViewResult resultOf(const FittedView& view, const ViewSpec& spec, const Catalog& catalog,
+                           const CameraIntrinsics& camera, const DepthNoiseModel& noise, int min_pixels)
+{
+  for (ViewResult r : scoreFit(view.fit, view.truth, min_pixels))
   {
     if (r.id != 1) continue;
     if (spec.occluder || spec.hide_share > 0.0)
     {
-      // The box's pixels without the occluder: the share it hides.
       ViewSpec clear = spec;
       clear.occluder = false;
       clear.hide_share = 0.0;
@@ -293,6 +321,14 @@ inline ViewResult evaluateView(const ViewSpec& spec, const Catalog& catalog, con
   return ViewResult();
 }
 
+/// \brief Renders a view and fits it; scores box 1 (rendered = false when it has too few pixels).
+inline ViewResult evaluateView(const ViewSpec& spec, const Catalog& catalog, const CuboidPipelineConfig& config,
+                               const CameraIntrinsics& camera = CameraIntrinsics(),
+                               const DepthNoiseModel& noise = DepthNoiseModel(), int min_pixels = 400)
+{
+  return resultOf(fitView(spec, catalog, config, camera, noise), spec, catalog, camera, noise, min_pixels);
+}
+
 /// \brief The same view after an earlier frame of the same box (`before`: the robot's previous view of it): box 1's
 /// cuboid there, turned into this view's camera frame as tf would turn it, is what CuboidPose's track gives this
 /// frame (the reference, decided as that fit was); this frame's rectangles are then posed with it, as the CuboidPose
@@ -301,65 +337,20 @@ inline ViewResult evaluateAfter(const ViewSpec& before, const ViewSpec& spec, co
                                 const CuboidPipelineConfig& config, const CameraIntrinsics& camera = CameraIntrinsics(),
                                 const DepthNoiseModel& noise = DepthNoiseModel(), int min_pixels = 400)
 {
-  const auto fitOf = [&](const ViewSpec& v, Eigen::Isometry3d& T_map_cam, FrameFit& fit,
-                         std::vector<GroundTruthBox, Eigen::aligned_allocator<GroundTruthBox>>& truth,
-                         CuboidPipelineConfig& c, int& all_pixels)
+  const FittedView earlier = fitView(before, catalog, config, camera, noise);
+  FittedView now = fitView(spec, catalog, config, camera, noise);
+  const InstanceFit* track = nullptr;
+  for (const InstanceFit& f : earlier.fit.instances)
+    if (f.id == 1 && f.ok()) track = &f;
+  for (InstanceFit& f : now.fit.instances)
   {
-    const Scene scene = buildScene(v, catalog, T_map_cam);
-    const SceneRenderer renderer(scene, camera, noise, v.seed);
-    c = config;
-    if (c.cuboid_pose.upright) c.cuboid_pose.up = T_map_cam.linear().transpose() * Eigen::Vector3d::UnitZ();
-    const int n = camera.width * camera.height;
-    std::vector<float> points(4 * static_cast<std::size_t>(n));
-    std::vector<std::uint16_t> labels(static_cast<std::size_t>(n));
-    FrameBuffers buffers;
-    buffers.points = points.data();
-    buffers.labels = labels.data();
-    renderer.render(T_map_cam, v.seed, buffers);
-    truth = renderer.groundTruth(T_map_cam, labels.data());
-    const std::vector<Detection2D> detections =
-        makeSegmentation(labels.data(), camera.width, camera.height, truth, v.degradation, catalog, v.seed, v.seed);
-    fit = fitCuboids(CloudView::packedXyz(points.data(), camera.width, camera.height),
-                     LabelView::mono16(labels.data(), camera.width, camera.height), detections, catalog, c);
-    all_pixels = static_cast<int>(std::count(labels.begin(), labels.end(), std::uint16_t{1}));
-  };
-  Eigen::Isometry3d T_map_cam0, T_map_cam1;
-  FrameFit fit0, fit1;
-  std::vector<GroundTruthBox, Eigen::aligned_allocator<GroundTruthBox>> truth0, truth1;
-  CuboidPipelineConfig c0, c1;
-  int pixels0 = 0, pixels1 = 0;
-  fitOf(before, T_map_cam0, fit0, truth0, c0, pixels0);
-  fitOf(spec, T_map_cam1, fit1, truth1, c1, pixels1);
-  const InstanceFit* earlier = nullptr;
-  for (const InstanceFit& f : fit0.instances)
-    if (f.id == 1 && f.ok()) earlier = &f;
-  for (InstanceFit& f : fit1.instances)
-  {
-    if (f.id != 1 || !f.ok() || earlier == nullptr) continue;
+    if (f.id != 1 || !f.ok() || track == nullptr) continue;
     const Eigen::Matrix3d reference =
-        T_map_cam1.linear().transpose() * T_map_cam0.linear() * earlier->cuboid.rotation;  // tf's turn
-    f.cuboid =
-        estimateCuboid(f.rectangles, catalog.find(f.class_name), c1.cuboid_pose, &reference, earlier->cuboid.decided);
+        now.T_map_cam.linear().transpose() * earlier.T_map_cam.linear() * track->cuboid.rotation;  // tf's turn
+    f.cuboid = estimateCuboid(f.rectangles, catalog.find(f.class_name), now.config.cuboid_pose, &reference,
+                              track->cuboid.decided);
   }
-  for (ViewResult r : scoreFit(fit1, truth1, min_pixels))
-  {
-    if (r.id != 1) continue;
-    if (spec.occluder || spec.hide_share > 0.0)
-    {
-      ViewSpec clear = spec;
-      clear.occluder = false;
-      clear.hide_share = 0.0;
-      Eigen::Isometry3d T;
-      FrameFit unused;
-      std::vector<GroundTruthBox, Eigen::aligned_allocator<GroundTruthBox>> unused_truth;
-      CuboidPipelineConfig unused_config;
-      int all = 0;
-      fitOf(clear, T, unused, unused_truth, unused_config, all);
-      r.hidden_share = all > 0 ? 1.0 - static_cast<double>(r.visible_pixels) / all : 0.0;
-    }
-    return r;
-  }
-  return ViewResult();
+  return resultOf(now, spec, catalog, camera, noise, min_pixels);
 }
 
 /// \brief The earlier view evaluateAfter() gives a view of the harder set: the box whole in the image (the camera

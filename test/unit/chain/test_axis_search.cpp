@@ -27,6 +27,24 @@ struct Fitted
 
 /// The dominant face's rectangle of a box (mask eroded by 2 px and decimated by `stride`, as in the chain;
 /// AxisSearch reads the stride off the inliers).
+/// A cabinet facing the camera 3.3 m ahead, and a post (unlabelled) 2 m ahead hiding its right-hand part.
+SynthBox cabinetAhead()
+{
+  SynthBox b;
+  b.R = sp::testing::uprightFacing(0.0);
+  b.t = Eigen::Vector3d(0.0, 0.0, 3.3);
+  return b;
+}
+
+SynthBox postInFront()
+{
+  SynthBox post;
+  post.id = 0;
+  post.dims = Eigen::Vector3d(0.5, 3.0, 0.1);
+  post.t = Eigen::Vector3d(0.45, 0.0, 2.0);
+  return post;
+}
+
 /// exact_stride: that stride whatever the mask's size (else it is the largest, as MaskCrop's adaptive stride).
 /// edit: changes the rendered frame before the fit (a sensor's artefacts).
 Fitted fit(const std::vector<SynthBox>& boxes, double noise = 0.0, std::uint64_t seed = 1, int stride = 2,
@@ -201,13 +219,8 @@ TEST(AxisSearch, SideOnTheImageBorderIsCut)
 TEST(AxisSearch, OccludedSideIsCut)
 {
   // A post in front of the right part of the face hides it: the visible rectangle ends at the post.
-  SynthBox b;
-  b.R = sp::testing::uprightFacing(0.0);
-  b.t = Eigen::Vector3d(0.0, 0.0, 3.3);
-  SynthBox post;
-  post.id = 0;
-  post.dims = Eigen::Vector3d(0.5, 3.0, 0.1);
-  post.t = Eigen::Vector3d(0.45, 0.0, 2.0);
+  const SynthBox b = cabinetAhead();
+  SynthBox post = postInFront();
   // Every stride MaskCrop picks (1-8), the post's edge at every phase to the stride grid (steps of ~1.3 px): the
   // outermost kept pixel lies up to stride - 1 pixels short of the mask's edge, and the probe must still reach past
   // it onto the post (at stride 4 it did not).
@@ -234,13 +247,8 @@ TEST(AxisSearch, OccludedSideIsFoundAcrossABandWithoutDepth)
 {
   // A depth camera leaves the pixels along an occluder's edge without depth (the stereo shadow, mixed pixels): here
   // the last 3 pixels of the face before the post. The probe steps over them to the post.
-  SynthBox b;
-  b.R = sp::testing::uprightFacing(0.0);
-  b.t = Eigen::Vector3d(0.0, 0.0, 3.3);
-  SynthBox post;
-  post.id = 0;
-  post.dims = Eigen::Vector3d(0.5, 3.0, 0.1);
-  post.t = Eigen::Vector3d(0.45, 0.0, 2.0);
+  const SynthBox b = cabinetAhead();
+  const SynthBox post = postInFront();
   const auto shadow = [](SynthFrame& f)
   {
     for (int v = 0; v < f.camera.height; ++v)
