@@ -237,11 +237,12 @@ inline std::vector<ViewResult> scoreFit(
   return out;
 }
 
-/// \brief Fits one rendered frame and scores every ground-truth box with at least min_pixels pixels.
-inline std::vector<ViewResult> scoreFrame(const SceneRenderer& renderer, const Eigen::Isometry3d& T_map_cam,
-                                          std::uint64_t frame, const SegmentationDegradation& degradation,
-                                          const Catalog& catalog, const CuboidPipelineConfig& config,
-                                          int min_pixels = 400)
+/// \brief One frame rendered and fitted by the chain (the simulator's segmentation, degraded as asked), with its
+/// ground truth.
+inline FrameFit renderAndFit(const SceneRenderer& renderer, const Eigen::Isometry3d& T_map_cam, std::uint64_t frame,
+                             const SegmentationDegradation& degradation, const Catalog& catalog,
+                             const CuboidPipelineConfig& config,
+                             std::vector<GroundTruthBox, Eigen::aligned_allocator<GroundTruthBox>>& truth)
 {
   const CameraIntrinsics& camera = renderer.intrinsics();
   const int n = camera.width * camera.height;
@@ -251,12 +252,21 @@ inline std::vector<ViewResult> scoreFrame(const SceneRenderer& renderer, const E
   buffers.points = points.data();
   buffers.labels = labels.data();
   renderer.render(T_map_cam, frame, buffers);
-  const auto truth = renderer.groundTruth(T_map_cam, labels.data());
+  truth = renderer.groundTruth(T_map_cam, labels.data());
   const std::vector<Detection2D> detections =
       makeSegmentation(labels.data(), camera.width, camera.height, truth, degradation, catalog, frame, frame);
-  CloudView cloud = CloudView::packedXyz(points.data(), camera.width, camera.height);
-  const LabelView label_view = LabelView::mono16(labels.data(), camera.width, camera.height);
-  const FrameFit fit = fitCuboids(cloud, label_view, detections, catalog, config);
+  return fitCuboids(CloudView::packedXyz(points.data(), camera.width, camera.height),
+                    LabelView::mono16(labels.data(), camera.width, camera.height), detections, catalog, config);
+}
+
+/// \brief Fits one rendered frame and scores every ground-truth box with at least min_pixels pixels.
+inline std::vector<ViewResult> scoreFrame(const SceneRenderer& renderer, const Eigen::Isometry3d& T_map_cam,
+                                          std::uint64_t frame, const SegmentationDegradation& degradation,
+                                          const Catalog& catalog, const CuboidPipelineConfig& config,
+                                          int min_pixels = 400)
+{
+  std::vector<GroundTruthBox, Eigen::aligned_allocator<GroundTruthBox>> truth;
+  const FrameFit fit = renderAndFit(renderer, T_map_cam, frame, degradation, catalog, config, truth);
   return scoreFit(fit, truth, min_pixels);
 }
 
@@ -279,18 +289,7 @@ inline FittedView fitView(const ViewSpec& spec, const Catalog& catalog, const Cu
   out.config = config;
   if (out.config.cuboid_pose.upright)
     out.config.cuboid_pose.up = out.T_map_cam.linear().transpose() * Eigen::Vector3d::UnitZ();  // tf's up
-  const int n = camera.width * camera.height;
-  std::vector<float> points(4 * static_cast<std::size_t>(n));
-  std::vector<std::uint16_t> labels(static_cast<std::size_t>(n));
-  FrameBuffers buffers;
-  buffers.points = points.data();
-  buffers.labels = labels.data();
-  renderer.render(out.T_map_cam, spec.seed, buffers);
-  out.truth = renderer.groundTruth(out.T_map_cam, labels.data());
-  const std::vector<Detection2D> detections = makeSegmentation(labels.data(), camera.width, camera.height, out.truth,
-                                                               spec.degradation, catalog, spec.seed, spec.seed);
-  out.fit = fitCuboids(CloudView::packedXyz(points.data(), camera.width, camera.height),
-                       LabelView::mono16(labels.data(), camera.width, camera.height), detections, catalog, out.config);
+  out.fit = renderAndFit(renderer, out.T_map_cam, spec.seed, spec.degradation, catalog, out.config, out.truth);
   return out;
 }
 
