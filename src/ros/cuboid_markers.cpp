@@ -100,6 +100,7 @@ visualization_msgs::MarkerArrayPtr makeCuboidMarkers(const CuboidArray& cuboids,
       visualization_msgs::Marker keys = outline;
       keys.ns = ns + "/key_points";
       keys.type = visualization_msgs::Marker::SPHERE_LIST;
+      keys.colors.clear();  // the outline's per-side colours; one colour for the key points (rviz wants one a point)
       keys.scale.x = keys.scale.y = keys.scale.z = 0.03;
       keys.color.r = 1.0f;
       keys.color.g = 0.1f;

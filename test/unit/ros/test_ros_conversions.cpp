@@ -243,6 +243,9 @@ TEST(Conversions, SideAndBoxBoundsTravelInTheMessagesAndColourTheFaceOutline)
     EXPECT_FLOAT_EQ(outline->colors[2 * k].g, green[k]) << "side " << k;
     EXPECT_FLOAT_EQ(outline->colors[2 * k + 1].g, green[k]) << "side " << k;
   }
+  // rviz rejects a marker whose colours are not one a point: the key points (copied from the outline) have none.
+  for (const visualization_msgs::Marker& mk : markers->markers)
+    EXPECT_TRUE(mk.colors.empty() || mk.colors.size() == mk.points.size()) << mk.ns;
   // The +u side runs between corners +u+v and +u-v.
   EXPECT_DOUBLE_EQ(outline->points[0].x, 1.0);
   EXPECT_DOUBLE_EQ(outline->points[1].x, 1.0);
