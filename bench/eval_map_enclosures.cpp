@@ -8,8 +8,9 @@
 // the face where a frame's sides fit several; the map leaves out partial fits (~use_partial false). --trace ID prints
 // every fit of that instance id (mapped or not) with its error against the ground truth.
 #include "fit_in_map.h"
-#include "sim_eval_support.h"  // rotationErrorDeg
+#include "sim_eval_support.h"  // renderAndFit, rotationErrorDeg
 #include "substation_perception/chain/cuboid_pipeline.h"
+#include "substation_perception/chain/cuboid_tracks.h"
 #include "substation_perception/map/enclosure_registry.h"
 #include "substation_perception/sim/renderer.h"
 #include "substation_perception/sim/scene.h"
@@ -18,7 +19,6 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
-#include <map>
 #include <string>
 #include <vector>
 
@@ -50,48 +50,29 @@ int main(int argc, char** argv)
   const sp::Scene scene = sp::loadScene(std::string(SP_SOURCE_DIR) + "/config/scenes/substation_bay.yaml");
   const sp::CameraIntrinsics camera;
   const sp::SceneRenderer renderer(scene, camera, sp::DepthNoiseModel(), 1);  // the demo's seed
-  const int n = camera.width * camera.height;
-  std::vector<float> points(4 * static_cast<std::size_t>(n));
-  std::vector<std::uint16_t> labels(static_cast<std::size_t>(n));
-  sp::FrameBuffers buffers;
-  buffers.points = points.data();
-  buffers.labels = labels.data();
-  const sp::CloudView cloud = sp::CloudView::packedXyz(points.data(), camera.width, camera.height);
-  const sp::LabelView label_view = sp::LabelView::mono16(labels.data(), camera.width, camera.height);
   sp::EnclosureRegistry registry;
   sp::CuboidPipelineConfig config;
   config.cuboid_pose.upright = upright;
-  struct Track
-  {
-    Eigen::Matrix3d R_map_box;
-    double stamp;
-    bool decided;
-  };
-  std::map<std::uint16_t, Track> tracks;
+  sp::CuboidTracks tracks(1.0);  // CuboidPose's, in the map frame (~up_frame map)
   int frame = 0;
   for (double t = 0.0; t < seconds; t += 1.0 / rate, ++frame)
   {
     const Eigen::Isometry3d T = scene.camera_path.poseAt(t);
-    renderer.render(T, static_cast<std::uint64_t>(frame), buffers);
-    const auto truth = renderer.groundTruth(T, labels.data());
-    const std::vector<sp::Detection2D> detections = sp::makeSegmentation(
-        labels.data(), camera.width, camera.height, truth, sp::SegmentationDegradation(), scene.catalog, 11, frame);
     sp::CuboidPipelineConfig c = config;
     c.cuboid_pose.up = T.linear().transpose() * Eigen::Vector3d::UnitZ();  // tf's up
-    sp::FrameFit fit = sp::fitCuboids(cloud, label_view, detections, scene.catalog, c);
+    std::vector<sp::GroundTruthBox, Eigen::aligned_allocator<sp::GroundTruthBox>> truth;
+    sp::FrameFit fit = sp::sim_eval::renderAndFit(renderer, T, static_cast<std::uint64_t>(frame),
+                                                  sp::SegmentationDegradation(), scene.catalog, c, truth);
+    const Eigen::Matrix3d R_cam_map = T.linear().transpose();
     for (sp::InstanceFit& f : fit.instances)
     {
       if (!f.ok()) continue;
-      const auto it = tracks.find(f.id);
-      if (track && it != tracks.end() && t - it->second.stamp <= 1.0)
+      if (track)
       {
-        // CuboidPose's track: the last pose of this id, turned into this camera frame.
-        const Eigen::Matrix3d reference = T.linear().transpose() * it->second.R_map_box;
-        f.cuboid = sp::estimateCuboid(f.rectangles, scene.catalog.find(f.class_name), c.cuboid_pose, &reference,
-                                      it->second.decided);
+        f.cuboid = tracks.estimate(f.id, f.class_name, t, f.rectangles, scene.catalog.find(f.class_name), c.cuboid_pose,
+                                   &R_cam_map);
         if (!f.cuboid.ok()) continue;
       }
-      tracks[f.id] = Track{T.linear() * f.cuboid.rotation, t, f.cuboid.decided};
       const bool mapped = f.cuboid.known_class && !f.cuboid.partial;
       if (mapped) registry.observe(sp::fitInMap(f, T, t));
       if (f.id == trace)

@@ -292,27 +292,22 @@ CuboidEstimate faceOnly(const FaceRectangle& f, const CuboidPoseConfig& config)
   return out;
 }
 
-struct Assignment
+/// One face assignment: frame axis m <-> box axis perm[m], scored by its worst relative side mismatch.
+struct Candidate
 {
-  int perm[3] = {0, 1, 2};  // frame axis m <-> box axis perm[m]
+  int perm[3] = {0, 1, 2};
   double score = std::numeric_limits<double>::infinity();
-  double second = std::numeric_limits<double>::infinity();  ///< the next best assignment's score
   double mismatch_rel = 0.0;
   double mismatch_abs = 0.0;
-  /// Every assignment tried (the permutations in std::next_permutation order) with its score and mismatches.
-  struct Candidate
-  {
-    int perm[3];
-    double score, mismatch_rel, mismatch_abs;
-  };
-  std::vector<Candidate> candidates;
-  void take(const Candidate& c)
-  {
-    std::copy(c.perm, c.perm + 3, perm);
-    score = c.score;
-    mismatch_rel = c.mismatch_rel;
-    mismatch_abs = c.mismatch_abs;
-  }
+};
+
+/// Every assignment tried (the permutations in std::next_permutation order), the best, and the next best's score.
+struct Assignment
+{
+  std::array<Candidate, 6> all;
+  int n = 0;
+  Candidate best;
+  double second = std::numeric_limits<double>::infinity();
 };
 
 /// The best face assignment; z_axis >= 0: only those that put the box's z (height) on that frame axis.
@@ -348,14 +343,15 @@ Assignment bestAssignment(const std::vector<const FaceRectangle*>& faces, const 
     // faces. Among assignments that explain every side about equally well (within 2 %), prefer the larger
     // catalog face: an enclosure is mostly seen, and cut by the image border, on its big front.
     const double score = worst - 0.02 * (n_slack > 0 ? slack / n_slack : 0.0);
-    best.candidates.push_back(Assignment::Candidate{{perm[0], perm[1], perm[2]}, score, worst, worst_abs});
-    if (score < best.score - 1e-12)
+    Candidate& c = best.all[best.n++];
+    std::copy(perm, perm + 3, c.perm);
+    c.score = score;
+    c.mismatch_rel = worst;
+    c.mismatch_abs = worst_abs;
+    if (score < best.best.score - 1e-12)
     {
-      best.second = best.score;
-      best.score = score;
-      best.mismatch_rel = worst;
-      best.mismatch_abs = worst_abs;
-      std::copy(perm, perm + 3, best.perm);
+      best.second = best.best.score;
+      best.best = c;
     }
     else
     {
@@ -445,6 +441,16 @@ double centreAlong(const std::vector<const FaceRectangle*>& faces, const Eigen::
   return coord;
 }
 
+/// Column m: the box-frame direction of fit frame axis m under assignment perm, signed so that the box frame is
+/// right-handed (frame * axesInBox^T is then the box's rotation in the camera frame, up to its symmetries).
+Eigen::Matrix3d axesInBox(const Eigen::Matrix3d& frame, const int* perm)
+{
+  Eigen::Matrix3d axes = Eigen::Matrix3d::Zero();
+  for (int m = 0; m < 3; ++m) axes(perm[m], m) = 1.0;
+  if ((frame * axes.transpose()).determinant() < 0.0) axes.col(2) *= -1.0;
+  return axes;
+}
+
 /// Key points of every face, camera <-> model: the face centre (anchored at centre_coord) and the four axis
 /// end points at the catalog half-lengths; one umeyama for all. The axes are the fit frame's: the single
 /// face's own rectangle axes, or for a corner view the orthogonalised normals (two planes of thousands of
@@ -454,9 +460,7 @@ Eigen::Matrix4d keyPointPose(const std::vector<const FaceRectangle*>& faces, con
                              const Eigen::Vector3d& centre_coord)
 {
   const int nf = static_cast<int>(faces.size());
-  Eigen::Matrix3d axes_in_box = Eigen::Matrix3d::Zero();  // column m: box-frame direction of frame axis m
-  for (int m = 0; m < 3; ++m) axes_in_box(perm[m], m) = 1.0;
-  if ((frame * axes_in_box.transpose()).determinant() < 0.0) axes_in_box.col(2) *= -1.0;
+  const Eigen::Matrix3d axes_in_box = axesInBox(frame, perm);
   Eigen::Matrix<double, 3, Eigen::Dynamic> model(3, 5 * nf), camera(3, 5 * nf);
   for (int f = 0; f < nf; ++f)
   {
@@ -561,7 +565,7 @@ CuboidEstimate fitKnown(const std::vector<const FaceRectangle*>& faces, const Ei
   // tell the two apart.
   const double noise_rel =
       std::sqrt(2.0) * std::max(config.edge_sigma_px, 0.5) * faces[0]->pixel_size_m / dims.minCoeff();
-  const double margin = std::isfinite(assignment.second) ? assignment.second - assignment.score : 0.0;
+  const double margin = std::isfinite(assignment.second) ? assignment.second - assignment.best.score : 0.0;
   out.decided = std::isfinite(assignment.second) && margin >= noise_rel;
   if (!out.decided && reference != nullptr && reference_decided)
   {
@@ -570,14 +574,12 @@ CuboidEstimate fitKnown(const std::vector<const FaceRectangle*>& faces, const Ei
     // deg between frames; farther, the track is not this box's).
     const std::vector<Eigen::Matrix3d> symmetries = boxSymmetries(dims, config.symmetry_tolerance_rel);
     double nearest = 45.0 * M_PI / 180.0;
-    const Assignment::Candidate* chosen = nullptr;
-    for (const Assignment::Candidate& c : assignment.candidates)
+    const Candidate* chosen = nullptr;
+    for (int i = 0; i < assignment.n; ++i)
     {
-      if (!(c.score <= assignment.score + noise_rel + 0.02)) continue;
-      Eigen::Matrix3d axes_in_box = Eigen::Matrix3d::Zero();
-      for (int m = 0; m < 3; ++m) axes_in_box(c.perm[m], m) = 1.0;
-      Eigen::Matrix3d rotation = frame * axes_in_box.transpose();
-      if (rotation.determinant() < 0.0) rotation.col(c.perm[2]) *= -1.0;
+      const Candidate& c = assignment.all[i];
+      if (!(c.score <= assignment.best.score + noise_rel + 0.02)) continue;
+      const Eigen::Matrix3d rotation = frame * axesInBox(frame, c.perm).transpose();
       for (const Eigen::Matrix3d& sym : symmetries)
       {
         const double angle = Eigen::AngleAxisd(Eigen::Matrix3d(reference->transpose() * rotation * sym)).angle();
@@ -590,17 +592,17 @@ CuboidEstimate fitKnown(const std::vector<const FaceRectangle*>& faces, const Ei
     }
     if (chosen != nullptr)
     {
-      out.face_from_track = !std::equal(chosen->perm, chosen->perm + 3, assignment.perm);
-      assignment.take(*chosen);
+      out.face_from_track = !std::equal(chosen->perm, chosen->perm + 3, assignment.best.perm);
+      assignment.best = *chosen;
       out.decided = true;  // as the track was
     }
   }
-  const int* perm = assignment.perm;
+  const int* perm = assignment.best.perm;
 
   out.known_class = true;
   out.faces_used = nf;
   out.dimensions = dims;
-  out.dimension_mismatch = assignment.mismatch_abs;
+  out.dimension_mismatch = assignment.best.mismatch_abs;
 
   // Box centre along each frame axis, with its translation and rotation variances.
   Eigen::Vector3d centre_coord, var_t, var_r;
@@ -659,7 +661,7 @@ CuboidEstimate estimateCuboid(const std::vector<FaceRectangle>& faces, const Eig
   }
   Assignment assignment;
   CuboidEstimate out = fitKnown(usable, *dimensions, config, reference, reference_decided, assignment);
-  if (usable.size() > 1 && assignment.mismatch_rel > config.max_multi_face_mismatch_rel)
+  if (usable.size() > 1 && assignment.best.mismatch_rel > config.max_multi_face_mismatch_rel)
   {
     // The extra planes do not fit this box together with the dominant face (a neighbour, clutter):
     // fall back to the dominant face alone.

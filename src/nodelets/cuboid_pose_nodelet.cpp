@@ -2,6 +2,7 @@
 // covariance, fit quality), rviz markers and one tf frame per cuboid. Needs no cloud: the rectangles
 // carry all the geometry. Thin glue around core::estimateCuboid; see doc/cuboid_fitting.md.
 #include "substation_perception/chain/cuboid_pose.h"
+#include "substation_perception/chain/cuboid_tracks.h"
 #include "substation_perception/common/detection.h"
 #include "substation_perception/ros/chain_conversions.h"
 #include "substation_perception/ros/chain_params.h"
@@ -17,8 +18,6 @@
 
 #include <tf2_ros/transform_broadcaster.h>
 #include <pluginlib/class_list_macros.hpp>
-
-#include <map>
 
 namespace substation_perception
 {
@@ -46,7 +45,9 @@ private:
     pnh_->param("publish_tf", settings.publish_tf, true);
     pnh_->param<std::string>("tf_prefix", tf_prefix_, "cuboid_");
     pnh_->param("queue_size", queue_size_, 10);
-    pnh_->param("track_timeout", track_timeout_, 1.0);
+    double track_timeout = 1.0;
+    pnh_->param("track_timeout", track_timeout, track_timeout);
+    tracks_ = core::CuboidTracks(track_timeout);
     std::string up_frame;
     pnh_->param<std::string>("up_frame", up_frame, "");
     up_.start(up_frame, "CuboidPose");
@@ -91,11 +92,10 @@ private:
       tracks_.clear();
     }
     last_stamp_ = rects->header.stamp;
-    up_.applyTo(rects->header, &settings.pose);
     // With ~up_frame the tracks are kept in that (fixed) frame, so that they follow the camera's turns; else in
-    // the camera frame (right while the camera turns little within track_timeout).
-    Eigen::Matrix3d R_cam_fixed = Eigen::Matrix3d::Identity();
-    const bool fixed = up_.enabled() && up_.rotation(rects->header, "tracks in the camera frame", &R_cam_fixed);
+    // the camera frame (right while the camera turns little within ~track_timeout).
+    Eigen::Matrix3d R_cam_fixed;
+    const bool fixed = up_.applyTo(rects->header, &settings.pose, &R_cam_fixed);
 
     for (const ObjectRectangles& obj : rects->objects)
     {
@@ -111,11 +111,8 @@ private:
                      obj.id);
       // The canonical frame among a box's symmetric equivalents follows the same id's last pose, and where this
       // frame's sides fit several faces, a decided last pose picks the face.
-      const Track* track = findTrack(obj.id, obj.class_name, rects->header.stamp, fixed);
-      Eigen::Matrix3d reference;
-      if (track != nullptr) reference = fixed ? Eigen::Matrix3d(R_cam_fixed * track->rotation) : track->rotation;
-      const core::CuboidEstimate e = core::estimateCuboid(
-          faces, dims, settings.pose, track != nullptr ? &reference : nullptr, track != nullptr && track->decided);
+      const core::CuboidEstimate e = tracks_.estimate(obj.id, obj.class_name, rects->header.stamp.toSec(), faces, dims,
+                                                      settings.pose, fixed ? &R_cam_fixed : nullptr);
       if (!e.ok())
       {
         if (throttle_.pass("rectangles: id " + std::to_string(obj.id) + core::toString(e.status)))
@@ -123,31 +120,11 @@ private:
         continue;
       }
       out->cuboids.push_back(toCuboidMsg(e, obj.id, obj.class_name, obj.score, obj.n_points));
-      tracks_[obj.id] =
-          Track{obj.class_name, fixed ? Eigen::Matrix3d(R_cam_fixed.transpose() * e.rotation) : e.rotation,
-                rects->header.stamp, e.decided, fixed};
     }
 
     if (settings.publish_tf && !out->cuboids.empty()) publishTf(*out);
     if (marker_pub_.getNumSubscribers() > 0) marker_pub_.publish(makeCuboidMarkers(*out, rects.get(), "fit"));
     cuboid_pub_.publish(out);
-  }
-
-  struct Track
-  {
-    std::string class_name;
-    Eigen::Matrix3d rotation;  ///< R_cam_box, or R_fixed_box when in_fixed
-    ros::Time stamp;
-    bool decided;  ///< the rotation rests on a face the sides decided (in that frame or in an earlier one)
-    bool in_fixed;
-  };
-
-  const Track* findTrack(std::uint16_t id, const std::string& class_name, const ros::Time& stamp, bool fixed) const
-  {
-    const auto it = tracks_.find(id);
-    if (it == tracks_.end() || it->second.class_name != class_name || it->second.in_fixed != fixed) return nullptr;
-    if ((stamp - it->second.stamp).toSec() > track_timeout_) return nullptr;
-    return &it->second;
   }
 
   void publishTf(const CuboidArray& cuboids)
@@ -172,8 +149,7 @@ private:
   core::Catalog catalog_;  // read once in onInit, then only read
   std::string tf_prefix_;
   int queue_size_ = 10;
-  double track_timeout_ = 1.0;
-  std::map<std::uint16_t, Track> tracks_;
+  core::CuboidTracks tracks_;
   ros::Time last_stamp_;
   boost::mutex mutex_;
   ros::Subscriber sub_;

@@ -38,12 +38,19 @@ Eigen::Vector3d UpFromTf::at(const std_msgs::Header& header, const char* without
   return rotation(header, without, &r) ? Eigen::Vector3d(r.col(2).normalized()) : Eigen::Vector3d::Zero();
 }
 
-void UpFromTf::applyTo(const std_msgs::Header& header, core::CuboidPoseConfig* pose)
+bool UpFromTf::applyTo(const std_msgs::Header& header, core::CuboidPoseConfig* pose, Eigen::Matrix3d* R_cam_fixed)
 {
-  if (!pose->upright || !enabled()) return;
-  const Eigen::Vector3d up = at(header, "fitted without the upright prior");
-  pose->upright = !up.isZero();
-  if (pose->upright) pose->up = up;
+  if (!enabled() || (!pose->upright && R_cam_fixed == nullptr)) return false;
+  Eigen::Matrix3d r;
+  const bool found =
+      rotation(header, pose->upright ? "fitted without the upright prior" : "tracks in the camera frame", &r);
+  if (pose->upright)
+  {
+    pose->upright = found;
+    if (found) pose->up = r.col(2).normalized();
+  }
+  if (found && R_cam_fixed != nullptr) *R_cam_fixed = r;
+  return found;
 }
 
 }  // namespace substation_perception

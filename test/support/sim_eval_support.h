@@ -5,6 +5,7 @@
 #pragma once
 
 #include "substation_perception/chain/cuboid_pipeline.h"
+#include "substation_perception/chain/cuboid_tracks.h"
 #include "substation_perception/sim/renderer.h"
 #include "substation_perception/sim/scene.h"
 #include "substation_perception/sim/segmentation.h"
@@ -336,19 +337,17 @@ inline ViewResult evaluateAfter(const ViewSpec& before, const ViewSpec& spec, co
                                 const CuboidPipelineConfig& config, const CameraIntrinsics& camera = CameraIntrinsics(),
                                 const DepthNoiseModel& noise = DepthNoiseModel(), int min_pixels = 400)
 {
-  const FittedView earlier = fitView(before, catalog, config, camera, noise);
+  FittedView earlier = fitView(before, catalog, config, camera, noise);
   FittedView now = fitView(spec, catalog, config, camera, noise);
-  const InstanceFit* track = nullptr;
-  for (const InstanceFit& f : earlier.fit.instances)
-    if (f.id == 1 && f.ok()) track = &f;
-  for (InstanceFit& f : now.fit.instances)
-  {
-    if (f.id != 1 || !f.ok() || track == nullptr) continue;
-    const Eigen::Matrix3d reference =
-        now.T_map_cam.linear().transpose() * earlier.T_map_cam.linear() * track->cuboid.rotation;  // tf's turn
-    f.cuboid = estimateCuboid(f.rectangles, catalog.find(f.class_name), now.config.cuboid_pose, &reference,
-                              track->cuboid.decided);
-  }
+  CuboidTracks tracks;  // in the map frame, as with ~up_frame
+  for (FittedView* v : {&earlier, &now})
+    for (InstanceFit& f : v->fit.instances)
+    {
+      if (f.id != 1 || !f.ok()) continue;
+      const Eigen::Matrix3d R_cam_map = v->T_map_cam.linear().transpose();
+      f.cuboid = tracks.estimate(f.id, f.class_name, v == &earlier ? 0.0 : 0.1, f.rectangles,
+                                 catalog.find(f.class_name), v->config.cuboid_pose, &R_cam_map);
+    }
   return resultOf(now, spec, catalog, camera, noise, min_pixels);
 }
 

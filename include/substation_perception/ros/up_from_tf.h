@@ -32,9 +32,10 @@ public:
   /// \brief The rotation of up_frame in header.frame_id (R_cam_fixed), as at() finds it; false (with the same
   /// throttled warning) without ~up_frame or the transform.
   bool rotation(const std_msgs::Header& header, const char* without, Eigen::Matrix3d* R_cam_fixed);
-  /// \brief For upright enclosures (pose->upright with ~up_frame): pose->up from tf; a frame tf cannot place is
-  /// fitted without the prior (upright cleared). Without ~up_frame pose->up stays the camera held level.
-  void applyTo(const std_msgs::Header& header, core::CuboidPoseConfig* pose);
+  /// \brief One tf lookup for a frame's fit: for upright enclosures (pose->upright with ~up_frame) pose->up from it, a
+  /// frame tf cannot place fitted without the prior (upright cleared); without ~up_frame pose->up stays the camera
+  /// held level. R_cam_fixed (optional) gets up_frame's rotation in the camera frame. True when tf placed the frame.
+  bool applyTo(const std_msgs::Header& header, core::CuboidPoseConfig* pose, Eigen::Matrix3d* R_cam_fixed = nullptr);
 
 private:
   std::string up_frame_, user_;

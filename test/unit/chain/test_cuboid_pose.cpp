@@ -1,6 +1,7 @@
 // CuboidPose: face identification, umeyama pose, canonical frame, partial faces, corner views,
 // unknown classes, covariance, bad input. Rectangles are built from known box poses.
 #include "substation_perception/chain/cuboid_pose.h"
+#include "substation_perception/chain/cuboid_tracks.h"
 #include "substation_perception/common/config_error.h"
 #include "synthetic_frame.h"
 
@@ -431,6 +432,56 @@ TEST(CuboidPose, ADecidedTrackPicksTheFaceWhereTheCutSidesFitSeveral)
   EXPECT_TRUE(own.decided);
   EXPECT_FALSE(own.face_from_track);
   EXPECT_LT(rotationErrorDeg(own.rotation, R, kCabinet), 1e-6);
+}
+
+TEST(CuboidTracks, KeepADecidedFaceForLaterFramesWithinTheTimeoutAndFollowTheFixedFrame)
+{
+  // The cabinet's side seen whole (decided), then half of it cut (the front fits as well): the track keeps the side.
+  const Eigen::Matrix3d R = sp::testing::uprightFacing(80.0);
+  const Eigen::Vector3d t(0.1, 0.0, 3.0);
+  sp::FaceRectangle half = faceOf(R, t - 0.15 * R.col(1), Eigen::Vector3d(0.8, 0.3, 2.0), 0, -1);
+  half.side_cut[sp::kSideVPlus] = true;
+  half.side_bound[sp::kSideVPlus] = sp::Bound::kBorder;
+  const std::vector<sp::FaceRectangle> whole = {faceOf(R, t, kCabinet, 0, -1)}, cut = {half};
+  const sp::CuboidPoseConfig config;
+  {
+    sp::CuboidTracks tracks(1.0);
+    EXPECT_TRUE(tracks.estimate(7, "cabinet_large", 0.0, whole, &kCabinet, config, nullptr).decided);
+    const sp::CuboidEstimate e = tracks.estimate(7, "cabinet_large", 0.5, cut, &kCabinet, config, nullptr);
+    EXPECT_TRUE(e.face_from_track);
+    EXPECT_LT(rotationErrorDeg(e.rotation, R, kCabinet), 1e-6);
+    // Past the timeout (from the last fit, 0.5 s), or as another class: the frame's own guess.
+    EXPECT_FALSE(tracks.estimate(7, "cabinet_large", 1.6, cut, &kCabinet, config, nullptr).face_from_track);
+    tracks.estimate(8, "cabinet_large", 2.0, whole, &kCabinet, config, nullptr);
+    EXPECT_FALSE(tracks.estimate(8, "switchgear", 2.1, cut, &kCabinet, config, nullptr).face_from_track);
+  }
+  {
+    // Kept in a fixed frame: between the frames the camera turns 50 deg about the vertical (camera -y), the box
+    // stays; in the camera frame the earlier pose is nearer the wrong face.
+    const Eigen::Matrix3d R_cam0_fixed = Eigen::Matrix3d::Identity();
+    const Eigen::Matrix3d turn = sp::testing::rot(Eigen::Vector3d::UnitY(), 50.0);  // camera 0 -> camera 1
+    const Eigen::Matrix3d R_cam1_fixed = turn * R_cam0_fixed;
+    std::vector<sp::FaceRectangle> cut1 = cut;
+    sp::FaceRectangle& h = cut1[0];
+    const auto turned = [&turn](const Eigen::Vector3d& v) { return Eigen::Vector3d(turn * v); };
+    h.center = turned(h.center);
+    h.axis_u = turned(h.axis_u);
+    h.axis_v = turned(h.axis_v);
+    h.normal = turned(h.normal);
+    for (Eigen::Vector3d& p : h.key_points) p = turned(p);
+    for (Eigen::Vector3d& p : h.corners) p = turned(p);
+    sp::CuboidTracks tracks(1.0);
+    tracks.estimate(7, "cabinet_large", 0.0, whole, &kCabinet, config, &R_cam0_fixed);
+    const sp::CuboidEstimate e = tracks.estimate(7, "cabinet_large", 0.1, cut1, &kCabinet, config, &R_cam1_fixed);
+    EXPECT_TRUE(e.face_from_track);
+    EXPECT_LT(rotationErrorDeg(e.rotation, turn * R, kCabinet), 1e-6);
+    // The same frames with the tracks in the camera frame take the wrong face.
+    sp::CuboidTracks in_camera(1.0);
+    in_camera.estimate(7, "cabinet_large", 0.0, whole, &kCabinet, config, nullptr);
+    EXPECT_GT(rotationErrorDeg(in_camera.estimate(7, "cabinet_large", 0.1, cut1, &kCabinet, config, nullptr).rotation,
+                               turn * R, kCabinet),
+              45.0);
+  }
 }
 
 TEST(CuboidPose, BadInputGivesAStatus)
