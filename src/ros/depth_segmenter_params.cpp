@@ -40,6 +40,7 @@ core::DepthSegmenterConfig readDepthSegmenterConfig(const ros::NodeHandle& pnh)
   pnh.param("class_tolerance", c.class_tolerance, c.class_tolerance);
   pnh.param("min_face_coverage", c.min_face_coverage, c.min_face_coverage);
   pnh.param("side_slack_cells", c.side_slack_cells, c.side_slack_cells);
+  pnh.param("outline_noise_sigmas", c.outline_noise_sigmas, c.outline_noise_sigmas);
   pnh.param("colour_edge_grey", c.colour_edge_grey, c.colour_edge_grey);
   pnh.param("colour_edge_fill", c.colour_edge_fill, c.colour_edge_fill);
   pnh.param("publish_unknown", c.publish_unknown, c.publish_unknown);

@@ -69,7 +69,10 @@ struct DepthSegmenterConfig
   double class_tolerance = 0.15;           ///< largest relative side error of a catalog match; worse is `unknown`
   double min_face_coverage = 0.15;  ///< a partly seen face must show this share of the catalog face's area (0.4: class
                                     ///< right where the view tells 84.4 %, 0.15: 87.2 %, precision alike)
-  double side_slack_cells = 1.5;    ///< a side may be off by this many cells (at its range) before it counts
+  /// A face's sides are pulled in from their outermost rim cell by this many sigmas of the spread depth noise gives
+  /// the rim across the plane, less one cell (0: not at all; an outline side never past its cells' median)
+  double outline_noise_sigmas = 2.0;
+  double side_slack_cells = 1.5;  ///< a side may be off by this many cells (at its range) before it counts
   /// With colour: a plane that is no catalog face is cut where a line of colour edges crosses it from side to side
   /// (the seams between flush panels of a row); a cell is on an edge where the grey changes by this much.
   double colour_edge_grey = 6.0;

@@ -29,6 +29,7 @@ std::string DepthSegmenterConfig::validate() const
   if (!(class_tolerance > 0.0 && class_tolerance < 1.0)) return "class_tolerance must be in (0, 1)";
   if (!(min_face_coverage >= 0.0 && min_face_coverage <= 1.0)) return "min_face_coverage must be in [0, 1]";
   if (!(side_slack_cells >= 0.0)) return "side_slack_cells must be >= 0";
+  if (!(outline_noise_sigmas >= 0.0)) return "outline_noise_sigmas must be >= 0";
   if (!(colour_edge_grey > 0.0) || !(colour_edge_fill > 0.0 && colour_edge_fill <= 1.0))
     return "colour_edge_grey must be > 0 and colour_edge_fill in (0, 1]";
   if (min_outline_cells < 0) return "min_outline_cells must be >= 0";

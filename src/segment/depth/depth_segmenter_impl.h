@@ -59,6 +59,9 @@ struct DepthSegmenter::Impl
   std::vector<int> region_of;
   std::vector<cv::Point2f> projected;
   std::vector<int> cut_flags;
+  std::vector<int> side_of;           ///< per projected rim cell: the rectangle side it lies on
+  std::vector<float> side_coords[4];  ///< scratch of trimToOutline
+  std::vector<int> rim_cells;         ///< the grid cell of each projected rim cell
 
   Impl(const DepthSegmenterConfig& c, const Catalog& cat) : config(c), catalog(cat), finder(c)
   {
@@ -85,6 +88,9 @@ struct DepthSegmenter::Impl
   /// A cell's coordinates in its region's plane (axis_long, axis_short from the centroid), along its ray.
   cv::Point2f planeCoords(const PlanarRegion& region, int cell) const;
   Face measure(int r);
+  /// Pulls each side of the rectangle in by the spread depth noise gives its rim cells (see the .cpp).
+  void trimToOutline(Face& face, const PlanarRegion& region, const cv::Point2f& along_w, const cv::Point2f& along_h,
+                     const bool side_cut[4], float cell_m);
   /// Both for a face that is no catalog face: a row of panels with flush fronts shows as one plane without a depth
   /// step between them (doc/depth_segmenter.md). With colour, it is cut along lines of colour edges that cross
   /// it (the seams)...

@@ -2,12 +2,18 @@
 
 #include <opencv2/imgproc.hpp>
 
+#include <algorithm>
 #include <cmath>
 
 namespace substation_perception
 {
 namespace core
 {
+namespace
+{
+constexpr float kOutlineNearSideCells = 3.0f;  ///< an outline cell this near a side's line shows that side
+}  // namespace
+
 DepthSegmenter::Impl::Rim DepthSegmenter::Impl::rimAt(int r, int cell) const
 {
   const DepthGrid& g = finder.grid();
@@ -60,6 +66,57 @@ cv::Point2f DepthSegmenter::Impl::planeCoords(const PlanarRegion& region, int ce
   return cv::Point2f(static_cast<float>(d.dot(region.axis_long)), static_cast<float>(d.dot(region.axis_short)));
 }
 
+void DepthSegmenter::Impl::trimToOutline(Face& face, const PlanarRegion& region, const cv::Point2f& along_w,
+                                         const cv::Point2f& along_h, const bool side_cut[4], float cell_m)
+{
+  // Depth noise moves a rim cell across the plane by its offset from the plane times the tangent of its ray's
+  // incidence (~2 cm at 3 m, oblique): the outermost of a hundred rim cells made a 0.8 m front 0.85-0.93 m, a
+  // switchgear. Each side is pulled in from its outermost cell by k sigma of that spread (measured from the cells'
+  // own offsets) less the one cell the grid explains, and a side of the face's own outline never past its cells'
+  // median. Near the camera the spread is under a cell and nothing moves (real boxes' rounded edges would).
+  // eval_segmentation, 40 / 53 frames: class right where the view tells 86.4 / 88.7 -> 90.4 / 90.8 %.
+  const double k_sigma = config.outline_noise_sigmas;
+  if (k_sigma <= 0.0) return;
+  const DepthGrid& g = finder.grid();
+  float pos[4];
+  for (int k = 0; k < 4; ++k)
+  {
+    std::vector<float>& out = side_coords[static_cast<std::size_t>(k)];
+    out.clear();
+    const float half = 0.5f * (k < 2 ? face.rect.size.width : face.rect.size.height);
+    pos[k] = half;
+    const cv::Point2f dir_2d = (k < 2 ? along_w : along_h) * (k % 2 ? 1.0f : -1.0f);
+    const Eigen::Vector3d dir = dir_2d.x * region.axis_long + dir_2d.y * region.axis_short;
+    double lateral_sq = 0.0;
+    for (std::size_t i = 0; i < projected.size(); ++i)
+    {
+      // An outline side's position from its own outline cells; a cut side's spread from all of its cells.
+      if (side_of[i] != k || (!side_cut[k] && cut_flags[i])) continue;
+      out.push_back((projected[i] - face.rect.center).dot(dir_2d));
+      const Eigen::Vector3d p = g.points[static_cast<std::size_t>(rim_cells[i])].cast<double>();
+      const Eigen::Vector3d ray = p.normalized();
+      const double along_ray = ray.dot(region.normal);
+      if (std::abs(along_ray) < 1e-3) continue;
+      const double lateral = region.normal.dot(p - region.centroid) * ray.dot(dir) / along_ray;
+      lateral_sq += lateral * lateral;
+    }
+    if (out.size() < 5) continue;
+    const float sigma = static_cast<float>(std::sqrt(lateral_sq / static_cast<double>(out.size())));
+    const float trim = std::max(0.0f, static_cast<float>(k_sigma) * sigma - cell_m);
+    if (side_cut[k])
+    {
+      // The face goes on beyond a cut side: it stays a lower bound, only without the noise's excess.
+      pos[k] = half - std::min(trim, 0.5f * half);
+      continue;
+    }
+    const auto mid = out.begin() + static_cast<std::ptrdiff_t>((out.size() - 1) / 2);
+    std::nth_element(out.begin(), mid, out.end());
+    pos[k] = std::min(half, std::max(*mid, half - trim));
+  }
+  face.rect.center += 0.5f * (pos[1] - pos[0]) * along_w + 0.5f * (pos[3] - pos[2]) * along_h;
+  face.rect.size = cv::Size2f(pos[0] + pos[1], pos[2] + pos[3]);
+}
+
 Face DepthSegmenter::Impl::measure(int r)
 {
   const DepthGrid& g = finder.grid();
@@ -70,6 +127,7 @@ Face DepthSegmenter::Impl::measure(int r)
   // what is seen there. The rim cells alone fix the rectangle (the hull is on the rim).
   projected.clear();
   cut_flags.clear();
+  rim_cells.clear();
   for (int cell : region.cells)
   {
     const Rim rim = rimAt(r, cell);
@@ -77,6 +135,7 @@ Face DepthSegmenter::Impl::measure(int r)
     if (rim == Rim::outline) ++face.outline_cells;
     const bool cut = rim == Rim::cut;
     projected.push_back(planeCoords(region, cell));
+    rim_cells.push_back(cell);
     cut_flags.push_back(cut ? 1 : 0);
   }
   face.rect = cv::minAreaRect(projected);
@@ -102,17 +161,14 @@ Face DepthSegmenter::Impl::measure(int r)
         cv::RotatedRect(0.5f * (h0 + h1) * horizontal + 0.5f * (v0 + v1) * vertical, cv::Size2f(h1 - h0, v1 - v0),
                         static_cast<float>(std::atan2(horizontal.y, horizontal.x) * 180.0 / M_PI));
   }
-  // The rim cells' centres sit half a cell inside the outline, but the rims also collect flying pixels on the
-  // plane: adding the cell's footprint made sides ~3 % long and the classes worse (eval_segmentation), so not.
-  const bool width_is_long = face.rect.size.width >= face.rect.size.height;
-  face.size.long_side = std::max(face.rect.size.width, face.rect.size.height);
-  face.size.short_side = std::min(face.rect.size.width, face.rect.size.height);
   face.size.slack = g.focal_px > 0.0 ? config.side_slack_cells * g.cell_px * region.mean_range / g.focal_px : 0.0;
   // Which of the rectangle's four sides each cut rim cell lies on: a side is cut when a sixth of its cells are.
   const double angle = face.rect.angle * M_PI / 180.0;
   const cv::Point2f along_w(static_cast<float>(std::cos(angle)), static_cast<float>(std::sin(angle)));
   const cv::Point2f along_h(-along_w.y, along_w.x);
-  int cells_on[4] = {0, 0, 0, 0}, cut_on[4] = {0, 0, 0, 0};  // -w, +w ends, -h, +h ends
+  int cells_on[4] = {0, 0, 0, 0}, cut_on[4] = {0, 0, 0, 0}, outline_on[4] = {0, 0, 0, 0};  // -w, +w, -h, +h
+  const float cell_m = g.focal_px > 0.0 ? static_cast<float>(g.cell_px * region.mean_range / g.focal_px) : 0.0f;
+  side_of.resize(projected.size());
   for (std::size_t k = 0; k < projected.size(); ++k)
   {
     // The side it is nearest to: by distance, not by the larger coordinate (which gave most of a tall face's long
@@ -122,11 +178,27 @@ Face DepthSegmenter::Impl::measure(int r)
     const float to_w_end = 0.5f * face.rect.size.width - std::abs(qw);
     const float to_h_end = 0.5f * face.rect.size.height - std::abs(qh);
     const int side = to_w_end <= to_h_end ? (qw < 0 ? 0 : 1) : (qh < 0 ? 2 : 3);
+    side_of[k] = side;
     ++cells_on[side];
     cut_on[side] += cut_flags[k];
+    if (!cut_flags[k] && std::min(to_w_end, to_h_end) <= kOutlineNearSideCells * cell_m) ++outline_on[side];
   }
-  bool side_cut[4];
-  for (int k = 0; k < 4; ++k) side_cut[k] = cut_on[k] > std::max(2, cells_on[k] / 6);
+  // A side is cut when a sixth of its cells are, unless a third of them are its own outline along its line and a
+  // side across it is cut: the image border (or an occluder) runs slanted across an oblique face's plane, and where
+  // it crosses a corner its cells are nearer the top than the end it cuts, which made the height of a cabinet whose
+  // top is seen a lower bound (a switchgear). Without a side across it cut (a real box's face whose rim is partly
+  // cut and partly outline) the rule would let the row split fragment it (real scenes' IoU 0.91 -> 0.84).
+  bool many_cut[4], side_cut[4];
+  for (int k = 0; k < 4; ++k) many_cut[k] = cut_on[k] > std::max(2, cells_on[k] / 6);
+  for (int k = 0; k < 4; ++k)
+  {
+    const bool across_cut = k < 2 ? (many_cut[2] || many_cut[3]) : (many_cut[0] || many_cut[1]);
+    side_cut[k] = many_cut[k] && (!across_cut || outline_on[k] < std::max(3, cells_on[k] / 3));
+  }
+  trimToOutline(face, region, along_w, along_h, side_cut, cell_m);
+  const bool width_is_long = face.rect.size.width >= face.rect.size.height;
+  face.size.long_side = std::max(face.rect.size.width, face.rect.size.height);
+  face.size.short_side = std::min(face.rect.size.width, face.rect.size.height);
   // The ends of the width are cut -> the width is a lower bound.
   const bool width_partial = side_cut[0] || side_cut[1], height_partial = side_cut[2] || side_cut[3];
   face.size.long_partial = width_is_long ? width_partial : height_partial;

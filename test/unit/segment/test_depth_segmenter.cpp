@@ -11,7 +11,10 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <limits>
+#include <map>
+#include <set>
 #include <string>
 #include <vector>
 
@@ -152,6 +155,9 @@ TEST(DepthSegmenter, RejectsBadConfigurationAndAnEmptyCatalog)
   EXPECT_THROW(sp::DepthSegmenter(bad, catalog()), sp::ConfigError);
   bad = sp::DepthSegmenterConfig();
   bad.normal_radius_cells[2] = 0;  // not increasing
+  EXPECT_THROW(sp::DepthSegmenter(bad, catalog()), sp::ConfigError);
+  bad = sp::DepthSegmenterConfig();
+  bad.outline_noise_sigmas = -1.0;
   EXPECT_THROW(sp::DepthSegmenter(bad, catalog()), sp::ConfigError);
   EXPECT_THROW(sp::DepthSegmenter(sp::DepthSegmenterConfig(), sp::Catalog()), sp::ConfigError);
 }
@@ -336,4 +342,69 @@ TEST(DepthSegmenter, ColourSeamsSplitFlushPanelsThatDepthCannot)
   EXPECT_GE(with.colour_splits, 1);
   EXPECT_GT(found_colour.size(), found_depth.size());
   EXPECT_GE(found_colour.size(), 2u);
+}
+
+TEST(DepthSegmenter, SimulatedScenesMeetTheTargets)
+{
+  // Issue 12's targets on eval_segmentation's documented set (the three enclosure scenes, 40 frames each along their
+  // camera paths, colour on, up known): recall >= 90 % of enclosures with >= 2000 visible pixels within 4 m (mask
+  // IoU >= 0.5), precision >= 90 % of the predictions with a catalog class, class right >= 90 % where the view
+  // tells it (fits no other class within 10 %). Before the rim's noise was taken out of the sides (face_measure):
+  // precision 89.4 %, class right where told 86.4 %.
+  const sp::Catalog cat = catalog();
+  sp::DepthSegmenter segmenter(sp::DepthSegmenterConfig(), cat);
+  int eligible = 0, found = 0, predicted_catalog = 0, catalog_right = 0, told = 0, told_right = 0;
+  for (const char* name : {"single_box", "cabinet_row", "substation_bay"})
+  {
+    const sp::Scene scene = sp::loadScene(std::string(SP_SOURCE_DIR) + "/config/scenes/" + name + ".yaml");
+    std::set<std::uint16_t> enclosure_ids;
+    for (const sp::SceneObject* o : scene.enclosures()) enclosure_ids.insert(o->instance_id);
+    for (int i = 0; i < 40; ++i)
+    {
+      const Frame f(scene, scene.camera_path.poseAt(scene.camera_path.duration() * i / 40),
+                    static_cast<std::uint64_t>(i));
+      const sp::InstanceMasks m =
+          segmenter.segment(f.cloud(), nullptr, f.up, sp::CloudColour::packedRgb(f.points.data(), f.camera.width));
+      const int n = f.camera.width * f.camera.height;
+      const sp::seg_eval::OverlapTable table(m.labels.data(), f.labels.data(), n);
+      std::map<std::uint16_t, std::uint16_t> truth_of;  // predicted id -> enclosure id
+      for (const auto& match : table.match(0.5))
+        if (enclosure_ids.count(match.truth)) truth_of[match.predicted] = match.truth;
+      for (const sp::Detection2D& d : m.detections)
+        if (d.class_name != "unknown")
+        {
+          ++predicted_catalog;
+          if (truth_of.count(d.id)) ++catalog_right;
+        }
+      for (const sp::GroundTruthBox& gt : f.truth)
+      {
+        if (gt.visible_pixels < 2000 || gt.T_cam_box.translation().norm() > 4.0) continue;
+        ++eligible;
+        for (const sp::Detection2D& d : m.detections)
+        {
+          if (!truth_of.count(d.id) || truth_of.at(d.id) != gt.instance_id) continue;
+          ++found;
+          if (sp::seg_eval::otherClassesThatFit(
+                  sp::seg_eval::visibleExtent(f.points.data(), 4, f.labels.data(), n, gt.instance_id, gt.T_cam_box,
+                                              gt.dimensions),
+                  gt.dimensions, cat.classes(), gt.class_name, 0.10)
+                  .empty())
+          {
+            ++told;
+            if (d.class_name == gt.class_name) ++told_right;
+          }
+        }
+      }
+    }
+  }
+  const double recall = 100.0 * found / std::max(1, eligible);
+  const double precision = 100.0 * catalog_right / std::max(1, predicted_catalog);
+  const double class_right = 100.0 * told_right / std::max(1, told);
+  std::printf("recall %.1f %% (%d of %d), precision %.1f %% (%d of %d), class right where told %.1f %% (%d of %d)\n",
+              recall, found, eligible, precision, catalog_right, predicted_catalog, class_right, told_right, told);
+  ASSERT_GE(eligible, 200);
+  ASSERT_GE(told, 150);
+  EXPECT_GE(recall, 90.0);
+  EXPECT_GE(precision, 90.0);
+  EXPECT_GE(class_right, 90.0);
 }
