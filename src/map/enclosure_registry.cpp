@@ -35,6 +35,7 @@ std::string EnclosureRegistryConfig::validate() const
   if (!(max_rival_overlap >= 0.0 && max_rival_overlap <= 1.0))
     return "association/max_rival_overlap: must be in [0, 1]";
   if (!(min_sigma_m > 0.0) || !(min_sigma_rad > 0.0)) return "min_sigma: must be > 0";
+  if (!(replace_evidence_ratio >= 1.0)) return "association/replace_evidence_ratio: must be >= 1";
   return std::string();
 }
 
@@ -271,6 +272,12 @@ void fuse(const EnclosureObservation& o, const Eigen::Matrix3d& r_aligned, const
   setBlock(&e.covariance, 3, regularised(q_new, config.min_sigma_rad));
 }
 
+/// How much an enclosure's rotation is known: the sum of its inverse rotation variances (1/rad^2).
+double rotationInformation(const Enclosure& e, double min_sigma_rad)
+{
+  return regularised(block(e.covariance, 3), min_sigma_rad).inverse().trace();
+}
+
 /// Removes the tentative enclosures that the newly confirmed winner overlaps by more than max_overlap.
 void dropTentativeRivals(const Enclosure& winner, double max_overlap, Enclosures* enclosures)
 {
@@ -314,6 +321,7 @@ ObserveResult EnclosureRegistry::observe(const EnclosureObservation& o)
     {
       result.conflicting = true;
       result.id = rival->id;
+      challenge(o, r_obs, t_obs, p_obs, r_cov_obs, *rival, &result);
       return result;
     }
     const Enclosure e = newEnclosure(next_id_++, o, r_obs, p_obs, r_cov_obs, config_);
@@ -341,8 +349,58 @@ ObserveResult EnclosureRegistry::observe(const EnclosureObservation& o)
   return result;
 }
 
+void EnclosureRegistry::challenge(const EnclosureObservation& o, const Eigen::Matrix3d& r_obs,
+                                  const Eigen::Isometry3d& t_obs, const Eigen::Matrix3d& p_obs,
+                                  const Eigen::Matrix3d& r_cov_obs, const Enclosure& rival, ObserveResult* result)
+{
+  Enclosures mine;  // the challengers of this rival (at challengers_[at[k]]), to associate among
+  std::vector<std::size_t> at;
+  for (std::size_t k = 0; k < challengers_.size(); ++k)
+    if (challengers_[k].id == rival.id)
+    {
+      mine.push_back(challengers_[k]);
+      at.push_back(k);
+    }
+  Eigen::Matrix3d symmetry = Eigen::Matrix3d::Identity();
+  const Enclosure* match = associate(&mine, o, r_obs, t_obs, config_, &symmetry);
+  Enclosure* c = match != nullptr ? &challengers_[at[static_cast<std::size_t>(match - mine.data())]] : nullptr;
+  if (c == nullptr)
+  {
+    challengers_.push_back(newEnclosure(rival.id, o, r_obs, p_obs, r_cov_obs, config_));
+    challengers_.back().confirmed = false;
+    c = &challengers_.back();
+  }
+  else
+  {
+    fuse(o, r_obs * symmetry, p_obs, r_cov_obs, config_, c);
+    ++c->times_seen;
+    c->last_seen = std::max(c->last_seen, o.stamp);
+    countFace(o.face, r_obs.transpose() * c->rotation, c);
+  }
+  if (c->times_seen < config_.confirm_sightings ||
+      rotationInformation(*c, config_.min_sigma_rad) <
+          config_.replace_evidence_ratio * rotationInformation(rival, config_.min_sigma_rad))
+    return;
+  // The challenger takes the rival's place under its id (what subscribers know it by); the rest of this rival's
+  // challengers go with the old pose.
+  Enclosure winner = *c;
+  winner.confirmed = true;
+  winner.first_seen = std::min(winner.first_seen, rival.first_seen);
+  challengers_.erase(
+      std::remove_if(challengers_.begin(), challengers_.end(), [&](const Enclosure& x) { return x.id == rival.id; }),
+      challengers_.end());
+  for (Enclosure& e : enclosures_)
+    if (e.id == winner.id) e = winner;
+  result->conflicting = false;
+  result->replaced = true;
+}
+
 int EnclosureRegistry::expire(double now)
 {
+  challengers_.erase(std::remove_if(challengers_.begin(), challengers_.end(),
+                                    [&](const Enclosure& c)
+                                    { return now - c.last_seen > config_.tentative_timeout_s || !find(c.id); }),
+                     challengers_.end());
   const auto old = enclosures_.size();
   enclosures_.erase(std::remove_if(enclosures_.begin(), enclosures_.end(),
                                    [&](const Enclosure& e)
@@ -366,6 +424,7 @@ int EnclosureRegistry::clearBox(const Eigen::Vector3d& min, const Eigen::Vector3
 void EnclosureRegistry::clear()
 {
   enclosures_.clear();
+  challengers_.clear();
 }
 
 const Enclosure* EnclosureRegistry::find(std::uint32_t id) const
@@ -379,6 +438,7 @@ void EnclosureRegistry::assign(const std::vector<Enclosure, Eigen::aligned_alloc
                                std::uint32_t next_id)
 {
   enclosures_ = enclosures;
+  challengers_.clear();
   next_id_ = std::max<std::uint32_t>(next_id, 1);
   for (const Enclosure& e : enclosures_) next_id_ = std::max(next_id_, e.id + 1);
 }

@@ -141,6 +141,9 @@ private:
         continue;
       }
       if (res.newly_confirmed) NODELET_INFO("enclosure %u (%s) confirmed", res.id, c.class_name.c_str());
+      if (res.replaced)
+        NODELET_INFO("enclosure %u (%s) revised: nearer, surer sightings disagreed with its pose", res.id,
+                     c.class_name.c_str());
     }
     last_stamp_ = msg->header.stamp;
   }

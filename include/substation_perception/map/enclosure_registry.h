@@ -33,6 +33,11 @@ struct EnclosureRegistryConfig
   /// by more than this share of the smaller volume is an inconsistent sighting of it (e.g. a face matched to the
   /// wrong catalog face) and starts nothing. On confirmation, tentative rivals overlapping as much are dropped.
   double max_rival_overlap = 0.1;
+  /// ...unless such sightings agree among themselves: they build a challenger (kept apart, never published), and once
+  /// it has confirm_sightings and this many times the confirmed enclosure's rotation information (the sum of the
+  /// inverse rotation variances), it takes the enclosure's place under its id: a small box fused with a wrong face
+  /// from far away is corrected when it is seen near (far sightings are tens of times less certain).
+  double replace_evidence_ratio = 4.0;
   /// Covariance floors: the fused sigma never goes below these (the chain's covariance ignores the error of
   /// the camera pose; the floor keeps the fusion able to follow a small correction).
   double min_sigma_m = 0.001;
@@ -98,7 +103,8 @@ struct ObserveResult
   std::uint32_t id = 0;  ///< the enclosure it updated or created
   bool created = false;
   bool newly_confirmed = false;
-  bool conflicting = false;  ///< overlapped a confirmed enclosure without passing its gates: dropped
+  bool conflicting = false;  ///< overlapped a confirmed enclosure without passing its gates: not fused into it
+  bool replaced = false;     ///< its challenger took the place of the confirmed enclosure `id`
 };
 
 /// \brief Fraction-free volume overlap of two oriented boxes (sampled on a grid of n^3 points of the first),
@@ -130,9 +136,19 @@ public:
   /// \brief Replaces the content (used by loading); ids are kept, next_id is at least max id + 1.
   void assign(const std::vector<Enclosure, Eigen::aligned_allocator<Enclosure>>& enclosures, std::uint32_t next_id);
 
+  /// \brief Challengers of confirmed enclosures being built (see replace_evidence_ratio); not in enclosures().
+  std::size_t challengers() const { return challengers_.size(); }
+
 private:
   EnclosureRegistryConfig config_;
   std::vector<Enclosure, Eigen::aligned_allocator<Enclosure>> enclosures_;
+  /// A sighting that conflicts with the confirmed `rival`: fused into (or starting) a challenger of it, which
+  /// takes the rival's place once its evidence is strong enough (result->replaced).
+  void challenge(const EnclosureObservation& o, const Eigen::Matrix3d& r_obs, const Eigen::Isometry3d& t_obs,
+                 const Eigen::Matrix3d& p_obs, const Eigen::Matrix3d& r_cov_obs, const Enclosure& rival,
+                 ObserveResult* result);
+  /// Challengers; each one's `id` is the confirmed enclosure it challenges.
+  std::vector<Enclosure, Eigen::aligned_allocator<Enclosure>> challengers_;
   std::uint32_t next_id_ = 1;
 };
 

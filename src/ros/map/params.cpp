@@ -25,6 +25,7 @@ EnclosureMapParams readEnclosureMapParams(const ros::NodeHandle& pnh)
   pnh.param("association/max_centre_distance_rel", rc.max_centre_distance_rel, rc.max_centre_distance_rel);
   pnh.param("association/min_iou", rc.min_iou, rc.min_iou);
   pnh.param("association/max_rotation_deg", rc.max_rotation_deg, rc.max_rotation_deg);
+  pnh.param("association/replace_evidence_ratio", rc.replace_evidence_ratio, rc.replace_evidence_ratio);
   pnh.param("insert_cloud", p.insert_cloud, true);
   pnh.param("depth_input", p.depth_input, false);
   pnh.param("cloud_insert_period", p.cloud_insert_period, 0.5);

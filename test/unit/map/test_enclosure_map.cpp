@@ -190,6 +190,51 @@ TEST(EnclosureRegistry, InconsistentSightingsOfAConfirmedBoxStartNothing)
   EXPECT_EQ(reg.enclosures()[0].times_seen, 3);
 }
 
+TEST(EnclosureRegistry, AFarWrongFaceIsReplacedByNearSightingsUnderItsId)
+{
+  // The bay scene's box on a pedestal: seen first from 4 m with a wrong face (90 degrees off, its centre 3 cm off,
+  // rotation sigma ~3 deg), confirmed so; then from 1 m with the right face (sigma ~0.1 deg). The near sightings
+  // fail the confirmed box's gates; they agree among themselves and carry far more information: they take its place.
+  sp::EnclosureRegistryConfig config;
+  config.confirm_sightings = 3;
+  sp::EnclosureRegistry reg(config);
+  const auto with_rotation_sigma = [](sp::EnclosureObservation o, double sigma_rad)
+  {
+    for (int i = 3; i < 6; ++i) o.covariance[static_cast<std::size_t>(i * 7)] = sigma_rad * sigma_rad;
+    return o;
+  };
+  for (int i = 0; i < 8; ++i)
+    reg.observe(with_rotation_sigma(obs(Eigen::Vector3d(0.03, 0, 1), 90.0, 0.1 * i, 0.03), 0.05));
+  ASSERT_EQ(reg.enclosures().size(), 1u);
+  const std::uint32_t id = reg.enclosures()[0].id;
+  ASSERT_TRUE(reg.enclosures()[0].confirmed);
+  sp::ObserveResult r;
+  for (int i = 0; i < 2; ++i)
+  {
+    r = reg.observe(with_rotation_sigma(obs(Eigen::Vector3d(0, 0, 1), 0.0, 1.0 + 0.1 * i, 0.002), 0.002));
+    EXPECT_TRUE(r.conflicting) << "not yet: fewer than confirm_sightings";
+  }
+  EXPECT_EQ(reg.challengers(), 1u);
+  r = reg.observe(with_rotation_sigma(obs(Eigen::Vector3d(0, 0, 1), 0.0, 1.2, 0.002), 0.002));
+  EXPECT_TRUE(r.replaced);
+  EXPECT_FALSE(r.conflicting);
+  EXPECT_EQ(r.id, id);
+  ASSERT_EQ(reg.enclosures().size(), 1u);
+  EXPECT_EQ(reg.enclosures()[0].id, id);
+  EXPECT_TRUE(reg.enclosures()[0].confirmed);
+  EXPECT_NEAR(reg.enclosures()[0].position.x(), 0.0, 1e-6);
+  EXPECT_LT(rotErrDeg(reg.enclosures()[0].rotation, yawRot(0.0)), 1e-3);
+  EXPECT_EQ(reg.challengers(), 0u);
+  // Far wrong sightings after that cannot take it back: they are tens of times less certain.
+  for (int i = 0; i < 20; ++i)
+    EXPECT_TRUE(reg.observe(with_rotation_sigma(obs(Eigen::Vector3d(0.03, 0, 1), 90.0, 2.0 + 0.1 * i, 0.03), 0.05))
+                    .conflicting);
+  EXPECT_LT(rotErrDeg(reg.enclosures()[0].rotation, yawRot(0.0)), 1e-3);
+  // A challenger nobody sees again is forgotten after the tentative timeout.
+  reg.expire(2.0 + 0.1 * 19 + config.tentative_timeout_s + 0.1);
+  EXPECT_EQ(reg.challengers(), 0u);
+}
+
 TEST(EnclosureRegistry, GatesOnRotationAndOverlap)
 {
   sp::EnclosureRegistry reg;
