@@ -70,7 +70,8 @@ struct Moments
   /// scatter C = A + s^2 r r^T (A: the spread within the plane, n its null direction), C n = s^2 (r . n) r, so the
   /// normal is C^-1 r. The smallest eigenvector of C (orthogonal regression) is that only for isotropic noise: a
   /// face at a slant tilts towards the view ray's side by ~s^2 / (its spread), 1.5 deg for a cabinet at 5 m.
-  bool plane(const Eigen::Vector3d* ray, Eigen::Vector3d& normal, double& offset, Eigen::Vector3d& centroid) const
+  bool plane(const Eigen::Vector3d* ray, Eigen::Vector3d& normal, double& offset, Eigen::Vector3d& centroid,
+             bool* resolved_out = nullptr) const
   {
     if (!(w > 0.0)) return false;
     centroid = Eigen::Vector3d(sx, sy, sz) / w;
@@ -88,6 +89,7 @@ struct Moments
     // where no depth camera sees a face): then the ray's plane, the only one the camera could have seen.
     constexpr double kResolved = 10.0, kMinCosIncidence = 0.17;
     const bool resolved = lambda(1) >= kResolved * lambda(0);
+    if (resolved_out != nullptr) *resolved_out = resolved;
     if (ray == nullptr || (!resolved && std::abs(eig.eigenvectors().col(0).dot(*ray)) >= kMinCosIncidence))
     {
       normal = eig.eigenvectors().col(0).normalized();
@@ -110,6 +112,7 @@ struct Plane
   double d = 0.0;
   Eigen::Vector3d centroid = Eigen::Vector3d::Zero();
   int inliers = 0;
+  bool resolved = true;  ///< its last refit found the face wider than its depth noise (Moments::plane)
 };
 
 /// The points of a segment, gathered once as structure of arrays for the 4-lane passes, relative to the
@@ -267,16 +270,19 @@ void subsample(const Workspace& ws, float owner, int available, int count, detai
 struct Sample
 {
   std::vector<float> x, y, z, inv_t, w;              // w = noise weight (t0 / t)^2
+  std::vector<float> a, b, iz;                       // camera x / z, y / z, 1 / z: the inverse-depth regression
   Eigen::Vector3d centre = Eigen::Vector3d::Zero();  // in workspace coordinates
+  Eigen::Vector3d origin = Eigen::Vector3d::Zero();  // workspace to camera: p_cam = p_ws + origin
   Eigen::Vector3d ray = Eigen::Vector3d::UnitZ();    // unit view ray to the centre: the depth noise's direction
   int padded = 0;
 
-  void gather(const Workspace& ws, const std::vector<int>& points, float band_scale)
+  void gather(const Workspace& ws, const std::vector<int>& points, float band_scale, bool inverse_depth)
   {
     const int s = static_cast<int>(points.size());
     padded = (s + 3) / 4 * 4;
     for (std::vector<float>* v : {&x, &y, &z, &inv_t, &w}) v->resize(static_cast<std::size_t>(padded));
     for (int k = s; k < padded; ++k) x[k] = y[k] = z[k] = inv_t[k] = w[k] = 0.0f;  // padding: weight 0
+    origin = ws.origin;
     centre.setZero();
     for (const int i : points) centre += ws.point(i).cast<double>();
     if (s > 0) centre /= s;
@@ -293,12 +299,28 @@ struct Sample
       const float rel = ws.t0 / ws.t[i];
       w[k] = rel * rel;
     }
+    if (inverse_depth)
+    {
+      for (std::vector<float>* v : {&a, &b, &iz}) v->resize(static_cast<std::size_t>(padded));
+      for (int k = s; k < padded; ++k) a[k] = b[k] = iz[k] = 0.0f;
+      // Camera coordinates in float (a segment's points are within metres of the origin, their depth > 0).
+      const Eigen::Vector3f o = (ws.origin + centre).cast<float>();
+      for (int k = 0; k < s; ++k)
+      {
+        const float cz = z[k] + o.z(), inv_z = cz > 1e-6f ? 1.0f / cz : 0.0f;
+        a[k] = (x[k] + o.x()) * inv_z;
+        b[k] = (y[k] + o.y()) * inv_z;
+        iz[k] = inv_z;
+      }
+    }
   }
 };
 
 /// Iteratively reweighted least squares on a sample: Tukey weights (1 - (r/t)^2)^2 inside the band times
 /// the noise weight (t0 / t)^2. Moments in 4 float lanes over blocks of 256 points, summed in double.
-Plane refit(const Sample& sample, Plane plane, int iterations, bool along_ray)
+/// inverse_depth: the plane from the regression of 1/z on (x/z, y/z) instead of the scatter (the sample gathered
+/// with them); see the last refit in segmentPlanes.
+Plane refit(const Sample& sample, Plane plane, int iterations, bool along_ray, bool inverse_depth = false)
 {
   using namespace detail;
   // Work relative to the sample centre: d' = d + n . centre.
@@ -308,10 +330,12 @@ Plane refit(const Sample& sample, Plane plane, int iterations, bool along_ray)
     F4 coeff[4];
     splatPlane(plane, coeff);
     const F4 zero = splat4(0.0f), one = splat4(1.0f);
-    double sum[10] = {0, 0, 0, 0, 0, 0, 0, 0, 0, 0};
+    double sum[18] = {0};
+    const int moments = inverse_depth ? 18 : 10;
+    const bool untukeyed = inverse_depth && it == 0;
     for (int block = 0; block < sample.padded; block += 256)
     {
-      F4 acc[10];
+      F4 acc[18];
       for (F4& a : acc) a = zero;
       const int end = std::min(sample.padded, block + 256);
       for (int k = block; k < end; k += 4)
@@ -319,7 +343,10 @@ Plane refit(const Sample& sample, Plane plane, int iterations, bool along_ray)
         const F4 x = load4(&sample.x[k]), y = load4(&sample.y[k]), z = load4(&sample.z[k]);
         const F4 q = (coeff[0] * x + coeff[1] * y + coeff[2] * z + coeff[3]) * load4(&sample.inv_t[k]);
         const F4 a = one - q * q;
-        const F4 wt = select4(less4(zero, a), a * a * load4(&sample.w[k]), zero);
+        // The last refit's first pass weighs the points the face owns (all inside its band) by their noise alone:
+        // Tukey weights about the search's plane, which orthogonal regression turned by degrees, would hold it
+        // there for iterations.
+        const F4 wt = untukeyed ? load4(&sample.w[k]) : select4(less4(zero, a), a * a * load4(&sample.w[k]), zero);
         const F4 wx = wt * x, wy = wt * y, wz = wt * z;
         acc[0] = acc[0] + wt;
         acc[1] = acc[1] + wx;
@@ -331,8 +358,21 @@ Plane refit(const Sample& sample, Plane plane, int iterations, bool along_ray)
         acc[7] = acc[7] + wy * y;
         acc[8] = acc[8] + wy * z;
         acc[9] = acc[9] + wz * z;
+        if (inverse_depth)
+        {
+          const F4 pa = load4(&sample.a[k]), pb = load4(&sample.b[k]), pz = load4(&sample.iz[k]);
+          const F4 wa = wt * pa, wb = wt * pb;
+          acc[10] = acc[10] + wa * pa;
+          acc[11] = acc[11] + wa * pb;
+          acc[12] = acc[12] + wa;
+          acc[13] = acc[13] + wb * pb;
+          acc[14] = acc[14] + wb;
+          acc[15] = acc[15] + wa * pz;
+          acc[16] = acc[16] + wb * pz;
+          acc[17] = acc[17] + wt * pz;
+        }
       }
-      for (int m = 0; m < 10; ++m)
+      for (int m = 0; m < moments; ++m)
       {
         float lanes[4];
         store4(lanes, acc[m]);
@@ -351,7 +391,23 @@ Plane refit(const Sample& sample, Plane plane, int iterations, bool along_ray)
     weighted.yz = sum[8];
     weighted.zz = sum[9];
     Plane next;
-    if (!weighted.plane(along_ray ? &sample.ray : nullptr, next.n, next.d, next.centroid)) break;
+    if (!weighted.plane(along_ray ? &sample.ray : nullptr, next.n, next.d, next.centroid, &next.resolved)) break;
+    if (inverse_depth)
+    {
+      // 1/z = ta x/z + tb y/z + tc: the plane ta x + tb y + tc z = 1 in camera coordinates. The regressors are
+      // the pixel's ray (noise-free) and stereo noise makes 1/z's error about equal everywhere: least squares
+      // is the maximum-likelihood plane, with neither orthogonal regression's pull towards the view ray nor
+      // C^-1 r's single ray for all points.
+      Eigen::Matrix3d m;
+      m << sum[10], sum[11], sum[12], sum[11], sum[13], sum[14], sum[12], sum[14], sum[0];
+      const Eigen::Vector3d theta = m.ldlt().solve(Eigen::Vector3d(sum[15], sum[16], sum[17]));
+      if (theta.allFinite() && theta.norm() > 0.0)
+      {
+        next.n = theta.normalized();
+        next.d = next.n.dot(sample.centre + sample.origin) - 1.0 / theta.norm();  // p_cam = q + centre + origin
+        next.centroid -= (next.n.dot(next.centroid) + next.d) * next.n;           // onto the plane
+      }
+    }
     if (next.n.dot(plane.n) < 0.0)
     {
       next.n = -next.n;
@@ -368,6 +424,11 @@ Plane refit(const Sample& sample, Plane plane, int iterations, bool along_ray)
   plane.centroid += sample.centre;
   return plane;
 }
+
+/// Iterations of the last refit in inverse depth: the first, without Tukey weights, lands near the ML plane, the
+/// second weighs the band again. (Five Tukey-weighted ones from the search's plane: far 88.7 % as these two give
+/// 88.3 %, at 0.07 ms more a bay frame in bench_chain.)
+constexpr int kFinalRefitIterations = 2;
 
 /// Marks the inliers of a plane among the free points (owner -1) with `mark`; returns their count.
 int claimInliers(Workspace& ws, const Plane& plane, float mark)
@@ -661,11 +722,12 @@ struct RefitBuffers
 
 /// Refit of a plane on a subsample of the points owned by `owner` (`available` of them), normal towards the camera.
 Plane refitOwned(const Workspace& ws, float owner, int available, const Plane& plane, int iterations,
-                 const PlaneSegmentationConfig& config, detail::FastRandom& rng, RefitBuffers& buffers)
+                 const PlaneSegmentationConfig& config, detail::FastRandom& rng, RefitBuffers& buffers,
+                 bool inverse_depth = false)
 {
   subsample(ws, owner, available, config.refit_sample_size, rng, buffers.points);
-  buffers.sample.gather(ws, buffers.points, static_cast<float>(config.refit_band_scale));
-  Plane refitted = refit(buffers.sample, plane, iterations, config.noise_along_ray);
+  buffers.sample.gather(ws, buffers.points, static_cast<float>(config.refit_band_scale), inverse_depth);
+  Plane refitted = refit(buffers.sample, plane, iterations, config.noise_along_ray, inverse_depth);
   orientTowardsCamera(refitted, ws.origin);
   return refitted;
 }
@@ -866,6 +928,28 @@ PlaneSegmentationResult segmentPlanes(const CloudView& cloud, const std::vector<
     {
       planes[j] = refitOwned(ws, static_cast<float>(j), counts[j], planes[j], 1, config, rng, refit_buffers);
       planes[j].inliers = counts[j];
+    }
+    for (int j = 0; j < n_planes; ++j) splatPlane(planes[j], coeff[j]);
+  }
+  if (config.final_inverse_depth_refit)
+  {
+    // Once the faces are found and each point has its face, each face that is not resolved (where the search fell
+    // back to orthogonal regression) gets its plane again from its own points in inverse depth (refit). Only
+    // here: while the faces are still being searched, that plane leans into the
+    // strip of the neighbouring face inside the band and takes its points (a small box seen on its corner at
+    // 4 m: one plane of both faces); orthogonal regression, which holds the search together, turns a small far
+    // face towards the camera (its ML plane from the same pixels: 100 % within 2 deg at 3-6 m, orthogonal
+    // regression 28 % / 0 %). eval_accuracy --hard --upright: far 66 -> 88 %; the bay scene's whole boxes up to
+    // 4 m 76.5 -> 79.4 %.
+    for (int j = 0; j < n_planes; ++j)
+    {
+      // A resolved face's C^-1 r is already the ray model's plane (its points' rays all but parallel); a second
+      // subsample would only add its own noise (a cabinet at 2.5 m: 0.08 -> 0.21 deg on one seed).
+      if (planes[j].resolved) continue;
+      const int owned = planes[j].inliers;
+      planes[j] = refitOwned(ws, static_cast<float>(j), owned, planes[j], kFinalRefitIterations, config, rng,
+                             refit_buffers, true);
+      planes[j].inliers = owned;
     }
     for (int j = 0; j < n_planes; ++j) splatPlane(planes[j], coeff[j]);
   }

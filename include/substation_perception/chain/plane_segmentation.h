@@ -41,6 +41,9 @@ struct PlaneSegmentationConfig
   /// The refit takes the depth noise to lie along the view ray (a depth camera's), not equal in every direction
   /// (orthogonal regression): the plane of a face whose noise is as large as the face itself stays the face.
   bool noise_along_ray = true;
+  /// Once the faces are found, each one's plane once more from the points it owns as the regression of 1/z on the
+  /// pixel's ray: the maximum-likelihood plane under stereo noise (doc/cuboid_fitting.md).
+  bool final_inverse_depth_refit = true;
   int max_planes = 3;                         ///< 1 disables the search for side faces
   int min_inliers = 30;                       ///< every plane needs this many inliers ...
   double min_face_fraction = 0.04;            ///< ... and a second / third plane this fraction of the segment

@@ -102,6 +102,7 @@ TEST(PlaneSegmentation, FarFaceAtASlantKeepsItsNormalUnderDepthNoise)
       c.max_planes = 1;
       c.refit_sample_size = 0;
       c.noise_along_ray = ray;
+      c.final_inverse_depth_refit = false;  // the search's refit alone (the last refit is the next test's)
       const sp::PlaneSegmentationResult r = sp::segmentPlanes(f.cloud(), frontFacePixels(b), c);
       ASSERT_TRUE(r.ok()) << r.message;
       (ray ? along_ray : isotropic) += angleDeg(r.faces[0].normal, -b.R.col(1)) / n;
@@ -307,4 +308,42 @@ TEST(PlaneSegmentation, InvalidPointsAndOutOfRangeIndicesDoNotChangeTheResult)
   ASSERT_TRUE(r.ok()) << r.message;
   EXPECT_TRUE(std::is_sorted(r.faces[0].inliers.begin(), r.faces[0].inliers.end()));
   EXPECT_LT(angleDeg(r.faces[0].normal, a.faces[0].normal), 0.5);
+}
+
+TEST(PlaneSegmentation, SmallFarFaceGetsItsNormalFromInverseDepth)
+{
+  // A white box's front (0.32 x 0.22 m) at 5 m, 30 deg to the camera: its depth noise (6.5 cm) is as large as the
+  // face. Orthogonal regression, which the search uses for a face so small, turns it towards the camera by
+  // degrees; the last refit, 1/z regressed on the pixel's ray over the points the face owns, is the
+  // maximum-likelihood plane. (Every pixel of the front alone: this is the estimator; which pixels a face owns
+  // is the search's.) Its ~900 pixels bound the normal's error at ~2 deg (one sigma, both axes).
+  const int n = 10;
+  double with = 0.0, without = 0.0;
+  int with_within_2 = 0, without_within_2 = 0;
+  for (int seed = 1; seed <= n; ++seed)
+  {
+    SynthBox b;
+    b.dims = Eigen::Vector3d(0.32, 0.26, 0.22);
+    b.R = sp::testing::uprightFacing(30.0, 5.0);
+    b.t = Eigen::Vector3d(0.2, 0.1, 5.0);
+    const SynthFrame f = sp::testing::render({b}, {}, kD435, static_cast<std::uint64_t>(100 + seed));
+    for (const bool final_refit : {true, false})
+    {
+      sp::PlaneSegmentationConfig c;
+      c.max_planes = 1;
+      c.final_inverse_depth_refit = final_refit;
+      const sp::PlaneSegmentationResult r = sp::segmentPlanes(f.cloud(), frontFacePixels(b), c);
+      ASSERT_TRUE(r.ok()) << r.message;
+      const double e = angleDeg(r.faces[0].normal, -b.R.col(1));
+      (final_refit ? with : without) += e / n;
+      (final_refit ? with_within_2 : without_within_2) += e <= 2.0 ? 1 : 0;
+    }
+  }
+  std::printf(
+      "small face at 5 m: normal error, mean of %d seeds: inverse-depth refit %.2f deg (%d within 2 deg), "
+      "without %.2f deg (%d)\n",
+      n, with, with_within_2, without, without_within_2);
+  EXPECT_LT(with, 2.5);
+  EXPECT_GE(with_within_2, 4);
+  EXPECT_GT(without, 3.0 * with) << "the bias the last refit removes";
 }
