@@ -189,8 +189,8 @@ TEST(SimAccuracy, HarderSetMeetsTheTargets)
   // categories, >= 90 % for occluded, cut by the border and network-like masks, a wrong face reported as whole in
   // < 1 % of fits. Occluded and cut views meet theirs with the track of an earlier whole view (a single frame of a
   // box's side cut to less than its width fits its front as well, and cannot tell them apart); far views do not
-  // meet theirs (small boxes at 4-6 m, whose faces are no wider than their depth noise; 65 % on these seeds):
-  // asserted at their level now.
+  // meet theirs (small boxes at 4-6 m, the neighbouring face's strip inside their band; 81 % on these seeds, 65 %
+  // before the last refit in inverse depth): asserted at their level now.
   const sp::Catalog catalog =
       withNearCubicClasses(sp::Catalog::load(std::string(SP_SOURCE_DIR) + "/config/catalog.yaml"));
   sp::CuboidPipelineConfig upright;
@@ -229,7 +229,7 @@ TEST(SimAccuracy, HarderSetMeetsTheTargets)
     }
     else if (category == Category::kFar)
     {
-      EXPECT_GE(s.strictRate(), 0.60) << "the target, 95 %, is not met";
+      EXPECT_GE(s.strictRate(), 0.78) << "the target, 95 %, is not met";
     }
     else
     {
