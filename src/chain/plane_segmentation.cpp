@@ -934,13 +934,13 @@ PlaneSegmentationResult segmentPlanes(const CloudView& cloud, const std::vector<
   if (config.final_inverse_depth_refit)
   {
     // Once the faces are found and each point has its face, each face that is not resolved (where the search fell
-    // back to orthogonal regression) gets its plane again from its own points in inverse depth (refit). Only
-    // here: while the faces are still being searched, that plane leans into the
-    // strip of the neighbouring face inside the band and takes its points (a small box seen on its corner at
-    // 4 m: one plane of both faces); orthogonal regression, which holds the search together, turns a small far
-    // face towards the camera (its ML plane from the same pixels: 100 % within 2 deg at 3-6 m, orthogonal
-    // regression 28 % / 0 %). eval_accuracy --hard --upright: far 66 -> 88 %; the bay scene's whole boxes up to
-    // 4 m 76.5 -> 79.4 %.
+    // back to orthogonal regression) gets its plane again from its own points in inverse depth (refit). Orthogonal
+    // regression turns a small far face towards the camera (from the true pixels of the bay's small boxes: within
+    // 2 deg in 28 % / 0 % of views at 3-4 / 4-6 m, the inverse-depth plane in 100 % / 100 %), but it holds the
+    // search together: the inverse-depth plane, used there, leans into the strip of the neighbouring face inside
+    // the band and takes its points (a small box seen on its corner at 4 m became one plane of both faces). So it
+    // comes last. eval_accuracy --hard --upright: far 66 -> 88 %; the bay's whole boxes 76.5 / 80.3 -> 79.4 / 83.4 %
+    // (up to / beyond 4 m).
     for (int j = 0; j < n_planes; ++j)
     {
       // A resolved face's C^-1 r is already the ray model's plane (its points' rays all but parallel); a second
