@@ -59,9 +59,9 @@ struct DepthSegmenter::Impl
   std::vector<int> region_of;
   std::vector<cv::Point2f> projected;
   std::vector<int> cut_flags;
-  std::vector<int> side_of;           ///< per projected rim cell: the rectangle side it lies on
-  std::vector<float> side_coords[4];  ///< scratch of trimToOutline
-  std::vector<int> rim_cells;         ///< the grid cell of each projected rim cell
+  std::vector<int> side_of;        ///< per projected rim cell: the rectangle side it lies on
+  std::vector<float> side_coords;  ///< scratch of trimToOutline
+  std::vector<int> rim_cells;      ///< the grid cell of each projected rim cell
 
   Impl(const DepthSegmenterConfig& c, const Catalog& cat) : config(c), catalog(cat), finder(c)
   {

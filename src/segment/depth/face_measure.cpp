@@ -74,14 +74,15 @@ void DepthSegmenter::Impl::trimToOutline(Face& face, const PlanarRegion& region,
   // switchgear. Each side is pulled in from its outermost cell by k sigma of that spread (measured from the cells'
   // own offsets) less the one cell the grid explains, and a side of the face's own outline never past its cells'
   // median. Near the camera the spread is under a cell and nothing moves (real boxes' rounded edges would).
-  // eval_segmentation, 40 / 53 frames: class right where the view tells 86.4 / 88.7 -> 90.4 / 90.8 %.
+  // eval_segmentation, 40 / 53 frames: class right where the view tells 86.4 / 88.7 -> 89.8 / 90.4 % (with the
+  // corner rule in measure: 90.9 / 91.2 %).
   const double k_sigma = config.outline_noise_sigmas;
   if (k_sigma <= 0.0) return;
   const DepthGrid& g = finder.grid();
   float pos[4];
   for (int k = 0; k < 4; ++k)
   {
-    std::vector<float>& out = side_coords[static_cast<std::size_t>(k)];
+    std::vector<float>& out = side_coords;
     out.clear();
     const float half = 0.5f * (k < 2 ? face.rect.size.width : face.rect.size.height);
     pos[k] = half;
@@ -161,13 +162,13 @@ Face DepthSegmenter::Impl::measure(int r)
         cv::RotatedRect(0.5f * (h0 + h1) * horizontal + 0.5f * (v0 + v1) * vertical, cv::Size2f(h1 - h0, v1 - v0),
                         static_cast<float>(std::atan2(horizontal.y, horizontal.x) * 180.0 / M_PI));
   }
-  face.size.slack = g.focal_px > 0.0 ? config.side_slack_cells * g.cell_px * region.mean_range / g.focal_px : 0.0;
+  const float cell_m = g.focal_px > 0.0 ? static_cast<float>(g.cell_px * region.mean_range / g.focal_px) : 0.0f;
+  face.size.slack = config.side_slack_cells * cell_m;
   // Which of the rectangle's four sides each cut rim cell lies on: a side is cut when a sixth of its cells are.
   const double angle = face.rect.angle * M_PI / 180.0;
   const cv::Point2f along_w(static_cast<float>(std::cos(angle)), static_cast<float>(std::sin(angle)));
   const cv::Point2f along_h(-along_w.y, along_w.x);
   int cells_on[4] = {0, 0, 0, 0}, cut_on[4] = {0, 0, 0, 0}, outline_on[4] = {0, 0, 0, 0};  // -w, +w, -h, +h
-  const float cell_m = g.focal_px > 0.0 ? static_cast<float>(g.cell_px * region.mean_range / g.focal_px) : 0.0f;
   side_of.resize(projected.size());
   for (std::size_t k = 0; k < projected.size(); ++k)
   {
