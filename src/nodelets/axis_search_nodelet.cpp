@@ -1,12 +1,12 @@
 // AxisSearch: points + faces -> rectangles (the minimum-area rectangle of each face's inliers: axes,
 // extents, the 5 key points, corners, cut sides). Thin glue around core::searchAxes; see doc/cuboid_fitting.md.
 #include "substation_perception/chain/axis_search.h"
-#include "substation_perception/ros/chain_conversions.h"
-#include "substation_perception/ros/chain_params.h"
-#include "substation_perception/ros/conversions.h"
-#include "substation_perception/ros/index_check.h"
-#include "substation_perception/ros/reconfigurable_config.h"
-#include "substation_perception/ros/synced_stage.h"
+#include "substation_perception/ros/chain/chain_conversions.h"
+#include "substation_perception/ros/chain/chain_params.h"
+#include "substation_perception/ros/common/conversions.h"
+#include "substation_perception/ros/common/index_check.h"
+#include "substation_perception/ros/common/reconfigurable_config.h"
+#include "substation_perception/ros/common/synced_stage.h"
 
 #include <substation_perception/AxisSearchReconfigureConfig.h>
 #include <substation_perception/FaceArray.h>

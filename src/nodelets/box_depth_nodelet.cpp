@@ -4,11 +4,11 @@
 // Threading: the synchronizer may call process() from several threads of the manager; the estimator's
 // scratch buffers and the alert state are guarded by state_mutex_, the config by its ReconfigurableConfig.
 #include "substation_perception/depth/box_depth.h"
-#include "substation_perception/ros/box_depth_messages.h"
-#include "substation_perception/ros/box_depth_params.h"
-#include "substation_perception/ros/conversions.h"
-#include "substation_perception/ros/reconfigurable_config.h"
-#include "substation_perception/ros/synced_stage.h"
+#include "substation_perception/ros/common/conversions.h"
+#include "substation_perception/ros/common/reconfigurable_config.h"
+#include "substation_perception/ros/common/synced_stage.h"
+#include "substation_perception/ros/depth/box_depth_messages.h"
+#include "substation_perception/ros/depth/box_depth_params.h"
 
 #include <substation_perception/BoxDepthReconfigureConfig.h>
 #include <substation_perception/InstanceSegmentation.h>

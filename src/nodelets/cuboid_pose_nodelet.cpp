@@ -4,13 +4,13 @@
 #include "substation_perception/chain/cuboid_pose.h"
 #include "substation_perception/chain/cuboid_tracks.h"
 #include "substation_perception/common/detection.h"
-#include "substation_perception/ros/chain_conversions.h"
-#include "substation_perception/ros/chain_params.h"
-#include "substation_perception/ros/conversions.h"
-#include "substation_perception/ros/cuboid_markers.h"
-#include "substation_perception/ros/reconfigurable_config.h"
-#include "substation_perception/ros/stage_nodelet.h"
-#include "substation_perception/ros/up_from_tf.h"
+#include "substation_perception/ros/chain/chain_conversions.h"
+#include "substation_perception/ros/chain/chain_params.h"
+#include "substation_perception/ros/chain/cuboid_markers.h"
+#include "substation_perception/ros/common/conversions.h"
+#include "substation_perception/ros/common/reconfigurable_config.h"
+#include "substation_perception/ros/common/stage_nodelet.h"
+#include "substation_perception/ros/common/up_from_tf.h"
 
 #include <substation_perception/CuboidArray.h>
 #include <substation_perception/CuboidPoseReconfigureConfig.h>

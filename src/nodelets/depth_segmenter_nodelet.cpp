@@ -5,13 +5,13 @@
 // Threading: the cloud subscription is served one message at a time (queue 1, newest wins); the segmenter's
 // scratch buffers belong to that callback. With ~depth_input the depth image and camera_info pairs come from one
 // ExactTime synchroniser, one at a time as well.
-#include "substation_perception/ros/camera_frame.h"
-#include "substation_perception/ros/chain_params.h"
-#include "substation_perception/ros/conversions.h"
-#include "substation_perception/ros/depth_segmenter_params.h"
-#include "substation_perception/ros/segmentation_messages.h"
-#include "substation_perception/ros/stage_nodelet.h"
-#include "substation_perception/ros/up_from_tf.h"
+#include "substation_perception/ros/chain/chain_params.h"
+#include "substation_perception/ros/common/camera_frame.h"
+#include "substation_perception/ros/common/conversions.h"
+#include "substation_perception/ros/common/stage_nodelet.h"
+#include "substation_perception/ros/common/up_from_tf.h"
+#include "substation_perception/ros/segment/depth_segmenter_params.h"
+#include "substation_perception/ros/segment/segmentation_messages.h"
 #include "substation_perception/segment/depth_segmenter.h"
 
 #include <message_filters/subscriber.h>

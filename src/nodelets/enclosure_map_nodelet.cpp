@@ -9,14 +9,14 @@
 // concurrently; state_->mutex guards the map, the registry and last_stamp_; the parameters are read-only after
 // onInit.
 #include "substation_perception/common/detection.h"
-#include "substation_perception/ros/conversions.h"
-#include "substation_perception/ros/keyed_throttle.h"
+#include "substation_perception/ros/common/conversions.h"
+#include "substation_perception/ros/common/keyed_throttle.h"
+#include "substation_perception/ros/common/tf_filtered_subscriber.h"
 #include "substation_perception/ros/map/frame_input.h"
 #include "substation_perception/ros/map/messages.h"
 #include "substation_perception/ros/map/params.h"
 #include "substation_perception/ros/map/publishers.h"
 #include "substation_perception/ros/map/services.h"
-#include "substation_perception/ros/tf_filtered_subscriber.h"
 
 #include <substation_perception/CuboidArray.h>
 

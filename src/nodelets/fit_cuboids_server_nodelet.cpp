@@ -4,11 +4,11 @@
 // Threading: service calls may arrive on several threads; the configs and catalog are read-only.
 #include "substation_perception/chain/cuboid_pipeline.h"
 #include "substation_perception/common/config_error.h"
-#include "substation_perception/ros/chain_conversions.h"
-#include "substation_perception/ros/chain_params.h"
-#include "substation_perception/ros/conversions.h"
-#include "substation_perception/ros/keyed_throttle.h"
-#include "substation_perception/ros/up_from_tf.h"
+#include "substation_perception/ros/chain/chain_conversions.h"
+#include "substation_perception/ros/chain/chain_params.h"
+#include "substation_perception/ros/common/conversions.h"
+#include "substation_perception/ros/common/keyed_throttle.h"
+#include "substation_perception/ros/common/up_from_tf.h"
 
 #include <substation_perception/FitCuboids.h>
 

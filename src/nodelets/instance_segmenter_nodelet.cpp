@@ -5,8 +5,8 @@
 // Threading: image_transport calls imageCallback from the manager's threads, one call at a time for this
 // subscription; segment_mutex_ guards the segmenter (its scratch buffers and network) all the same.
 #include "substation_perception/common/config_error.h"
-#include "substation_perception/ros/segmentation_messages.h"
-#include "substation_perception/ros/stage_nodelet.h"
+#include "substation_perception/ros/common/stage_nodelet.h"
+#include "substation_perception/ros/segment/segmentation_messages.h"
 #include "substation_perception/segment/network_segmenter.h"
 
 #include <cv_bridge/cv_bridge.h>

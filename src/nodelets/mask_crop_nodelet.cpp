@@ -1,11 +1,11 @@
 // MaskCrop: points + segmentation -> segments (per instance: organized indices of its valid points after
 // mask erosion and depth gating). Thin glue around core::cropFrame; see doc/cuboid_fitting.md.
 #include "substation_perception/chain/frame_crop.h"
-#include "substation_perception/ros/chain_conversions.h"
-#include "substation_perception/ros/chain_params.h"
-#include "substation_perception/ros/conversions.h"
-#include "substation_perception/ros/reconfigurable_config.h"
-#include "substation_perception/ros/synced_stage.h"
+#include "substation_perception/ros/chain/chain_conversions.h"
+#include "substation_perception/ros/chain/chain_params.h"
+#include "substation_perception/ros/common/conversions.h"
+#include "substation_perception/ros/common/reconfigurable_config.h"
+#include "substation_perception/ros/common/synced_stage.h"
 
 #include <substation_perception/InstanceSegmentation.h>
 #include <substation_perception/MaskCropReconfigureConfig.h>

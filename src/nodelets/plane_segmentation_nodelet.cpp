@@ -1,12 +1,12 @@
 // PlaneSegmentation: points + segments -> faces (up to three near-orthogonal RANSAC planes per segment,
 // with inlier indices). Thin glue around core::segmentPlanes; see doc/cuboid_fitting.md.
 #include "substation_perception/chain/plane_segmentation.h"
-#include "substation_perception/ros/chain_conversions.h"
-#include "substation_perception/ros/chain_params.h"
-#include "substation_perception/ros/conversions.h"
-#include "substation_perception/ros/index_check.h"
-#include "substation_perception/ros/reconfigurable_config.h"
-#include "substation_perception/ros/synced_stage.h"
+#include "substation_perception/ros/chain/chain_conversions.h"
+#include "substation_perception/ros/chain/chain_params.h"
+#include "substation_perception/ros/common/conversions.h"
+#include "substation_perception/ros/common/index_check.h"
+#include "substation_perception/ros/common/reconfigurable_config.h"
+#include "substation_perception/ros/common/synced_stage.h"
 
 #include <substation_perception/FaceArray.h>
 #include <substation_perception/PlaneSegmentationReconfigureConfig.h>

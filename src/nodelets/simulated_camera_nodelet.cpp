@@ -4,9 +4,9 @@
 // Threading: one ros::Timer on the nodelet's single-threaded queue does all the work, so no locking.
 #include "substation_perception/common/config_error.h"
 #include "substation_perception/io/camera_info_file.h"
-#include "substation_perception/ros/conversions.h"
-#include "substation_perception/ros/sim_messages.h"
-#include "substation_perception/ros/sim_params.h"
+#include "substation_perception/ros/common/conversions.h"
+#include "substation_perception/ros/sim/sim_messages.h"
+#include "substation_perception/ros/sim/sim_params.h"
 #include "substation_perception/sim/equipment.h"
 #include "substation_perception/sim/renderer.h"
 #include "substation_perception/sim/segmentation.h"

@@ -5,7 +5,7 @@
 #include <substation_perception/ObjectDistanceArray.h>
 
 #include "substation_perception/chain/cuboid_pose.h"
-#include "substation_perception/ros/conversions.h"
+#include "substation_perception/ros/common/conversions.h"
 
 #include <ros/ros.h>
 #include <sensor_msgs/PointCloud2.h>

@@ -10,8 +10,8 @@
 #include "substation_perception/common/cloud_view.h"
 #include "substation_perception/io/catalog.h"
 #include "substation_perception/io/scene_folder.h"
-#include "substation_perception/ros/segmentation_messages.h"
-#include "substation_perception/ros/sim_messages.h"
+#include "substation_perception/ros/segment/segmentation_messages.h"
+#include "substation_perception/ros/sim/sim_messages.h"
 #include "substation_perception/segment/instance_masks.h"
 
 #include <substation_perception/CuboidArray.h>

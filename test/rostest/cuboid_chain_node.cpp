@@ -1,7 +1,7 @@
 // rostest of the cuboid chain's wiring, all nodelets in this process's nodelet::Loader (one manager).
 #include "substation_perception/chain/cuboid_pose.h"
-#include "substation_perception/ros/chain_conversions.h"
-#include "substation_perception/ros/conversions.h"
+#include "substation_perception/ros/chain/chain_conversions.h"
+#include "substation_perception/ros/common/conversions.h"
 
 #include <substation_perception/CuboidArray.h>
 #include <substation_perception/FaceArray.h>

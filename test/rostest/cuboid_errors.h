@@ -2,7 +2,7 @@
 #pragma once
 
 #include "substation_perception/chain/cuboid_pose.h"
-#include "substation_perception/ros/conversions.h"
+#include "substation_perception/ros/common/conversions.h"
 
 #include <substation_perception/CuboidArray.h>
 

@@ -1,7 +1,7 @@
 // rostest: the chain and BoxDepth with ~depth_input, fed the simulated camera's aligned 16UC1 depth and colour
 // camera_info (realsense2_camera's topics), all in this process's nodelet::Loader.
 #include "substation_perception/chain/cuboid_pose.h"
-#include "substation_perception/ros/conversions.h"
+#include "substation_perception/ros/common/conversions.h"
 
 #include <substation_perception/CuboidArray.h>
 #include <substation_perception/InstanceSegmentation.h>

@@ -1,7 +1,7 @@
 // rostest of the DepthSegmenter front end feeding the chain and the map, all nodelets in this process's
 // nodelet::Loader (one manager); the simulator's own masks are published but nobody reads them.
 #include "substation_perception/chain/cuboid_pose.h"
-#include "substation_perception/ros/conversions.h"
+#include "substation_perception/ros/common/conversions.h"
 
 #include <sensor_msgs/image_encodings.h>
 #include <substation_perception/CuboidArray.h>

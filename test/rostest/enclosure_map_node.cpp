@@ -3,7 +3,7 @@
 #include "substation_perception/map/enclosure_registry.h"
 #include "substation_perception/map/map_store.h"
 #include "substation_perception/map/occupancy_map.h"
-#include "substation_perception/ros/conversions.h"
+#include "substation_perception/ros/common/conversions.h"
 
 #include <substation_perception/ClearBox.h>
 #include <substation_perception/CuboidArray.h>

@@ -5,7 +5,7 @@
 // hue bands; each enclosure class is there when at least MIN_PIXELS pixels have its marker colour
 // (substation_perception::classColor) in hue and saturation, at any brightness (rviz shades the faces).
 // Prints the counts; exits 0 when every check passes, 1 when one fails, 2 on bad arguments.
-#include "substation_perception/ros/cuboid_markers.h"
+#include "substation_perception/ros/chain/cuboid_markers.h"
 
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>

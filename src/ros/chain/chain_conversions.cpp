@@ -1,6 +1,6 @@
-#include "substation_perception/ros/chain_conversions.h"
+#include "substation_perception/ros/chain/chain_conversions.h"
 
-#include "substation_perception/ros/conversions.h"
+#include "substation_perception/ros/common/conversions.h"
 
 namespace substation_perception
 {

@@ -1,4 +1,4 @@
-#include "substation_perception/ros/chain_params.h"
+#include "substation_perception/ros/chain/chain_params.h"
 
 #include "substation_perception/common/config_error.h"
 

@@ -1,4 +1,4 @@
-#include "substation_perception/ros/cuboid_markers.h"
+#include "substation_perception/ros/chain/cuboid_markers.h"
 
 #include <boost/make_shared.hpp>
 

@@ -1,4 +1,4 @@
-#include "substation_perception/ros/conversions.h"
+#include "substation_perception/ros/common/conversions.h"
 
 #include <sensor_msgs/image_encodings.h>
 #include <tf2_eigen/tf2_eigen.h>

@@ -1,4 +1,4 @@
-#include "substation_perception/ros/up_from_tf.h"
+#include "substation_perception/ros/common/up_from_tf.h"
 
 #include <ros/console.h>
 #include <tf2_eigen/tf2_eigen.h>

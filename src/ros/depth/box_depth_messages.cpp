@@ -1,4 +1,4 @@
-#include "substation_perception/ros/box_depth_messages.h"
+#include "substation_perception/ros/depth/box_depth_messages.h"
 
 #include "substation_perception/common/config_error.h"
 

@@ -1,7 +1,7 @@
-#include "substation_perception/ros/box_depth_params.h"
+#include "substation_perception/ros/depth/box_depth_params.h"
 
 #include "substation_perception/common/config_error.h"
-#include "substation_perception/ros/box_depth_messages.h"
+#include "substation_perception/ros/depth/box_depth_messages.h"
 
 #include <cstdio>
 #include <set>

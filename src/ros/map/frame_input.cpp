@@ -1,6 +1,6 @@
 #include "substation_perception/ros/map/frame_input.h"
 
-#include "substation_perception/ros/conversions.h"
+#include "substation_perception/ros/common/conversions.h"
 
 #include <ros/console.h>
 

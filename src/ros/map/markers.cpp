@@ -1,6 +1,6 @@
 #include "substation_perception/ros/map/markers.h"
 
-#include "substation_perception/ros/cuboid_markers.h"
+#include "substation_perception/ros/chain/cuboid_markers.h"
 
 #include <sensor_msgs/point_cloud2_iterator.h>
 

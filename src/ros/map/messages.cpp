@@ -1,6 +1,6 @@
 #include "substation_perception/ros/map/messages.h"
 
-#include "substation_perception/ros/conversions.h"
+#include "substation_perception/ros/common/conversions.h"
 
 #include <boost/make_shared.hpp>
 

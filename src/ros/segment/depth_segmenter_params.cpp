@@ -1,4 +1,4 @@
-#include "substation_perception/ros/depth_segmenter_params.h"
+#include "substation_perception/ros/segment/depth_segmenter_params.h"
 
 #include "substation_perception/common/config_error.h"
 

@@ -1,7 +1,7 @@
-#include "substation_perception/ros/segmentation_messages.h"
+#include "substation_perception/ros/segment/segmentation_messages.h"
 
 #include "substation_perception/common/config_error.h"
-#include "substation_perception/ros/conversions.h"
+#include "substation_perception/ros/common/conversions.h"
 
 #include <sensor_msgs/image_encodings.h>
 

@@ -1,4 +1,4 @@
-#include "substation_perception/ros/sim_messages.h"
+#include "substation_perception/ros/sim/sim_messages.h"
 
 #include "substation_perception/common/cloud_view.h"
 

@@ -1,4 +1,4 @@
-#include "substation_perception/ros/sim_params.h"
+#include "substation_perception/ros/sim/sim_params.h"
 
 #include "substation_perception/common/config_error.h"
 

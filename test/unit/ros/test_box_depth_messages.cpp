@@ -2,8 +2,8 @@
 // the ObjectDistance of valid and invalid results, alerts, text markers (red while alerting, none for invalid),
 // ROIs clamped, and the reconfigure fields round-tripping the settings.
 #include "substation_perception/common/config_error.h"
-#include "substation_perception/ros/box_depth_messages.h"
-#include "substation_perception/ros/box_depth_params.h"
+#include "substation_perception/ros/depth/box_depth_messages.h"
+#include "substation_perception/ros/depth/box_depth_params.h"
 
 #include <gtest/gtest.h>
 

@@ -1,9 +1,9 @@
 // Core <-> message conversions: ground-truth poses round-trip through the Cuboid message, face sides' and box
 // bounds travel in the messages and colour the markers, and the in-place views of PointCloud2 / label images accept
 // what they should and name what they reject.
-#include "substation_perception/ros/chain_conversions.h"
-#include "substation_perception/ros/conversions.h"
-#include "substation_perception/ros/cuboid_markers.h"
+#include "substation_perception/ros/chain/chain_conversions.h"
+#include "substation_perception/ros/chain/cuboid_markers.h"
+#include "substation_perception/ros/common/conversions.h"
 
 #include <gtest/gtest.h>
 

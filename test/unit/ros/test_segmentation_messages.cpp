@@ -1,6 +1,6 @@
 // InstanceMasks -> InstanceSegmentation: header on the message and its label image, MONO16 little endian in the
 // masks' grid, detections in order with their ROIs; an empty result keeps the image's size.
-#include "substation_perception/ros/segmentation_messages.h"
+#include "substation_perception/ros/segment/segmentation_messages.h"
 
 #include <sensor_msgs/image_encodings.h>
 

@@ -1,7 +1,7 @@
 // SimulatedCamera's messages: the cloud / image / label layouts a driver would publish, the camera info matrices,
 // the camera body tf (base on the floor under the camera, yaw only, composing back to the optical pose), the
 // optical rotation of REP-103, ground-truth markers and distances.
-#include "substation_perception/ros/sim_messages.h"
+#include "substation_perception/ros/sim/sim_messages.h"
 
 #include <sensor_msgs/image_encodings.h>
 #include <tf2_eigen/tf2_eigen.h>

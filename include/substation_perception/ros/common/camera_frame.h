@@ -3,7 +3,7 @@
 /// its camera_info (`~depth_input`), viewed in place either way.
 #pragma once
 
-#include "substation_perception/ros/conversions.h"
+#include "substation_perception/ros/common/conversions.h"
 
 #include <sensor_msgs/CameraInfo.h>
 #include <sensor_msgs/Image.h>

@@ -6,7 +6,7 @@
 /// Threading: KeyedThrottle is thread-safe; the helpers hold no other state.
 #pragma once
 
-#include "substation_perception/ros/keyed_throttle.h"
+#include "substation_perception/ros/common/keyed_throttle.h"
 
 #include <nodelet_topic_tools/nodelet_lazy.h>
 #include <ros/publisher.h>

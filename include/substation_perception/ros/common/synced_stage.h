@@ -9,10 +9,10 @@
 /// keep their mutable state guarded (the reconfigurable config in a ReconfigurableConfig).
 #pragma once
 
-#include "substation_perception/ros/camera_frame.h"
-#include "substation_perception/ros/conversions.h"
-#include "substation_perception/ros/index_check.h"
-#include "substation_perception/ros/stage_nodelet.h"
+#include "substation_perception/ros/common/camera_frame.h"
+#include "substation_perception/ros/common/conversions.h"
+#include "substation_perception/ros/common/index_check.h"
+#include "substation_perception/ros/common/stage_nodelet.h"
 
 #include <message_filters/subscriber.h>
 #include <message_filters/sync_policies/approximate_time.h>

@@ -5,7 +5,7 @@
 /// Threading: callbacks run on the node handle's callback queue; the throttle is thread-safe.
 #pragma once
 
-#include "substation_perception/ros/keyed_throttle.h"
+#include "substation_perception/ros/common/keyed_throttle.h"
 
 #include <message_filters/subscriber.h>
 #include <ros/console.h>

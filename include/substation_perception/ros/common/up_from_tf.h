@@ -4,7 +4,7 @@
 #pragma once
 
 #include "substation_perception/chain/cuboid_pose.h"
-#include "substation_perception/ros/keyed_throttle.h"
+#include "substation_perception/ros/common/keyed_throttle.h"
 
 #include <std_msgs/Header.h>
 #include <tf2_ros/buffer.h>

@@ -7,8 +7,8 @@
 #pragma once
 
 #include "substation_perception/common/cloud_view.h"
-#include "substation_perception/ros/keyed_throttle.h"
-#include "substation_perception/ros/tf_filtered_subscriber.h"
+#include "substation_perception/ros/common/keyed_throttle.h"
+#include "substation_perception/ros/common/tf_filtered_subscriber.h"
 
 #include <ros/node_handle.h>
 #include <sensor_msgs/CameraInfo.h>

@@ -6,7 +6,7 @@
 /// Threading: publish() reads the state without locking: the caller holds state.mutex.
 #pragma once
 
-#include "substation_perception/ros/keyed_throttle.h"
+#include "substation_perception/ros/common/keyed_throttle.h"
 #include "substation_perception/ros/map/params.h"
 #include "substation_perception/ros/map/services.h"
 

@@ -11,7 +11,7 @@
 #include "substation_perception/map/enclosure_registry.h"
 #include "substation_perception/map/inspection_path.h"
 #include "substation_perception/map/occupancy_map.h"
-#include "substation_perception/ros/keyed_throttle.h"
+#include "substation_perception/ros/common/keyed_throttle.h"
 
 #include <substation_perception/ClearBox.h>
 #include <substation_perception/GetInspectionPath.h>
