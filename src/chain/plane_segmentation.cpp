@@ -748,6 +748,59 @@ bool fitsAccepted(const Plane& plane, const std::vector<Plane>& planes, const Wo
   return keep;
 }
 
+/// Per plane, the inverse of the camera's distance to it: r / s (r the point's signed residual, s that distance) is
+/// 1 - |p - c| / (distance along the point's ray to the plane), so the larger r / s, the farther along the ray the
+/// plane lies, whatever the point's measured depth (its noise moves it along the same ray). r / s >= 1: the ray
+/// never reaches the plane from its camera side.
+float inverseCameraDistance(const Plane& plane, const Workspace& ws)
+{
+  return static_cast<float>(1.0 / std::max(1e-6, sideOf(plane, -ws.origin)));
+}
+
+/// The share of the points plane k claimed whose ray sees it (it lies farther along the ray than every plane
+/// before it; see assignSeenFace). A true further face is where the rays see it: 0.97-1.0 of its points in the
+/// corner and oblique views. A "face" that RANSAC made of the first face's own noise (at 5 m its band is 13 cm,
+/// a third of a small box's width, and the ~5 % of its points outside it fit a crossing plane) crosses the first
+/// plane, and the rays see it on one side of the crossing only: 0.34-0.62 in the far views.
+double seenShare(const Workspace& ws, const Plane& plane, float k, const std::vector<Plane>& before)
+{
+  using namespace detail;
+  const int self = static_cast<int>(before.size());
+  if (self > 2) return 0.0;
+  F4 coeff[3][4];
+  float inv_s[3] = {0.0f, 0.0f, 0.0f};
+  for (int j = 0; j <= self; ++j)
+  {
+    const Plane& p = j < self ? before[j] : plane;
+    splatPlane(p, coeff[j]);
+    inv_s[j] = inverseCameraDistance(p, ws);
+  }
+  const F4 lo = splat4(k - 0.5f), hi = splat4(k + 0.5f), one = splat4(1.0f);
+  int claimed = 0, seen = 0;
+  for (int i = 0; i < ws.padded; i += 4)
+  {
+    const F4 o = load4(&ws.owner[i]);
+    const F4 mine = and4(less4(lo, o), less4(o, hi));
+    const F4 x = load4(&ws.x[i]), y = load4(&ws.y[i]), z = load4(&ws.z[i]);
+    const auto q = [&](int j)
+    { return (coeff[j][0] * x + coeff[j][1] * y + coeff[j][2] * z + coeff[j][3]) * splat4(inv_s[j]); };
+    const F4 q_self = q(self);
+    F4 in_front = mine;  // mine and no earlier plane farther along the ray
+    for (int j = 0; j < self; ++j)
+    {
+      const F4 q_j = q(j);
+      const F4 farther = and4(less4(q_self, q_j), less4(q_j, one));
+      in_front = select4(farther, splat4(0.0f), in_front);
+    }
+    claimed += count4(bits4(mine));
+    seen += count4(bits4(in_front));
+  }
+  return claimed > 0 ? static_cast<double>(seen) / claimed : 0.0;
+}
+
+/// A further face must be seen at this share of its points (seenShare); far views 88 -> 90 % with the check.
+constexpr double kMinSeenShare = 0.7;
+
 /// Greedy extraction of up to max_planes planes among the free points: RANSAC, refit, the checks against
 /// the planes found so far, then the plane claims its inliers (owner = its index). Adds the RANSAC
 /// iterations to `iterations`.
@@ -772,7 +825,7 @@ std::vector<Plane> findPlanes(Workspace& ws, const PlaneSegmentationConfig& conf
     if (!fitsAccepted(plane, planes, ws, config, max_dot)) break;
     // Claim the inliers in the same pass that counts them; give them back if there are too few.
     plane.inliers = claimInliers(ws, plane, static_cast<float>(k));
-    if (plane.inliers < needed)
+    if (plane.inliers < needed || (k > 0 && seenShare(ws, plane, static_cast<float>(k), planes) < kMinSeenShare))
     {
       for (int i = 0; i < ws.padded; ++i) ws.owner[i] = ws.owner[i] == k ? -1.0f : ws.owner[i];
       break;
@@ -783,21 +836,30 @@ std::vector<Plane> findPlanes(Workspace& ws, const PlaneSegmentationConfig& conf
   return planes;
 }
 
-/// Every point to the plane it fits best (within its band, else none); counts[j]: the points of plane j.
-/// Points near a shared edge went to the first plane that claimed them; this undoes that.
-void assignBestPlane(Workspace& ws, const detail::F4 (&coeff)[3][4], int n_planes, int (&counts)[3])
+/// Every point to the face its ray sees (within that plane's band, else none); counts[j]: the points of plane j.
+/// The planes are faces of one convex box (fitsAccepted), and a ray enters a convex body through the last of its
+/// face planes it crosses: the face seen is the plane farthest along the ray. That depends on the ray alone, not
+/// on the point's noisy depth, so points near the fold between two faces are split at the fold. The plane each
+/// point fits best (the smaller residual) split them by the noise instead, which at 4 m (an 8 cm band, as deep as
+/// a small box) gave a face a strip of its neighbour: the bay's whole boxes up to 4 m 79.4 -> 88.2 % (with seenShare).
+void assignSeenFace(Workspace& ws, const detail::F4 (&coeff)[3][4], const float (&inv_s)[3], int n_planes,
+                    int (&counts)[3])
 {
   using namespace detail;
-  const F4 none = splat4(-1.0f), big = splat4(std::numeric_limits<float>::max());
+  const F4 none = splat4(-1.0f), one = splat4(1.0f);
   for (int i = 0; i < ws.padded; i += 4)
   {
-    F4 best_r = big, best_j = none;
+    const F4 x = load4(&ws.x[i]), y = load4(&ws.y[i]), z = load4(&ws.z[i]);
+    F4 best_q = splat4(-std::numeric_limits<float>::max()), best_r = splat4(std::numeric_limits<float>::max());
+    F4 best_j = none;
     for (int j = 0; j < n_planes; ++j)
     {
-      const F4 r = ws.absResidual4(coeff[j], i);
-      const F4 better = less4(r, best_r);
-      best_r = select4(better, r, best_r);
-      best_j = select4(better, splat4(static_cast<float>(j)), best_j);
+      const F4 r = coeff[j][0] * x + coeff[j][1] * y + coeff[j][2] * z + coeff[j][3];
+      const F4 q = r * splat4(inv_s[j]);
+      const F4 farther = and4(less4(best_q, q), less4(q, one));
+      best_q = select4(farther, q, best_q);
+      best_r = select4(farther, abs4(r), best_r);
+      best_j = select4(farther, splat4(static_cast<float>(j)), best_j);
     }
     const F4 owner = select4(less4(best_r, load4(&ws.t[i])), best_j, none);
     store4(&ws.owner[i], owner);
@@ -921,9 +983,11 @@ PlaneSegmentationResult segmentPlanes(const CloudView& cloud, const std::vector<
   for (int j = 0; j < n_planes; ++j) splatPlane(planes[j], coeff[j]);
   if (n_planes > 1)
   {
-    // Give every point to the plane it fits best and refit once, so no face keeps a strip of its neighbour.
+    // Give every point to the face its ray sees and refit once, so no face keeps a strip of its neighbour.
     int counts[3] = {0, 0, 0};
-    assignBestPlane(ws, coeff, n_planes, counts);
+    float inv_s[3] = {0.0f, 0.0f, 0.0f};
+    for (int j = 0; j < n_planes; ++j) inv_s[j] = inverseCameraDistance(planes[j], ws);
+    assignSeenFace(ws, coeff, inv_s, n_planes, counts);
     for (int j = 0; j < n_planes; ++j)
     {
       planes[j] = refitOwned(ws, static_cast<float>(j), counts[j], planes[j], 1, config, rng, refit_buffers);

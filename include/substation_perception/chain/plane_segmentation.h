@@ -90,7 +90,8 @@ struct PlaneSegmentationResult
 /// \brief Fits the faces of a segment (indices into the organized cloud, e.g. MaskCropResult::indices).
 /// The first plane is the dominant face. Further planes are searched among the remaining points and kept
 /// only when near-orthogonal to the planes found and on the correct side of them for a convex box (a floor
-/// under the box is rejected); then every point goes to the plane it fits best and the planes are refit.
+/// under the box is rejected) and where the rays see them (a plane made of a far face's noise crosses it); then
+/// every point goes to the face its ray sees (the plane farthest along it) and the planes are refit.
 /// Throws ConfigError for an invalid config; bad input gives a status.
 PlaneSegmentationResult segmentPlanes(const CloudView& cloud, const std::vector<int>& indices,
                                       const PlaneSegmentationConfig& config);

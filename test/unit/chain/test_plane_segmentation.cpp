@@ -347,3 +347,81 @@ TEST(PlaneSegmentation, SmallFarFaceGetsItsNormalFromInverseDepth)
   EXPECT_GE(with_within_2, 4);
   EXPECT_GT(without, 3.0 * with) << "the bias the last refit removes";
 }
+
+namespace
+{
+/// The box axis (0-2) of the face a noise-free hit at camera point p lies on.
+int trueFaceAxis(const SynthBox& b, const Eigen::Vector3d& p)
+{
+  const Eigen::Vector3d q = b.R.transpose() * (p - b.t);
+  int best = 0;
+  for (int k = 1; k < 3; ++k)
+    if (std::abs(std::abs(q[k]) - 0.5 * b.dims[k]) < std::abs(std::abs(q[best]) - 0.5 * b.dims[best])) best = k;
+  return best;
+}
+}  // namespace
+
+TEST(PlaneSegmentation, SmallFarBoxOnItsCornerSplitsItsFacesAtTheFold)
+{
+  // A white box (0.32 x 0.26 x 0.22 m) at 4 m seen on its vertical edge: its depth noise (4 cm, an 8 cm band) is
+  // as deep as the box, so near the fold a point fits both faces within the noise. The face a ray sees is the
+  // plane it meets last; split by the smaller residual instead, each face kept a strip of its neighbour.
+  SynthBox b;
+  b.dims = Eigen::Vector3d(0.32, 0.26, 0.22);
+  b.R = sp::testing::uprightFacing(40.0, 3.0);
+  b.t = Eigen::Vector3d(0.1, 0.0, 4.0);
+  const SynthFrame exact = sp::testing::render({b});
+  int frames = 0;
+  double worst_own = 1.0, mean_own = 0.0;
+  for (const std::uint64_t seed : {21u, 22u, 23u, 24u, 25u, 26u, 27u, 28u})
+  {
+    const SynthFrame f = sp::testing::render({b}, {}, kD435, seed);
+    const sp::PlaneSegmentationResult r = sp::segmentPlanes(f.cloud(), segment(f, 1), sp::PlaneSegmentationConfig());
+    ASSERT_TRUE(r.ok()) << r.message;
+    if (r.faces.size() < 2) continue;  // one plane for both: the share below does not apply
+    ++frames;
+    for (std::size_t j = 0; j < 2; ++j)
+    {
+      int axis = 0;
+      for (int k = 1; k < 3; ++k)
+        if (std::abs(r.faces[j].normal.dot(b.R.col(k))) > std::abs(r.faces[j].normal.dot(b.R.col(axis)))) axis = k;
+      int own = 0;
+      for (const int i : r.faces[j].inliers)
+      {
+        const float* p = &exact.points[4 * static_cast<std::size_t>(i)];
+        own += trueFaceAxis(b, Eigen::Vector3d(p[0], p[1], p[2])) == axis ? 1 : 0;
+      }
+      const double share = static_cast<double>(own) / r.faces[j].inliers.size();
+      worst_own = std::min(worst_own, share);
+      mean_own += share;
+    }
+  }
+  ASSERT_GE(frames, 6) << "the two faces are found in most frames";
+  mean_own /= 2 * frames;
+  std::printf("small box on its corner at 4 m: a face's inliers on that face, mean %.3f, worst %.3f (%d frames)\n",
+              mean_own, worst_own, frames);
+  EXPECT_GE(mean_own, 0.94);
+  EXPECT_GE(worst_own, 0.85);
+}
+
+TEST(PlaneSegmentation, FarFaceNoiseMakesNoSecondFace)
+{
+  // A junction box's front (0.4 x 0.5 m) nearly head-on at 5.5 m, its sides edge-on: one face. Its band is 15 cm,
+  // and the few per cent of its points outside it fit a plane crossing the face; the rays see such a plane on one
+  // side of the crossing only, a true second face wherever it has points.
+  SynthBox b;
+  b.dims = Eigen::Vector3d(0.4, 0.2, 0.5);
+  b.R = sp::testing::uprightFacing(4.0, 2.0);
+  b.t = Eigen::Vector3d(0.0, 0.2, 5.5);
+  int spurious = 0;
+  const int n = 16;
+  for (int seed = 1; seed <= n; ++seed)
+  {
+    const SynthFrame f = sp::testing::render({b}, {}, kD435, static_cast<std::uint64_t>(300 + seed));
+    const sp::PlaneSegmentationResult r = sp::segmentPlanes(f.cloud(), segment(f, 1), sp::PlaneSegmentationConfig());
+    ASSERT_TRUE(r.ok()) << r.message;
+    spurious += r.faces.size() > 1 ? 1 : 0;
+  }
+  std::printf("far head-on face: a second face in %d of %d frames\n", spurious, n);
+  EXPECT_EQ(spurious, 0);
+}
