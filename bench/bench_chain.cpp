@@ -3,7 +3,7 @@
 // one core; and PCL's SACSegmentation per box on the same segments, for comparison. Prints figures; it is
 // a benchmark, not a test.
 //
-//   bench_chain [--reps N] [--scene FILE] [--stride S] [--no-pcl]
+//   bench_chain [--reps N] [--scene FILE] [--stride S] [--upright] [--no-pcl]
 //
 // Target (ARCHITECTURE.md): the whole chain <= 2 ms median for such a frame.
 #include "substation_perception/chain/cuboid_pipeline.h"
@@ -95,7 +95,7 @@ void render(const sp::SceneRenderer& renderer, const sp::Scene& scene, double t,
 int main(int argc, char** argv)
 {
   int reps = 200, stride = sp::MaskCropConfig().stride;
-  bool with_pcl = true;
+  bool with_pcl = true, upright = false;
   std::string scene_file = std::string(SP_SOURCE_DIR) + "/config/scenes/substation_bay.yaml";
   for (int i = 1; i < argc; ++i)
   {
@@ -105,11 +105,13 @@ int main(int argc, char** argv)
       scene_file = argv[++i];
     else if (!std::strcmp(argv[i], "--stride") && i + 1 < argc)
       stride = std::atoi(argv[++i]);
+    else if (!std::strcmp(argv[i], "--upright"))
+      upright = true;
     else if (!std::strcmp(argv[i], "--no-pcl"))
       with_pcl = false;
     else
     {
-      std::fprintf(stderr, "usage: %s [--reps N] [--scene FILE] [--stride S] [--no-pcl]\n", argv[0]);
+      std::fprintf(stderr, "usage: %s [--reps N] [--scene FILE] [--stride S] [--upright] [--no-pcl]\n", argv[0]);
       return 2;
     }
   }
@@ -128,6 +130,9 @@ int main(int argc, char** argv)
   int points = 0;
   sp::CuboidPipelineConfig config;
   config.mask_crop.stride = stride;
+  // --upright: the enclosures upright, up from the camera's pose as tf gives it (also PlaneSegmentation's surface fit).
+  config.cuboid_pose.upright = upright;
+  config.cuboid_pose.up = scene.camera_path.poseAt(frame.t).linear().transpose() * Eigen::Vector3d::UnitZ();
   const sp::FrameFit first = sp::fitCuboids(frame.cloud, frame.label_view, frame.detections, scene.catalog, config);
   int fitted = 0;
   for (const sp::InstanceFit& f : first.instances)

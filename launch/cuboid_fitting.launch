@@ -40,6 +40,8 @@
     </node>
     <node pkg="nodelet" type="nodelet" name="plane_segmentation" respawn="$(arg respawn)" output="screen"
           args="load substation_perception/PlaneSegmentation /$(arg manager)">
+      <param name="upright" value="$(arg upright)"/>
+      <param name="up_frame" value="$(arg up_frame)"/>
       <param name="queue_size" value="$(arg queue_size)"/>
       <param name="approximate_sync" value="$(arg approximate_sync)"/>
       <param name="depth_input" value="$(arg depth_input)"/>

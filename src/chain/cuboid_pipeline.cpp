@@ -61,7 +61,16 @@ InstanceFit fitSegment(const CloudView& cloud, const Detection2D& detection, con
   }
 
   Clock::time_point t0 = Clock::now();
-  fit.planes = segmentPlanes(cloud, segment.indices, config.plane_segmentation);
+  if (config.cuboid_pose.upright && config.plane_segmentation.up.isZero())
+  {
+    PlaneSegmentationConfig planes = config.plane_segmentation;
+    planes.up = config.cuboid_pose.up.normalized();
+    fit.planes = segmentPlanes(cloud, segment.indices, planes);
+  }
+  else
+  {
+    fit.planes = segmentPlanes(cloud, segment.indices, config.plane_segmentation);
+  }
   fit.times.plane_segmentation_ms = msSince(t0);
   if (!fit.planes.ok())
   {

@@ -11,6 +11,7 @@
 #include "simd4.h"
 #include "substation_perception/common/config_error.h"
 #include "thread_scratch.h"
+#include "upright_surface.h"
 
 #include <Eigen/Eigenvalues>
 
@@ -40,6 +41,7 @@ std::string PlaneSegmentationConfig::validate() const
   if (!(min_face_fraction >= 0.0 && min_face_fraction < 1.0)) return "min_face_fraction: must be in [0, 1)";
   if (!(orthogonality_tolerance_deg > 0.0 && orthogonality_tolerance_deg < 45.0))
     return "orthogonality_tolerance_deg: must be in (0, 45)";
+  if (!up.allFinite() || (!up.isZero() && !(up.norm() > 1e-6))) return "up: must be zero (unknown) or a direction";
   return std::string();
 }
 
@@ -798,6 +800,10 @@ double seenShare(const Workspace& ws, const Plane& plane, float k, const std::ve
   return claimed > 0 ? static_cast<double>(seen) / claimed : 0.0;
 }
 
+/// Points of the upright surface's fit (half of them for its coarse yaw search): it only tells the faces apart, and
+/// the bay scene's figures were the same with 256 as with 1024 (whole boxes beyond 4 m 94.8 %) at a third of the cost.
+constexpr int kSurfacePoints = 256;
+
 /// A further face must be seen at this share of its points (seenShare); far views 88 -> 90 % with the check.
 constexpr double kMinSeenShare = 0.7;
 
@@ -978,10 +984,60 @@ PlaneSegmentationResult segmentPlanes(const CloudView& cloud, const std::vector<
     return failure(result, FitStatus::kNoPlane, msg.str());
   }
 
+  // A small far box fits inside one band (the white box at 4 m: its three faces within 8 cm of one plane across
+  // them), and the greedy search then takes that plane; where the boxes stand upright and the dominant face is not
+  // resolved (Moments::plane), the box's visible surface is fitted as one model, and kept where it explains the
+  // points better (detail::UprightSurface).
+  bool surface = false;
+  if (config.upright_surface && !config.up.isZero() && !planes[0].resolved)
+  {
+    detail::SurfacePoints points;
+    points.x = ws.x;
+    points.y = ws.y;
+    points.z = ws.z;
+    points.t = ws.t;
+    points.n = ws.n;
+    points.origin = ws.origin;
+    const detail::UprightSurface fine(points, config.up, kSurfacePoints), coarse(points, config.up, kSurfacePoints / 2);
+    detail::SurfaceModel greedy;
+    greedy.planes = static_cast<int>(planes.size());
+    for (int j = 0; j < greedy.planes; ++j)
+    {
+      greedy.n[j] = planes[j].n;
+      greedy.d[j] = planes[j].d;
+    }
+    fine.score(greedy);
+    const detail::SurfaceModel m = fine.fit(coarse);
+    if (m.cost < greedy.cost)
+    {
+      const int needed_extra = std::max(config.min_inliers, static_cast<int>(std::ceil(config.min_face_fraction * n)));
+      int order[3] = {0, 1, 2};
+      std::sort(order, order + 3, [&](int p, int q) { return m.counts[p] > m.counts[q]; });
+      std::vector<Plane> faces;
+      for (int k = 0; k < 3; ++k)
+      {
+        const int j = order[k];
+        const double scale = static_cast<double>(n) / std::max(1, fine.size());  // counts of the subsample
+        if (m.counts[j] * scale < (k == 0 ? config.min_inliers : needed_extra)) continue;
+        Plane f;
+        f.n = m.n[j];
+        f.d = m.d[j];
+        f.resolved = false;  // the last refit, in inverse depth, from the points the surface gives it
+        faces.push_back(f);
+      }
+      // One face is what the greedy search fits as well (its last refit is the ML plane); the surface is for the
+      // faces it did not tell apart (the harder set's far views 89.0 % this way, 88.3 % taking one-face surfaces).
+      if (faces.size() >= 2)
+      {
+        planes = faces;
+        surface = true;
+      }
+    }
+  }
   const int n_planes = static_cast<int>(planes.size());
   detail::F4 coeff[3][4];
   for (int j = 0; j < n_planes; ++j) splatPlane(planes[j], coeff[j]);
-  if (n_planes > 1)
+  if (n_planes > 1 || surface)
   {
     // Give every point to the face its ray sees and refit once, so no face keeps a strip of its neighbour.
     int counts[3] = {0, 0, 0};
@@ -990,8 +1046,21 @@ PlaneSegmentationResult segmentPlanes(const CloudView& cloud, const std::vector<
     assignSeenFace(ws, coeff, inv_s, n_planes, counts);
     for (int j = 0; j < n_planes; ++j)
     {
-      planes[j] = refitOwned(ws, static_cast<float>(j), counts[j], planes[j], 1, config, rng, refit_buffers);
+      if (!surface)
+        planes[j] = refitOwned(ws, static_cast<float>(j), counts[j], planes[j], 1, config, rng, refit_buffers);
       planes[j].inliers = counts[j];
+    }
+    if (surface)
+    {
+      // The joint fit's planes stay; their centroids from the points each owns, onto the plane.
+      Eigen::Vector3d sum[3] = {Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero()};
+      for (int i = 0; i < ws.n; ++i)
+        if (ws.owner[i] >= 0.0f) sum[static_cast<int>(ws.owner[i])] += ws.point(i).cast<double>();
+      for (int j = 0; j < n_planes; ++j)
+      {
+        const Eigen::Vector3d c = sum[j] / std::max(1, counts[j]);
+        planes[j].centroid = c - (planes[j].n.dot(c) + planes[j].d) * planes[j].n;
+      }
     }
     for (int j = 0; j < n_planes; ++j) splatPlane(planes[j], coeff[j]);
   }

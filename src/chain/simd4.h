@@ -43,6 +43,10 @@ inline F4 operator*(F4 a, F4 b)
 {
   return F4{_mm_mul_ps(a.v, b.v)};
 }
+inline F4 div4(F4 a, F4 b)
+{
+  return F4{_mm_div_ps(a.v, b.v)};
+}
 inline F4 abs4(F4 a)
 {
   return F4{_mm_andnot_ps(_mm_set1_ps(-0.0f), a.v)};
@@ -97,6 +101,7 @@ inline F4 splat4(float x)
 SP_F4_BINARY(operator+, a.v[l] + b.v[l])
 SP_F4_BINARY(operator-, a.v[l] - b.v[l])
 SP_F4_BINARY(operator*, a.v[l] * b.v[l])
+SP_F4_BINARY(div4, a.v[l] / b.v[l])
 SP_F4_BINARY(min4, a.v[l] < b.v[l] ? a.v[l] : b.v[l])
 SP_F4_BINARY(less4, a.v[l] < b.v[l] ? 1.0f : 0.0f)
 SP_F4_BINARY(and4, (a.v[l] != 0.0f && b.v[l] != 0.0f) ? 1.0f : 0.0f)

@@ -7,6 +7,7 @@
 #include "substation_perception/ros/common/index_check.h"
 #include "substation_perception/ros/common/reconfigurable_config.h"
 #include "substation_perception/ros/common/synced_stage.h"
+#include "substation_perception/ros/common/up_from_tf.h"
 
 #include <substation_perception/FaceArray.h>
 #include <substation_perception/PlaneSegmentationReconfigureConfig.h>
@@ -27,6 +28,12 @@ private:
     core::PlaneSegmentationConfig config;
     readParamsOrFail("PlaneSegmentation", [&] { config = readPlaneSegmentationConfig(*pnh_); });
     readSyncParams("segments");
+    // Upright boxes: up lets a small far box seen on its corner be fitted as its visible surface
+    // (doc/cuboid_fitting.md).
+    pnh_->param("upright", upright_, false);
+    std::string up_frame;
+    pnh_->param<std::string>("up_frame", up_frame, "");
+    if (upright_) up_.start(up_frame, "PlaneSegmentation");
     pub_ = advertise<FaceArray>(*nh_, "faces", 1);
     config_.start(*pnh_, config, &applyReconfigure, getName());
     onInitPostProcess();
@@ -54,7 +61,10 @@ private:
     core::CloudView view;
     const std::string problem = checkFrame(frame, segments->cloud_width, segments->cloud_height, "segments", &view);
     if (!problem.empty()) return publishEmpty(pub_, out, problem);
-    const core::PlaneSegmentationConfig config = config_.get();
+    core::PlaneSegmentationConfig config = config_.get();
+    if (upright_)
+      config.up = up_.enabled() ? up_.at(frame.header(), "faces without the upright surface fit")
+                                : Eigen::Vector3d(-Eigen::Vector3d::UnitY());  // the camera held level
     for (const Segment& s : segments->segments)
     {
       SegmentFaces faces;
@@ -80,6 +90,8 @@ private:
 
   ReconfigurableConfig<core::PlaneSegmentationConfig, PlaneSegmentationReconfigureConfig> config_;
   ros::Publisher pub_;
+  bool upright_ = false;
+  UpFromTf up_;
 };
 
 }  // namespace substation_perception

@@ -44,6 +44,12 @@ struct PlaneSegmentationConfig
   /// Once the faces are found, each one's plane once more from the points it owns as the regression of 1/z on the
   /// pixel's ray: the maximum-likelihood plane under stereo noise (doc/cuboid_fitting.md).
   bool final_inverse_depth_refit = true;
+  /// Up in the camera frame (unit) when the boxes stand upright, zero when unknown (fitCuboids sets it from
+  /// CuboidPose's up when ~upright). With it, a segment whose dominant plane is neither level nor vertical (a small
+  /// far box seen on its corner and top fits inside one band) is fitted as the box's visible surface itself.
+  Eigen::Vector3d up = Eigen::Vector3d::Zero();
+  /// Use up for that surface fit (it costs ~0.1 ms a segment it runs on; doc/cuboid_fitting.md).
+  bool upright_surface = true;
   int max_planes = 3;                         ///< 1 disables the search for side faces
   int min_inliers = 30;                       ///< every plane needs this many inliers ...
   double min_face_fraction = 0.04;            ///< ... and a second / third plane this fraction of the segment

@@ -48,6 +48,7 @@ core::PlaneSegmentationConfig readPlaneSegmentationConfig(const ros::NodeHandle&
   pnh.param("orthogonality_tolerance_deg", c.orthogonality_tolerance_deg, c.orthogonality_tolerance_deg);
   pnh.param("noise_along_ray", c.noise_along_ray, c.noise_along_ray);
   pnh.param("final_inverse_depth_refit", c.final_inverse_depth_refit, c.final_inverse_depth_refit);
+  pnh.param("upright_surface", c.upright_surface, c.upright_surface);
   int seed = static_cast<int>(c.seed);
   pnh.param("seed", seed, seed);
   c.seed = static_cast<std::uint64_t>(seed);

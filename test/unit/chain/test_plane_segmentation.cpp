@@ -425,3 +425,46 @@ TEST(PlaneSegmentation, FarFaceNoiseMakesNoSecondFace)
   std::printf("far head-on face: a second face in %d of %d frames\n", spurious, n);
   EXPECT_EQ(spurious, 0);
 }
+
+TEST(PlaneSegmentation, SmallFarBoxOnItsCornerAndTopIsFittedAsItsSurfaceGivenUp)
+{
+  // A white box at 4.5 m seen on its corner from 20 deg above: three faces inside one 10 cm band, which the greedy
+  // search takes as one plane across them. With up (upright boxes) the visible surface is fitted as one model: two
+  // vertical faces at right angles and the top, each ray's depth the farthest of their planes.
+  SynthBox b;
+  b.dims = Eigen::Vector3d(0.32, 0.26, 0.22);
+  b.R = sp::testing::uprightFacing(40.0, 20.0);
+  b.t = Eigen::Vector3d(0.0, 0.3, 4.5);
+  const int n = 8;
+  int with_ok = 0, without_ok = 0;
+  for (int seed = 1; seed <= n; ++seed)
+  {
+    const SynthFrame f = sp::testing::render({b}, {}, kD435, static_cast<std::uint64_t>(500 + seed));
+    for (const bool with_up : {true, false})
+    {
+      sp::PlaneSegmentationConfig c;
+      if (with_up) c.up = b.R.col(2);
+      const sp::PlaneSegmentationResult r = sp::segmentPlanes(f.cloud(), segment(f, 1), c);
+      ASSERT_TRUE(r.ok()) << r.message;
+      // Right: the dominant face's normal within 3 deg of one of the box's axes.
+      double best = 180.0;
+      for (int k = 0; k < 3; ++k) best = std::min(best, angleDeg(r.faces[0].normal, b.R.col(k), true));
+      (with_up ? with_ok : without_ok) += best <= 3.0 ? 1 : 0;
+    }
+  }
+  std::printf(
+      "small box on its corner and top at 4.5 m: dominant face within 3 deg of a box axis in %d of %d frames "
+      "given up, %d without\n",
+      with_ok, n, without_ok);
+  EXPECT_GE(with_ok, n - 1);
+  EXPECT_LE(without_ok, n / 2) << "the case the surface fit is for";
+}
+
+TEST(PlaneSegmentation, UpMustBeADirection)
+{
+  sp::PlaneSegmentationConfig c;
+  c.up = Eigen::Vector3d(std::nan(""), 0.0, 0.0);
+  EXPECT_NE(c.validate().find("up"), std::string::npos);
+  c.up = Eigen::Vector3d(0.0, -1.0, 0.0);
+  EXPECT_EQ(c.validate(), "");
+}
