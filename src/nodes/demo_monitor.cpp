@@ -47,10 +47,50 @@ double median(std::vector<double> v)
   return v[v.size() / 2];
 }
 
+// Whole boxes (the ground truth not cut by the border, >= 2000 pixels) and those fitted within 2 % of their range and
+// 2 deg, up to 4 m, 4-6 m (eval_accuracy's scene figure, through the nodelets), and those whose centre lies beyond the
+// simulated sensor's 6 m (their far part has no depth: cut by the range, apart in eval_accuracy too).
+constexpr double kSensorRange = 6.0;  // the simulated camera's default noise/max_range
+int g_whole[3] = {0, 0, 0}, g_whole_ok[3] = {0, 0, 0};
+std::map<std::string, std::pair<int, int>> g_whole_by_class;  // (fitted within, in view) up to 6 m
+
+double rotationErrorRad(const Eigen::Isometry3d& a, const Eigen::Isometry3d& b, const Eigen::Vector3d& dims)
+{
+  double best = 1e9;
+  for (const Eigen::Matrix3d& sym : substation_perception::core::boxSymmetries(dims, 0.01))
+    best = std::min(best, Eigen::AngleAxisd(b.linear().transpose() * a.linear() * sym).angle());
+  return best;
+}
+
 void compare(const substation_perception::CuboidArray& fit)
 {
   g_latency_ms.push_back((ros::Time::now() - fit.header.stamp).toSec() * 1e3);
   const auto it = g_truth.find(fit.header.stamp.toSec());
+  if (it != g_truth.end())
+  {
+    for (const auto& t : it->second->cuboids)
+    {
+      if (t.partial || t.n_points < 2000) continue;
+      const Eigen::Isometry3d b = substation_perception::fromPoseMsg(t.pose.pose);
+      const double range = b.translation().norm();
+      const int bin = range <= 4.0 ? 0 : (range <= kSensorRange ? 1 : 2);
+      ++g_whole[bin];
+      std::pair<int, int> unused;
+      std::pair<int, int>& by_class = bin < 2 ? g_whole_by_class[t.class_name] : unused;
+      ++by_class.second;
+      for (const auto& c : fit.cuboids)
+      {
+        if (c.id != t.id) continue;
+        const Eigen::Isometry3d a = substation_perception::fromPoseMsg(c.pose.pose);
+        const double rot = rotationErrorRad(a, b, Eigen::Vector3d(t.dimensions.x, t.dimensions.y, t.dimensions.z));
+        if ((a.translation() - b.translation()).norm() <= 0.02 * range && rot <= 2.0 * M_PI / 180.0)
+        {
+          ++g_whole_ok[bin];
+          ++by_class.first;
+        }
+      }
+    }
+  }
   for (const auto& c : fit.cuboids)
   {
     ++g_fitted;
@@ -60,10 +100,7 @@ void compare(const substation_perception::CuboidArray& fit)
       if (t.id != c.id) continue;
       const Eigen::Isometry3d a = substation_perception::fromPoseMsg(c.pose.pose);
       const Eigen::Isometry3d b = substation_perception::fromPoseMsg(t.pose.pose);
-      const Eigen::Vector3d dims(t.dimensions.x, t.dimensions.y, t.dimensions.z);
-      double best = 1e9;
-      for (const Eigen::Matrix3d& sym : substation_perception::core::boxSymmetries(dims, 0.01))
-        best = std::min(best, Eigen::AngleAxisd(b.linear().transpose() * a.linear() * sym).angle());
+      const double best = rotationErrorRad(a, b, Eigen::Vector3d(t.dimensions.x, t.dimensions.y, t.dimensions.z));
       g_trans_err_mm.push_back((a.translation() - b.translation()).norm() * 1e3);
       g_rot_err_deg.push_back(best * 180.0 / M_PI);
       ++g_matched;
@@ -100,6 +137,20 @@ void printSummary(double elapsed, bool final_summary)
         "  fitted cuboids: %d; %d whole fits matched to ground truth: median error %.1f mm, %.2f deg; "
         "median latency stamp->cuboids %.1f ms\n",
         g_fitted, g_matched, median(g_trans_err_mm), median(g_rot_err_deg), median(g_latency_ms));
+  const auto share = [](int ok, int all) { return all > 0 ? 100.0 * ok / all : 0.0; };
+  if (g_whole[0] + g_whole[1] + g_whole[2] > 0)
+    std::printf(
+        "  whole boxes in view (not cut, >= 2000 px) fitted within 2 %% of range and 2 deg: up to 4 m %d of %d "
+        "(%.1f %%), 4-6 m %d of %d (%.1f %%); centre beyond the sensor's 6 m (far part without depth) %d of %d\n",
+        g_whole_ok[0], g_whole[0], share(g_whole_ok[0], g_whole[0]), g_whole_ok[1], g_whole[1],
+        share(g_whole_ok[1], g_whole[1]), g_whole_ok[2], g_whole[2]);
+  if (!g_whole_by_class.empty())
+  {
+    std::printf("    by class (up to 6 m):");
+    for (const auto& kv : g_whole_by_class)
+      std::printf(" %s %d/%d", kv.first.c_str(), kv.second.first, kv.second.second);
+    std::printf("\n");
+  }
   if (g_enclosures_in_map > 0) std::printf("  enclosures in the map: %zu\n", g_enclosures_in_map);
   if (!g_last_distances.empty()) std::printf("  distances (last frame): %s\n", g_last_distances.c_str());
   std::string classes;
