@@ -800,6 +800,43 @@ double seenShare(const Workspace& ws, const Plane& plane, float k, const std::ve
   return claimed > 0 ? static_cast<double>(seen) / claimed : 0.0;
 }
 
+/// How bent the points one plane owns are across it: r ~ a + b h + c h^2 (r the residual, h the horizontal
+/// coordinate along the plane; on at most 512 of them), |c| over its standard error. Two faces at an angle inside
+/// one band (the bay's junction box on its vertical edge at 4.1-4.4 m: one plane, resolved, 0.47 x 0.45 m) bend
+/// them by the fold's depth: 20-26 there; single faces 0.2-3.2 in the bench frame (one unresolved 9.6).
+double foldAcross(const Workspace& ws, const Plane& plane, float owner, const Eigen::Vector3d& up)
+{
+  const Eigen::Vector3d across = up.cross(plane.n);
+  if (across.norm() < 0.1) return 0.0;  // a level plane: no vertical fold across it
+  const Eigen::Vector3d h_dir = across.normalized();
+  Eigen::Matrix3d a = Eigen::Matrix3d::Zero();
+  Eigen::Vector3d rhs = Eigen::Vector3d::Zero();
+  double rr = 0.0;
+  int m = 0;
+  const int step = std::max(1, ws.n / 512);
+  for (int i = 0; i < ws.n; i += step)
+  {
+    if (ws.owner[i] != owner) continue;
+    const Eigen::Vector3d p = ws.point(i).cast<double>();
+    const double h = h_dir.dot(p - plane.centroid), r = plane.n.dot(p) + plane.d;
+    const Eigen::Vector3d x(1.0, h, h * h);
+    a += x * x.transpose();
+    rhs += x * r;
+    rr += r * r;
+    ++m;
+  }
+  if (m < 20) return 0.0;
+  const Eigen::LDLT<Eigen::Matrix3d> ldlt(a);
+  const Eigen::Vector3d beta = ldlt.solve(rhs);
+  const double var = std::max(0.0, rr - beta.dot(rhs)) / (m - 3);
+  const double var_c = var * ldlt.solve(Eigen::Vector3d::UnitZ())(2);  // (A^-1)_cc
+  return var_c > 0.0 && beta.allFinite() ? std::abs(beta(2)) / std::sqrt(var_c) : 0.0;
+}
+
+/// The surface fit is also tried for one resolved plane whose band is this wide (a box seen on its edge then fits
+/// inside it: from 2.8 m) and whose points bend across it by this many standard errors (foldAcross).
+constexpr double kFoldBand = 0.04, kMinFold = 6.0;
+
 /// Points of the upright surface's fit (half of them for its coarse yaw search): it only tells the faces apart, and
 /// the bay scene's figures were the same with 256 as with 1024 (whole boxes beyond 4 m 94.8 %) at a third of the cost.
 constexpr int kSurfacePoints = 256;
@@ -986,10 +1023,15 @@ PlaneSegmentationResult segmentPlanes(const CloudView& cloud, const std::vector<
 
   // A small far box fits inside one band (the white box at 4 m: its three faces within 8 cm of one plane across
   // them), and the greedy search then takes that plane; where the boxes stand upright and the dominant face is not
-  // resolved (Moments::plane), the box's visible surface is fitted as one model, and kept where it explains the
-  // points better (detail::UprightSurface).
+  // resolved (Moments::plane), or is one plane whose points bend across it (foldAcross), the box's visible surface is
+  // fitted as one model, and kept where it explains the points better (detail::UprightSurface).
   bool surface = false;
-  if (config.upright_surface && !config.up.isZero() && !planes[0].resolved)
+  const auto foldedPlane = [&]
+  {
+    return planes.size() == 1 && config.threshold(planes[0].centroid.z() + ws.origin.z()) >= kFoldBand &&
+           foldAcross(ws, planes[0], 0.0f, config.up.normalized()) >= kMinFold;
+  };
+  if (config.upright_surface && !config.up.isZero() && (!planes[0].resolved || foldedPlane()))
   {
     detail::SurfacePoints points;
     points.x = ws.x;

@@ -468,3 +468,34 @@ TEST(PlaneSegmentation, UpMustBeADirection)
   c.up = Eigen::Vector3d(0.0, -1.0, 0.0);
   EXPECT_EQ(c.validate(), "");
 }
+
+TEST(PlaneSegmentation, BoxOnItsEdgeInsideOneBandIsFittedAsItsSurfaceGivenUp)
+{
+  // The bay's wall-mounted junction box (0.4 x 0.2 x 0.5 m) on its vertical edge at 4.3 m, nearly level: in some
+  // frames its two faces fit one plane inside the 9 cm band, large enough to be resolved. The points bend across that
+  // plane (foldAcross), which sends it to the surface fit too. Where the search alone finds two faces, the same.
+  SynthBox b;
+  b.dims = Eigen::Vector3d(0.4, 0.2, 0.5);
+  b.R = sp::testing::uprightFacing(45.0, 3.0);
+  b.t = Eigen::Vector3d(0.2, 0.0, 4.3);
+  int one_plane = 0, fixed = 0;
+  for (int seed = 1; seed <= 12; ++seed)
+  {
+    const SynthFrame f = sp::testing::render({b}, {}, kD435, static_cast<std::uint64_t>(700 + seed));
+    sp::PlaneSegmentationConfig c;
+    const sp::PlaneSegmentationResult without = sp::segmentPlanes(f.cloud(), segment(f, 1), c);
+    c.up = b.R.col(2);
+    const sp::PlaneSegmentationResult with = sp::segmentPlanes(f.cloud(), segment(f, 1), c);
+    ASSERT_TRUE(without.ok() && with.ok());
+    if (without.faces.size() != 1) continue;
+    ++one_plane;
+    double best = 180.0;
+    for (int k = 0; k < 3; ++k) best = std::min(best, angleDeg(with.faces[0].normal, b.R.col(k), true));
+    fixed += with.faces.size() >= 2 && best <= 1.5 ? 1 : 0;
+  }
+  std::printf("box on its edge at 4.3 m: one plane across both faces in %d of 12 frames; given up, both faces and the "
+              "dominant within 1.5 deg in %d of them\n",
+              one_plane, fixed);
+  ASSERT_GE(one_plane, 2) << "the case this is about";
+  EXPECT_EQ(fixed, one_plane);
+}
