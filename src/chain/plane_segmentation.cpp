@@ -841,6 +841,55 @@ constexpr double kFoldBand = 0.04, kMinFold = 6.0;
 /// the bay scene's figures were the same with 256 as with 1024 (whole boxes beyond 4 m 94.8 %) at a third of the cost.
 constexpr int kSurfacePoints = 256;
 
+/// The faces of the box's visible surface about config.up (detail::UprightSurface) where the search's planes may
+/// hold several faces in one (the dominant one unresolved, or one plane bent across, foldAcross) and the surface
+/// explains the points better with at least two faces; empty otherwise. Their planes are left to the last refit.
+std::vector<Plane> uprightSurfaceFaces(const Workspace& ws, const std::vector<Plane>& planes,
+                                       const PlaneSegmentationConfig& config)
+{
+  const bool folded = planes.size() == 1 && config.threshold(planes[0].centroid.z() + ws.origin.z()) >= kFoldBand &&
+                      foldAcross(ws, planes[0], 0.0f, config.up.normalized()) >= kMinFold;
+  if (planes[0].resolved && !folded) return {};
+  detail::SurfacePoints points;
+  points.x = ws.x;
+  points.y = ws.y;
+  points.z = ws.z;
+  points.t = ws.t;
+  points.n = ws.n;
+  points.origin = ws.origin;
+  const detail::UprightSurface fine(points, config.up, kSurfacePoints), coarse(points, config.up, kSurfacePoints / 2);
+  detail::SurfaceModel greedy;
+  greedy.planes = static_cast<int>(planes.size());
+  for (int j = 0; j < greedy.planes; ++j)
+  {
+    greedy.n[j] = planes[j].n;
+    greedy.d[j] = planes[j].d;
+  }
+  fine.score(greedy);
+  const detail::SurfaceModel m = fine.fit(coarse);
+  if (!(m.cost < greedy.cost)) return {};
+  const int n = ws.n;
+  const int needed_extra = std::max(config.min_inliers, static_cast<int>(std::ceil(config.min_face_fraction * n)));
+  const double scale = static_cast<double>(n) / std::max(1, fine.size());  // the counts are of the subsample
+  int order[3] = {0, 1, 2};
+  std::sort(order, order + 3, [&](int p, int q) { return m.counts[p] > m.counts[q]; });
+  std::vector<Plane> faces;
+  for (int k = 0; k < 3; ++k)
+  {
+    const int j = order[k];
+    if (m.counts[j] * scale < (k == 0 ? config.min_inliers : needed_extra)) continue;
+    Plane f;
+    f.n = m.n[j];
+    f.d = m.d[j];
+    f.resolved = false;  // the last refit, in inverse depth, from the points the surface gives it
+    faces.push_back(f);
+  }
+  // One face is what the greedy search fits as well (its last refit is the ML plane); the surface is for the faces it
+  // did not tell apart (the harder set's far views 89.0 % this way, 88.3 % taking one-face surfaces).
+  if (faces.size() < 2) faces.clear();
+  return faces;
+}
+
 /// A further face must be seen at this share of its points (seenShare); far views 88 -> 90 % with the check.
 constexpr double kMinSeenShare = 0.7;
 
@@ -1024,58 +1073,11 @@ PlaneSegmentationResult segmentPlanes(const CloudView& cloud, const std::vector<
   // A small far box fits inside one band (the white box at 4 m: its three faces within 8 cm of one plane across
   // them), and the greedy search then takes that plane; where the boxes stand upright and the dominant face is not
   // resolved (Moments::plane), or is one plane whose points bend across it (foldAcross), the box's visible surface is
-  // fitted as one model, and kept where it explains the points better (detail::UprightSurface).
-  bool surface = false;
-  const auto foldedPlane = [&]
-  {
-    return planes.size() == 1 && config.threshold(planes[0].centroid.z() + ws.origin.z()) >= kFoldBand &&
-           foldAcross(ws, planes[0], 0.0f, config.up.normalized()) >= kMinFold;
-  };
-  if (config.upright_surface && !config.up.isZero() && (!planes[0].resolved || foldedPlane()))
-  {
-    detail::SurfacePoints points;
-    points.x = ws.x;
-    points.y = ws.y;
-    points.z = ws.z;
-    points.t = ws.t;
-    points.n = ws.n;
-    points.origin = ws.origin;
-    const detail::UprightSurface fine(points, config.up, kSurfacePoints), coarse(points, config.up, kSurfacePoints / 2);
-    detail::SurfaceModel greedy;
-    greedy.planes = static_cast<int>(planes.size());
-    for (int j = 0; j < greedy.planes; ++j)
-    {
-      greedy.n[j] = planes[j].n;
-      greedy.d[j] = planes[j].d;
-    }
-    fine.score(greedy);
-    const detail::SurfaceModel m = fine.fit(coarse);
-    if (m.cost < greedy.cost)
-    {
-      const int needed_extra = std::max(config.min_inliers, static_cast<int>(std::ceil(config.min_face_fraction * n)));
-      int order[3] = {0, 1, 2};
-      std::sort(order, order + 3, [&](int p, int q) { return m.counts[p] > m.counts[q]; });
-      std::vector<Plane> faces;
-      for (int k = 0; k < 3; ++k)
-      {
-        const int j = order[k];
-        const double scale = static_cast<double>(n) / std::max(1, fine.size());  // counts of the subsample
-        if (m.counts[j] * scale < (k == 0 ? config.min_inliers : needed_extra)) continue;
-        Plane f;
-        f.n = m.n[j];
-        f.d = m.d[j];
-        f.resolved = false;  // the last refit, in inverse depth, from the points the surface gives it
-        faces.push_back(f);
-      }
-      // One face is what the greedy search fits as well (its last refit is the ML plane); the surface is for the
-      // faces it did not tell apart (the harder set's far views 89.0 % this way, 88.3 % taking one-face surfaces).
-      if (faces.size() >= 2)
-      {
-        planes = faces;
-        surface = true;
-      }
-    }
-  }
+  // fitted as one model, and kept where it explains the points better (uprightSurfaceFaces).
+  std::vector<Plane> surface_faces;
+  if (config.upright_surface && !config.up.isZero()) surface_faces = uprightSurfaceFaces(ws, planes, config);
+  const bool surface = !surface_faces.empty();
+  if (surface) planes = surface_faces;
   const int n_planes = static_cast<int>(planes.size());
   detail::F4 coeff[3][4];
   for (int j = 0; j < n_planes; ++j) splatPlane(planes[j], coeff[j]);
