@@ -3,6 +3,7 @@
 #include "simd4.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <limits>
 
@@ -36,7 +37,7 @@ UprightSurface::UprightSurface(const SurfacePoints& points, const Eigen::Vector3
   to_camera_ = camera - centre / std::max(1, m_);
 }
 
-void UprightSurface::pass(const double (&c)[3][3], double (&s)[3], int planes, bool refit, double& cost,
+void UprightSurface::pass(const double (&c)[3][3], double (&s)[3], int planes, bool refit, bool count, double& cost,
                           int (&counts)[3]) const
 {
   const F4 one = splat4(1.0f), zero = splat4(0.0f), eps = splat4(1e-9f), none = splat4(-1.0f);
@@ -52,27 +53,29 @@ void UprightSurface::pass(const double (&c)[3][3], double (&s)[3], int planes, b
   for (int k = 0; k < padded; k += 4)
   {
     const F4 va = load4(&va_[k]), vb = load4(&vb_[k]), vu = load4(&vu_[k]), w = load4(&w_[k]);
-    F4 best_t = splat4(-std::numeric_limits<float>::max()), best_inv = zero, best_j = none;
+    // The plane farthest along the ray: the largest s / g, compared as s_j g_best > s_best g_j (g > 0) without a
+    // division; one division per point at the end.
+    F4 best_s = zero, best_g = one, best_j = none;
     for (int j = 0; j < planes; ++j)
     {
       const F4 g = coeff[j][0] * va + coeff[j][1] * vb + coeff[j][2] * vu;  // n . (camera - p)
-      const F4 valid = less4(eps, g);
-      const F4 inv = div4(one, select4(valid, g, one));
-      const F4 t = offset[j] * inv;  // where the plane lies along the ray, the measured point at 1
-      const F4 farther = and4(valid, less4(best_t, t));
-      best_t = select4(farther, t, best_t);
-      best_inv = select4(farther, inv, best_inv);
+      const F4 farther = and4(less4(eps, g), less4(best_s * g, offset[j] * best_g));
+      best_s = select4(farther, offset[j], best_s);
+      best_g = select4(farther, g, best_g);
       best_j = select4(farther, splat4(static_cast<float>(j)), best_j);
     }
+    const F4 best_inv = div4(one, best_g);
+    const F4 best_t = best_s * best_inv;  // where that plane lies along the ray, the measured point at 1
     const F4 e = (best_t - one) * w;
     const F4 in = and4(less4(abs4(e), one), less4(none, best_j));
     cost4 = cost4 + select4(in, e * e, one);
+    if (!refit && !count) continue;
+    const F4 iw = best_inv * w;
     for (int j = 0; j < planes; ++j)
     {
       const F4 mine = and4(in, and4(less4(splat4(j - 0.5f), best_j), less4(best_j, splat4(j + 0.5f))));
       cnt[j] += count4(bits4(mine));
       if (!refit) continue;
-      const F4 iw = best_inv * w;
       num[j] = num[j] + select4(mine, iw * w, zero);
       den[j] = den[j] + select4(mine, iw * iw, zero);
     }
@@ -94,7 +97,7 @@ void UprightSurface::pass(const double (&c)[3][3], double (&s)[3], int planes, b
   }
 }
 
-SurfaceModel UprightSurface::at(double psi, int rounds, const double* start) const
+SurfaceModel UprightSurface::at(double psi, int rounds, const double* start, bool count) const
 {
   const double ta = to_camera_.dot(a_), tb = to_camera_.dot(b_), tu = to_camera_.dot(up_);
   const double co = std::cos(psi), si = std::sin(psi);
@@ -104,8 +107,8 @@ SurfaceModel UprightSurface::at(double psi, int rounds, const double* start) con
   // if the box has one there.
   double s[3];
   // (On at most 64 of the points: a start needs no more.)
-  const int stride = std::max(1, m_ / 64);
-  std::vector<float> g(start != nullptr ? 0 : static_cast<std::size_t>((m_ + stride - 1) / stride));
+  const int stride = std::max(1, (m_ + 63) / 64);
+  std::array<float, 64> g;
   for (int j = 0; j < 3; ++j)
   {
     if (start != nullptr)
@@ -113,14 +116,15 @@ SurfaceModel UprightSurface::at(double psi, int rounds, const double* start) con
       s[j] = start[j];
       continue;
     }
-    for (int k = 0, i = 0; k < m_; k += stride, ++i)
-      g[i] = static_cast<float>(c[j][0] * va_[k] + c[j][1] * vb_[k] + c[j][2] * vu_[k]);
-    const std::size_t q = g.size() / 20;
-    std::nth_element(g.begin(), g.begin() + q, g.end());
-    s[j] = g.empty() ? 0.0 : g[q];
+    int size = 0;
+    for (int k = 0; k < m_ && size < 64; k += stride)
+      g[size++] = static_cast<float>(c[j][0] * va_[k] + c[j][1] * vb_[k] + c[j][2] * vu_[k]);
+    const int q = size / 20;
+    std::nth_element(g.begin(), g.begin() + q, g.begin() + size);
+    s[j] = size > 0 ? g[q] : 0.0;
   }
   SurfaceModel m;
-  for (int r = 0; r <= rounds; ++r) pass(c, s, 3, r < rounds, m.cost, m.counts);
+  for (int r = 0; r <= rounds; ++r) pass(c, s, 3, r < rounds, count && r == rounds, m.cost, m.counts);
   m.planes = 3;
   for (int j = 0; j < 3; ++j)
   {
@@ -140,24 +144,25 @@ void UprightSurface::score(SurfaceModel& model) const
     c[j][2] = model.n[j].dot(up_);
     s[j] = model.d[j] - model.n[j].dot(origin_);
   }
-  pass(c, s, model.planes, false, model.cost, model.counts);
+  pass(c, s, model.planes, false, true, model.cost, model.counts);
 }
 
 SurfaceModel UprightSurface::fit(const UprightSurface& coarse) const
 {
   const double deg = M_PI / 180.0;
-  double best_psi = 0.0, best_cost = std::numeric_limits<double>::max();
+  double best_psi = 0.0;
+  SurfaceModel start;
+  start.cost = std::numeric_limits<double>::max();
   for (double psi = 0.0; psi < 90.0 * deg; psi += 6.0 * deg)
   {
-    const SurfaceModel m = coarse.at(psi, 2);
-    if (m.cost < best_cost)
+    const SurfaceModel m = coarse.at(psi, 2, nullptr, false);
+    if (m.cost < start.cost)
     {
-      best_cost = m.cost;
+      start = m;
       best_psi = psi;
     }
   }
   // The coarse fit's offsets start the fine ones (the planes turn by at most 2 deg).
-  const SurfaceModel start = coarse.at(best_psi, 2);
   double s[3];
   for (int j = 0; j < 3; ++j) s[j] = start.d[j] - start.n[j].dot(origin_);
   SurfaceModel best;

@@ -51,9 +51,12 @@ public:
 private:
   /// The model at yaw psi (radians), offsets from `start` (the camera's distances to the planes; nullptr: each
   /// plane through the points nearest the camera along it) and `rounds` least-squares refits.
-  SurfaceModel at(double psi, int rounds, const double* start = nullptr) const;
-  /// One pass: cost and counts; with refit, the offsets that minimise the squared depth errors of the inliers.
-  void pass(const double (&c)[3][3], double (&s)[3], int planes, bool refit, double& cost, int (&counts)[3]) const;
+  /// count: the last pass counts each plane's inliers too.
+  SurfaceModel at(double psi, int rounds, const double* start = nullptr, bool count = true) const;
+  /// One pass: the cost, with count each plane's inliers, with refit the offsets that minimise the squared depth
+  /// errors of the inliers.
+  void pass(const double (&c)[3][3], double (&s)[3], int planes, bool refit, bool count, double& cost,
+            int (&counts)[3]) const;
 
   // Per point, the vector to the camera in the basis (a, b, up) and z / t (depth error per unit of the ray
   // parameter, in bands); padded to 4 with points that never count.
