@@ -750,14 +750,45 @@ bool fitsAccepted(const Plane& plane, const std::vector<Plane>& planes, const Wo
   return keep;
 }
 
-/// Per plane, the inverse of the camera's distance to it: r / s (r the point's signed residual, s that distance) is
-/// 1 - |p - c| / (distance along the point's ray to the plane), so the larger r / s, the farther along the ray the
-/// plane lies, whatever the point's measured depth (its noise moves it along the same ray). r / s >= 1: the ray
-/// never reaches the plane from its camera side.
-float inverseCameraDistance(const Plane& plane, const Workspace& ws)
+/// Up to three planes in the order a ray meets them. For a point with signed residual r to a plane at distance s
+/// from the camera, r / s = 1 - |p - c| / (distance along the point's ray to the plane): the larger r / s, the farther
+/// along the ray the plane lies, whatever the point's measured depth (its noise moves it along the same ray);
+/// r / s >= 1: the ray never reaches the plane from its camera side.
+struct RayOrder
 {
-  return static_cast<float>(1.0 / std::max(1e-6, sideOf(plane, -ws.origin)));
-}
+  detail::F4 coeff[3][4];
+  float inv_s[3] = {0.0f, 0.0f, 0.0f};
+  int n = 0;
+
+  RayOrder(const std::vector<Plane>& planes, const Workspace& ws)
+  {
+    for (const Plane& p : planes) add(p, ws);
+  }
+  void add(const Plane& p, const Workspace& ws)
+  {
+    splatPlane(p, coeff[n]);
+    inv_s[n] = static_cast<float>(1.0 / std::max(1e-6, sideOf(p, -ws.origin)));
+    ++n;
+  }
+  /// Lanes i..i+3: the plane farthest along each point's ray (-1 where the ray reaches none) and |r| to it.
+  void farthest(const Workspace& ws, int i, detail::F4& best_j, detail::F4& best_r) const
+  {
+    using namespace detail;
+    const F4 x = load4(&ws.x[i]), y = load4(&ws.y[i]), z = load4(&ws.z[i]), one = splat4(1.0f);
+    F4 best_q = splat4(-std::numeric_limits<float>::max());
+    best_r = splat4(std::numeric_limits<float>::max());
+    best_j = splat4(-1.0f);
+    for (int j = 0; j < n; ++j)
+    {
+      const F4 r = coeff[j][0] * x + coeff[j][1] * y + coeff[j][2] * z + coeff[j][3];
+      const F4 q = r * splat4(inv_s[j]);
+      const F4 farther = and4(less4(best_q, q), less4(q, one));
+      best_q = select4(farther, q, best_q);
+      best_r = select4(farther, abs4(r), best_r);
+      best_j = select4(farther, splat4(static_cast<float>(j)), best_j);
+    }
+  }
+};
 
 /// The share of the points plane k claimed whose ray sees it (it lies farther along the ray than every plane
 /// before it; see assignSeenFace). A true further face is where the rays see it: 0.97-1.0 of its points in the
@@ -767,35 +798,20 @@ float inverseCameraDistance(const Plane& plane, const Workspace& ws)
 double seenShare(const Workspace& ws, const Plane& plane, float k, const std::vector<Plane>& before)
 {
   using namespace detail;
-  const int self = static_cast<int>(before.size());
-  if (self > 2) return 0.0;
-  F4 coeff[3][4];
-  float inv_s[3] = {0.0f, 0.0f, 0.0f};
-  for (int j = 0; j <= self; ++j)
-  {
-    const Plane& p = j < self ? before[j] : plane;
-    splatPlane(p, coeff[j]);
-    inv_s[j] = inverseCameraDistance(p, ws);
-  }
-  const F4 lo = splat4(k - 0.5f), hi = splat4(k + 0.5f), one = splat4(1.0f);
+  if (before.size() > 2) return 0.0;
+  RayOrder order(before, ws);
+  order.add(plane, ws);
+  const F4 lo = splat4(k - 0.5f), hi = splat4(k + 0.5f), self = splat4(static_cast<float>(before.size()));
   int claimed = 0, seen = 0;
   for (int i = 0; i < ws.padded; i += 4)
   {
     const F4 o = load4(&ws.owner[i]);
     const F4 mine = and4(less4(lo, o), less4(o, hi));
-    const F4 x = load4(&ws.x[i]), y = load4(&ws.y[i]), z = load4(&ws.z[i]);
-    const auto q = [&](int j)
-    { return (coeff[j][0] * x + coeff[j][1] * y + coeff[j][2] * z + coeff[j][3]) * splat4(inv_s[j]); };
-    const F4 q_self = q(self);
-    F4 in_front = mine;  // mine and no earlier plane farther along the ray
-    for (int j = 0; j < self; ++j)
-    {
-      const F4 q_j = q(j);
-      const F4 farther = and4(less4(q_self, q_j), less4(q_j, one));
-      in_front = select4(farther, splat4(0.0f), in_front);
-    }
+    F4 best_j, best_r;
+    order.farthest(ws, i, best_j, best_r);
+    const F4 is_self = and4(less4(self - splat4(0.5f), best_j), less4(best_j, self + splat4(0.5f)));
     claimed += count4(bits4(mine));
-    seen += count4(bits4(in_front));
+    seen += count4(bits4(and4(mine, is_self)));
   }
   return claimed > 0 ? static_cast<double>(seen) / claimed : 0.0;
 }
@@ -934,28 +950,17 @@ std::vector<Plane> findPlanes(Workspace& ws, const PlaneSegmentationConfig& conf
 /// on the point's noisy depth, so points near the fold between two faces are split at the fold. The plane each
 /// point fits best (the smaller residual) split them by the noise instead, which at 4 m (an 8 cm band, as deep as
 /// a small box) gave a face a strip of its neighbour: the bay's whole boxes up to 4 m 79.4 -> 88.2 % (with seenShare).
-void assignSeenFace(Workspace& ws, const detail::F4 (&coeff)[3][4], const float (&inv_s)[3], int n_planes,
-                    int (&counts)[3])
+void assignSeenFace(Workspace& ws, const RayOrder& order, int (&counts)[3])
 {
   using namespace detail;
-  const F4 none = splat4(-1.0f), one = splat4(1.0f);
+  const F4 none = splat4(-1.0f);
   for (int i = 0; i < ws.padded; i += 4)
   {
-    const F4 x = load4(&ws.x[i]), y = load4(&ws.y[i]), z = load4(&ws.z[i]);
-    F4 best_q = splat4(-std::numeric_limits<float>::max()), best_r = splat4(std::numeric_limits<float>::max());
-    F4 best_j = none;
-    for (int j = 0; j < n_planes; ++j)
-    {
-      const F4 r = coeff[j][0] * x + coeff[j][1] * y + coeff[j][2] * z + coeff[j][3];
-      const F4 q = r * splat4(inv_s[j]);
-      const F4 farther = and4(less4(best_q, q), less4(q, one));
-      best_q = select4(farther, q, best_q);
-      best_r = select4(farther, abs4(r), best_r);
-      best_j = select4(farther, splat4(static_cast<float>(j)), best_j);
-    }
+    F4 best_j, best_r;
+    order.farthest(ws, i, best_j, best_r);
     const F4 owner = select4(less4(best_r, load4(&ws.t[i])), best_j, none);
     store4(&ws.owner[i], owner);
-    for (int j = 0; j < n_planes; ++j)
+    for (int j = 0; j < order.n; ++j)
     {
       const F4 mine = splat4(static_cast<float>(j));
       counts[j] += count4(bits4(and4(less4(owner, mine + splat4(0.5f)), less4(mine - splat4(0.5f), owner))));
@@ -1085,9 +1090,7 @@ PlaneSegmentationResult segmentPlanes(const CloudView& cloud, const std::vector<
   {
     // Give every point to the face its ray sees and refit once, so no face keeps a strip of its neighbour.
     int counts[3] = {0, 0, 0};
-    float inv_s[3] = {0.0f, 0.0f, 0.0f};
-    for (int j = 0; j < n_planes; ++j) inv_s[j] = inverseCameraDistance(planes[j], ws);
-    assignSeenFace(ws, coeff, inv_s, n_planes, counts);
+    assignSeenFace(ws, RayOrder(planes, ws), counts);
     for (int j = 0; j < n_planes; ++j)
     {
       if (!surface)

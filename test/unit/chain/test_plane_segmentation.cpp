@@ -27,6 +27,14 @@ std::vector<int> segment(const SynthFrame& f, std::uint16_t id)
   EXPECT_TRUE(r.ok()) << r.message;
   return r.indices;
 }
+
+/// Angle (deg) of a normal from the nearest of a box's axes, either sign.
+double offBoxAxes(const Eigen::Vector3d& normal, const SynthBox& b)
+{
+  double best = 180.0;
+  for (int k = 0; k < 3; ++k) best = std::min(best, angleDeg(normal, b.R.col(k), true));
+  return best;
+}
 }  // namespace
 
 TEST(PlaneSegmentation, ThresholdGrowsWithRangeSquared)
@@ -132,8 +140,7 @@ TEST(PlaneSegmentation, CornerViewGivesThreeOrthogonalDisjointFaces)
     for (std::size_t j = i + 1; j < r.faces.size(); ++j)
       EXPECT_NEAR(angleDeg(r.faces[i].normal, r.faces[j].normal), 90.0, 2.0);
     // Each normal is one of the box's axes, signed towards the camera.
-    double best = 180.0;
-    for (int k = 0; k < 3; ++k) best = std::min(best, angleDeg(r.faces[i].normal, b.R.col(k), true));
+    const double best = offBoxAxes(r.faces[i].normal, b);
     EXPECT_LT(best, 1.0) << "face " << i;
     EXPECT_LT(r.faces[i].normal.dot(r.faces[i].centroid), 0.0);
     all.insert(r.faces[i].inliers.begin(), r.faces[i].inliers.end());
@@ -158,8 +165,7 @@ TEST(PlaneSegmentation, SmallBoxAtAnAngleIsNotTiltedByItsNeighbourFace)
     const sp::PlaneSegmentationResult r = sp::segmentPlanes(f.cloud(), segment(f, 1), sp::PlaneSegmentationConfig());
     ASSERT_TRUE(r.ok());
     ASSERT_GE(r.faces.size(), 2u);
-    double best = 180.0;
-    for (int k = 0; k < 3; ++k) best = std::min(best, angleDeg(r.faces[0].normal, b.R.col(k), true));
+    const double best = offBoxAxes(r.faces[0].normal, b);
     EXPECT_LT(best, 1.0);
   }
 }
@@ -447,8 +453,7 @@ TEST(PlaneSegmentation, SmallFarBoxOnItsCornerAndTopIsFittedAsItsSurfaceGivenUp)
       const sp::PlaneSegmentationResult r = sp::segmentPlanes(f.cloud(), segment(f, 1), c);
       ASSERT_TRUE(r.ok()) << r.message;
       // Right: the dominant face's normal within 3 deg of one of the box's axes.
-      double best = 180.0;
-      for (int k = 0; k < 3; ++k) best = std::min(best, angleDeg(r.faces[0].normal, b.R.col(k), true));
+      const double best = offBoxAxes(r.faces[0].normal, b);
       (with_up ? with_ok : without_ok) += best <= 3.0 ? 1 : 0;
     }
   }
@@ -489,13 +494,13 @@ TEST(PlaneSegmentation, BoxOnItsEdgeInsideOneBandIsFittedAsItsSurfaceGivenUp)
     ASSERT_TRUE(without.ok() && with.ok());
     if (without.faces.size() != 1) continue;
     ++one_plane;
-    double best = 180.0;
-    for (int k = 0; k < 3; ++k) best = std::min(best, angleDeg(with.faces[0].normal, b.R.col(k), true));
+    const double best = offBoxAxes(with.faces[0].normal, b);
     fixed += with.faces.size() >= 2 && best <= 1.5 ? 1 : 0;
   }
-  std::printf("box on its edge at 4.3 m: one plane across both faces in %d of 12 frames; given up, both faces and the "
-              "dominant within 1.5 deg in %d of them\n",
-              one_plane, fixed);
+  std::printf(
+      "box on its edge at 4.3 m: one plane across both faces in %d of 12 frames; given up, both faces and the "
+      "dominant within 1.5 deg in %d of them\n",
+      one_plane, fixed);
   ASSERT_GE(one_plane, 2) << "the case this is about";
   EXPECT_EQ(fixed, one_plane);
 }
