@@ -113,6 +113,36 @@ TEST(SimAccuracy, CabinetRowSceneFromConfig)
   EXPECT_GE(whole.successRate(), 0.8);
 }
 
+TEST(SimAccuracy, BaySceneWholeBoxesMeetTheTarget)
+{
+  // Issue 14: the bay scene (config/scenes/substation_bay.yaml) along its camera path, upright with up from the
+  // camera's pose as tf gives it: >= 95 % of the whole boxes (not cut, >= 2000 px, centre within the sensor's
+  // range) within 2 % of their range and 2 deg, up to and beyond 4 m. eval_accuracy --scene-frames 270 has the
+  // full figure; these 135 frames measured 98.5 / 96.9 %.
+  const sp::Scene scene = sp::loadScene(std::string(SP_SOURCE_DIR) + "/config/scenes/substation_bay.yaml");
+  const sp::SceneRenderer renderer(scene, sp::CameraIntrinsics(), sp::DepthNoiseModel(), 3);
+  const double max_range = sp::DepthNoiseModel().max_range_m;
+  Summary near, far;
+  const int frames = 135;
+  for (int f = 0; f < frames; ++f)
+  {
+    const Eigen::Isometry3d T = scene.camera_path.poseAt(scene.camera_path.duration() * f / frames);
+    sp::CuboidPipelineConfig config;
+    config.cuboid_pose.upright = true;
+    config.cuboid_pose.up = T.linear().transpose() * Eigen::Vector3d::UnitZ();
+    for (const ViewResult& r : scoreFrame(renderer, T, static_cast<std::uint64_t>(f), sp::SegmentationDegradation(),
+                                          scene.catalog, config, 2000))
+      if (!r.cut_by_border && r.range <= max_range) (r.range <= 4.0 ? near : far).add(r);
+  }
+  std::printf(
+      "substation_bay.yaml, %d frames, upright: whole boxes up to 4 m %d, success %.1f %%; beyond %d, %.1f %%\n",
+      frames, near.views, 100.0 * near.successRate(), far.views, 100.0 * far.successRate());
+  ASSERT_GT(near.views, 30);
+  ASSERT_GT(far.views, 30);
+  EXPECT_GE(near.successRate(), 0.95);
+  EXPECT_GE(far.successRate(), 0.95);
+}
+
 TEST(SimAccuracy, UprightPriorTellsNearCubicFaces)
 {
   // Small near-cubic boxes (sides within 15 %): by their sides alone a front is taken for a top about one time in
