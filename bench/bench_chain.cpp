@@ -3,7 +3,7 @@
 // one core; and PCL's SACSegmentation per box on the same segments, for comparison. Prints figures; it is
 // a benchmark, not a test.
 //
-//   bench_chain [--reps N] [--scene FILE] [--stride S] [--upright] [--no-pcl]
+//   bench_chain [--reps N] [--scene FILE] [--stride S] [--upright] [--no-upright-surface] [--no-pcl]
 //
 // Target (ARCHITECTURE.md): the whole chain <= 2 ms median for such a frame.
 #include "substation_perception/chain/cuboid_pipeline.h"
@@ -95,7 +95,7 @@ void render(const sp::SceneRenderer& renderer, const sp::Scene& scene, double t,
 int main(int argc, char** argv)
 {
   int reps = 200, stride = sp::MaskCropConfig().stride;
-  bool with_pcl = true, upright = false;
+  bool with_pcl = true, upright = false, upright_surface = true;
   std::string scene_file = std::string(SP_SOURCE_DIR) + "/config/scenes/substation_bay.yaml";
   for (int i = 1; i < argc; ++i)
   {
@@ -107,11 +107,15 @@ int main(int argc, char** argv)
       stride = std::atoi(argv[++i]);
     else if (!std::strcmp(argv[i], "--upright"))
       upright = true;
+    else if (!std::strcmp(argv[i], "--no-upright-surface"))
+      upright_surface = false;
     else if (!std::strcmp(argv[i], "--no-pcl"))
       with_pcl = false;
     else
     {
-      std::fprintf(stderr, "usage: %s [--reps N] [--scene FILE] [--stride S] [--upright] [--no-pcl]\n", argv[0]);
+      std::fprintf(stderr,
+                   "usage: %s [--reps N] [--scene FILE] [--stride S] [--upright] [--no-upright-surface] [--no-pcl]\n",
+                   argv[0]);
       return 2;
     }
   }
@@ -132,6 +136,8 @@ int main(int argc, char** argv)
   config.mask_crop.stride = stride;
   // --upright: the enclosures upright, up from the camera's pose as tf gives it (also PlaneSegmentation's surface fit).
   config.cuboid_pose.upright = upright;
+  // --no-upright-surface: upright without PlaneSegmentation's surface fit (what that fit costs).
+  config.plane_segmentation.upright_surface = upright_surface;
   config.cuboid_pose.up = scene.camera_path.poseAt(frame.t).linear().transpose() * Eigen::Vector3d::UnitZ();
   const sp::FrameFit first = sp::fitCuboids(frame.cloud, frame.label_view, frame.detections, scene.catalog, config);
   int fitted = 0;

@@ -825,23 +825,34 @@ double foldAcross(const Workspace& ws, const Plane& plane, float owner, const Ei
   const Eigen::Vector3d across = up.cross(plane.n);
   if (across.norm() < 0.1) return 0.0;  // a level plane: no vertical fold across it
   const Eigen::Vector3d h_dir = across.normalized();
-  Eigen::Matrix3d a = Eigen::Matrix3d::Zero();
-  Eigen::Vector3d rhs = Eigen::Vector3d::Zero();
-  double rr = 0.0;
+  // The normal equations' sums as scalars (an Eigen 3x3 accumulated per point stayed in memory: 0.4 of the upright
+  // surface's time in bench_chain); h and r in float relative to the centroid, the sums in double.
+  const Eigen::Vector3f hf = h_dir.cast<float>(), nf = plane.n.cast<float>(), cf = plane.centroid.cast<float>();
+  const float rf = static_cast<float>(plane.n.dot(plane.centroid) + plane.d);
+  double s1 = 0.0, sh = 0.0, sh2 = 0.0, sh3 = 0.0, sh4 = 0.0, sr = 0.0, shr = 0.0, sh2r = 0.0, rr = 0.0;
   int m = 0;
   const int step = std::max(1, ws.n / 512);
   for (int i = 0; i < ws.n; i += step)
   {
     if (ws.owner[i] != owner) continue;
-    const Eigen::Vector3d p = ws.point(i).cast<double>();
-    const double h = h_dir.dot(p - plane.centroid), r = plane.n.dot(p) + plane.d;
-    const Eigen::Vector3d x(1.0, h, h * h);
-    a += x * x.transpose();
-    rhs += x * r;
+    const float dx = ws.x[i] - cf.x(), dy = ws.y[i] - cf.y(), dz = ws.z[i] - cf.z();
+    const double h = hf.x() * dx + hf.y() * dy + hf.z() * dz, r = nf.x() * dx + nf.y() * dy + nf.z() * dz + rf;
+    const double h2 = h * h;
+    s1 += 1.0;
+    sh += h;
+    sh2 += h2;
+    sh3 += h2 * h;
+    sh4 += h2 * h2;
+    sr += r;
+    shr += h * r;
+    sh2r += h2 * r;
     rr += r * r;
     ++m;
   }
   if (m < 20) return 0.0;
+  Eigen::Matrix3d a;
+  a << s1, sh, sh2, sh, sh2, sh3, sh2, sh3, sh4;
+  const Eigen::Vector3d rhs(sr, shr, sh2r);
   const Eigen::LDLT<Eigen::Matrix3d> ldlt(a);
   const Eigen::Vector3d beta = ldlt.solve(rhs);
   const double var = std::max(0.0, rr - beta.dot(rhs)) / (m - 3);
@@ -853,8 +864,8 @@ double foldAcross(const Workspace& ws, const Plane& plane, float owner, const Ei
 /// inside it: from 2.8 m) and whose points bend across it by this many standard errors (foldAcross).
 constexpr double kFoldBand = 0.04, kMinFold = 6.0;
 
-/// Points of the upright surface's fit (half of them for its coarse yaw search): it only tells the faces apart, and
-/// the bay scene's figures were the same with 256 as with 1024 (whole boxes beyond 4 m 94.8 %) at a third of the cost.
+/// Points of the upright surface's fit: it only tells the faces apart, and the bay scene's figures were the same with
+/// 256 as with 1024 (whole boxes beyond 4 m 94.8 %) at a third of the cost; 128 lost far faces (upright_surface.cpp).
 constexpr int kSurfacePoints = 256;
 
 /// The faces of the box's visible surface about config.up (detail::UprightSurface) where the search's planes may
@@ -873,7 +884,7 @@ std::vector<Plane> uprightSurfaceFaces(const Workspace& ws, const std::vector<Pl
   points.t = ws.t;
   points.n = ws.n;
   points.origin = ws.origin;
-  const detail::UprightSurface fine(points, config.up, kSurfacePoints), coarse(points, config.up, kSurfacePoints / 2);
+  const detail::UprightSurface surface(points, config.up, kSurfacePoints);
   detail::SurfaceModel greedy;
   greedy.planes = static_cast<int>(planes.size());
   for (int j = 0; j < greedy.planes; ++j)
@@ -881,12 +892,12 @@ std::vector<Plane> uprightSurfaceFaces(const Workspace& ws, const std::vector<Pl
     greedy.n[j] = planes[j].n;
     greedy.d[j] = planes[j].d;
   }
-  fine.score(greedy);
-  const detail::SurfaceModel m = fine.fit(coarse);
+  surface.score(greedy);
+  const detail::SurfaceModel m = surface.fit();
   if (!(m.cost < greedy.cost)) return {};
   const int n = ws.n;
   const int needed_extra = std::max(config.min_inliers, static_cast<int>(std::ceil(config.min_face_fraction * n)));
-  const double scale = static_cast<double>(n) / std::max(1, fine.size());  // the counts are of the subsample
+  const double scale = static_cast<double>(n) / std::max(1, surface.size());  // the counts are of the subsample
   int order[3] = {0, 1, 2};
   std::sort(order, order + 3, [&](int p, int q) { return m.counts[p] > m.counts[q]; });
   std::vector<Plane> faces;

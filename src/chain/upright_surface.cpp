@@ -3,7 +3,6 @@
 #include "simd4.h"
 
 #include <algorithm>
-#include <array>
 #include <cmath>
 #include <limits>
 
@@ -97,6 +96,8 @@ void UprightSurface::pass(const double (&c)[3][3], double (&s)[3], int planes, b
   }
 }
 
+constexpr float kHuge = std::numeric_limits<float>::max();
+
 SurfaceModel UprightSurface::at(double psi, int rounds, const double* start, bool count) const
 {
   const double ta = to_camera_.dot(a_), tb = to_camera_.dot(b_), tu = to_camera_.dot(up_);
@@ -108,7 +109,6 @@ SurfaceModel UprightSurface::at(double psi, int rounds, const double* start, boo
   double s[3];
   // (On at most 64 of the points: a start needs no more.)
   const int stride = std::max(1, (m_ + 63) / 64);
-  std::array<float, 64> g;
   for (int j = 0; j < 3; ++j)
   {
     if (start != nullptr)
@@ -116,12 +116,17 @@ SurfaceModel UprightSurface::at(double psi, int rounds, const double* start, boo
       s[j] = start[j];
       continue;
     }
-    int size = 0;
-    for (int k = 0; k < m_ && size < 64; k += stride)
-      g[size++] = static_cast<float>(c[j][0] * va_[k] + c[j][1] * vb_[k] + c[j][2] * vu_[k]);
-    const int q = size / 20;
-    std::nth_element(g.begin(), g.begin() + q, g.begin() + size);
-    s[j] = size > 0 ? g[q] : 0.0;
+    // The q+1 smallest kept sorted as they come (q <= 3): a fifth of the fit's time went to nth_element here.
+    const float cx = static_cast<float>(c[j][0]), cy = static_cast<float>(c[j][1]), cz = static_cast<float>(c[j][2]);
+    const int size = std::min(64, (m_ + stride - 1) / stride), q = size / 20;
+    float low[4] = {kHuge, kHuge, kHuge, kHuge};
+    for (int k = 0, taken = 0; taken < size; k += stride, ++taken)
+    {
+      float v = cx * va_[k] + cy * vb_[k] + cz * vu_[k];
+      for (int r = 0; r <= q && v < low[q]; ++r)
+        if (v < low[r]) std::swap(v, low[r]);
+    }
+    s[j] = size > 0 ? low[q] : 0.0;
   }
   SurfaceModel m;
   for (int r = 0; r <= rounds; ++r) pass(c, s, 3, r < rounds, count && r == rounds, m.cost, m.counts);
@@ -147,30 +152,44 @@ void UprightSurface::score(SurfaceModel& model) const
   pass(c, s, model.planes, false, true, model.cost, model.counts);
 }
 
-SurfaceModel UprightSurface::fit(const UprightSurface& coarse) const
+/// The yaw search: every kCoarseStep deg with kCoarseRounds refits of the offsets, then 1 deg steps with kFineRounds.
+/// Against 6 deg on half the points, then +-2 deg with 3 rounds (eval_accuracy, upright): the bay's whole boxes 99.3 /
+/// 97.4 -> 99.3 / 98.4 % (up to / beyond 4 m), far 89.0 -> 90.3 %, faces right 100 % in both. 12 deg gave 99.0 % beyond
+/// 4 m but lost one of test_plane_segmentation's edge-on junction boxes, 15 deg 96.4 %; one coarse refit or 128 points
+/// lost far views' faces (0.3-0.7 % reported whole and wrong).
+constexpr int kCoarseStep = 9, kCoarseRounds = 2, kFineRounds = 2;
+
+SurfaceModel UprightSurface::fit() const
 {
   const double deg = M_PI / 180.0;
   double best_psi = 0.0;
   SurfaceModel start;
   start.cost = std::numeric_limits<double>::max();
-  for (double psi = 0.0; psi < 90.0 * deg; psi += 6.0 * deg)
+  for (double psi = 0.0; psi < 90.0 * deg; psi += kCoarseStep * deg)
   {
-    const SurfaceModel m = coarse.at(psi, 2, nullptr, false);
+    const SurfaceModel m = at(psi, kCoarseRounds, nullptr, false);
     if (m.cost < start.cost)
     {
       start = m;
       best_psi = psi;
     }
   }
-  // The coarse fit's offsets start the fine ones (the planes turn by at most 2 deg).
+  // The coarse fit's offsets start the fine ones (the planes turn by at most half a coarse step); from the coarse best,
+  // 1 deg steps towards the lower cost while it falls.
   double s[3];
   for (int j = 0; j < 3; ++j) s[j] = start.d[j] - start.n[j].dot(origin_);
-  SurfaceModel best;
-  best.cost = std::numeric_limits<double>::max();
-  for (int k = -2; k <= 2; ++k)
+  SurfaceModel best = at(best_psi, kFineRounds, s);
+  int k = 0;
+  for (const int dir : {1, -1})
   {
-    const SurfaceModel m = at(best_psi + k * deg, 3, s);
-    if (m.cost < best.cost) best = m;
+    for (int step = 1; step <= (kCoarseStep + 1) / 2; ++step)
+    {
+      const SurfaceModel m = at(best_psi + (k + dir) * deg, kFineRounds, s);
+      if (!(m.cost < best.cost)) break;
+      best = m;
+      k += dir;
+    }
+    if (k != 0) break;  // it moved one way: the other side is higher
   }
   return best;
 }

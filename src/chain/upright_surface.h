@@ -44,9 +44,9 @@ public:
   int size() const { return m_; }  ///< points it holds
   /// The cost of given planes (their counts too), on this instance's points.
   void score(SurfaceModel& model) const;
-  /// The best surface about up: every 6 deg of yaw on `coarse` (fewer points), then 1 deg steps here. It only has
-  /// to tell which face each point is on: the faces' planes are then refitted from their own points.
-  SurfaceModel fit(const UprightSurface& coarse) const;
+  /// The best surface about up: a coarse yaw search, then 1 deg steps. It only has to tell which face each point is
+  /// on: the faces' planes are then refitted from their own points.
+  SurfaceModel fit() const;
 
 private:
   /// The model at yaw psi (radians), offsets from `start` (the camera's distances to the planes; nullptr: each
