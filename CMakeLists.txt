@@ -16,6 +16,7 @@ endif()
 
 find_package(catkin REQUIRED COMPONENTS
   cv_bridge
+  diagnostic_msgs
   dynamic_reconfigure
   geometry_msgs
   image_transport
@@ -90,6 +91,7 @@ catkin_package(
     ${PROJECT_NAME}_sim ${PROJECT_NAME}_segment ${PROJECT_NAME}_ros ${PROJECT_NAME}_nodelets
   CATKIN_DEPENDS
     cv_bridge
+    diagnostic_msgs
     dynamic_reconfigure
     geometry_msgs
     image_transport
@@ -267,6 +269,27 @@ if(CATKIN_ENABLE_TESTING)
     endif()
   endforeach()
 
+  # test/fuzz: libFuzzer targets for what reads outside data. scripts/fuzz builds them with clang and
+  # -D${PROJECT_NAME}_FUZZ=ON; in every other build each replays its corpus (seeds and the regression inputs of
+  # crashes found) as a test, in seconds.
+  option(${PROJECT_NAME}_FUZZ "Build test/fuzz as libFuzzer targets (clang)" OFF)
+  file(GLOB SP_FUZZ_TARGETS CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/test/fuzz/fuzz_*.cpp)
+  foreach(fuzz_src ${SP_FUZZ_TARGETS})
+    get_filename_component(fuzz_name ${fuzz_src} NAME_WE)
+    if(${PROJECT_NAME}_FUZZ)
+      add_executable(${fuzz_name} ${fuzz_src})
+      target_compile_options(${fuzz_name} PRIVATE -fsanitize=fuzzer)
+      target_link_libraries(${fuzz_name} -fsanitize=fuzzer)
+    else()
+      add_executable(${fuzz_name} ${fuzz_src} ${PROJECT_SOURCE_DIR}/test/fuzz/replay_main.cpp)
+      add_test(NAME ${fuzz_name}_corpus COMMAND ${fuzz_name} ${PROJECT_SOURCE_DIR}/test/fuzz/corpus/${fuzz_name})
+    endif()
+    target_compile_options(${fuzz_name} PRIVATE ${SP_WARNINGS})
+    target_compile_definitions(${fuzz_name} PRIVATE SP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+    target_link_libraries(${fuzz_name} ${PROJECT_NAME}_ros ${SP_CORE_LIBRARIES} ${catkin_LIBRARIES})
+    add_dependencies(${fuzz_name} ${PROJECT_NAME}_generate_messages_cpp)
+  endforeach()
+
   # fit_scene's front ends on a real scene (skipped, code 77, where ../shared is absent).
   add_test(NAME fit_scene_segmenters COMMAND ${PROJECT_SOURCE_DIR}/test/tools/fit_scene_segmenters.sh
            $<TARGET_FILE:fit_scene> ${PROJECT_SOURCE_DIR} ${PROJECT_SOURCE_DIR}/../shared)
@@ -292,7 +315,8 @@ if(CATKIN_ENABLE_TESTING)
       target_compile_options(rostest_${test_name} PRIVATE ${SP_WARNINGS})
       target_link_libraries(rostest_${test_name} ${PROJECT_NAME}_nodelets ${catkin_LIBRARIES} ${GTEST_LIBRARIES})
       add_dependencies(rostest_${test_name} ${PROJECT_NAME}_generate_messages_cpp)
-      target_compile_definitions(rostest_${test_name} PRIVATE SP_SHARED_DIR="${PROJECT_SOURCE_DIR}/../shared")
+      target_compile_definitions(rostest_${test_name} PRIVATE SP_SHARED_DIR="${PROJECT_SOURCE_DIR}/../shared"
+        SP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
     else()
       add_rostest(test/rostest/${test_name}.test)
     endif()

@@ -30,6 +30,7 @@
   <depend>tf2_ros</depend>
   <depend>tf2_eigen</depend>
   <depend>dynamic_reconfigure</depend>
+  <depend>diagnostic_msgs</depend>
   <depend>eigen</depend>
   <depend>libpcl-all-dev</depend>
   <depend>libopencv-dev</depend>
@@ -41,6 +42,7 @@
   <exec_depend>message_runtime</exec_depend>
   <exec_depend>rviz</exec_depend>
   <exec_depend>tf2_tools</exec_depend>
+  <exec_depend>rosdiagnostic</exec_depend>
 
   <test_depend>rostest</test_depend>
   <exec_depend>rosbag</exec_depend>

@@ -27,6 +27,7 @@ private:
     readSyncParams("faces");
     pub_ = advertise<RectangleArray>(*nh_, "rectangles", 1);
     config_.start(*pnh_, config, &applyReconfigure, getName());
+    startHealth("AxisSearch");
     onInitPostProcess();
   }
 

@@ -31,11 +31,18 @@ private:
     NodeletLazy::onInit();
     BoxDepthSettings settings;
     std::vector<std::string> ignored;
-    readParamsOrFail("BoxDepth", [&] { settings = readBoxDepthSettings(*pnh_, &ignored); });
+    // The setConfig calls validate too (the alerts' clearances, hysteresis, missed frames): inside, so a bad value
+    // refuses the nodelet as the other parameters do. Outside it threw past the refusal's timer stop, and the
+    // manager died (SIGSEGV; rostest box_depth BoxDepthBadParameters).
+    readParamsOrFail("BoxDepth",
+                     [&]
+                     {
+                       settings = readBoxDepthSettings(*pnh_, &ignored);
+                       estimator_.setConfig(settings.depth);
+                       monitor_.setConfig(settings.proximity);
+                     });
     for (const std::string& cls : ignored)
       NODELET_WARN("~alerts/%s: unknown class (not in ~alert_known_classes): ignored", cls.c_str());
-    estimator_.setConfig(settings.depth);
-    monitor_.setConfig(settings.proximity);
     const std::string table = clearanceTable(settings.proximity);
     NODELET_INFO("BoxDepth: method %s, ds %d, CR %.2f; alerts: %s (hysteresis %.2f m)",
                  depthMethodName(settings.depth.method).c_str(), settings.depth.downsample, settings.depth.center_rate,
@@ -46,6 +53,7 @@ private:
     alerts_pub_ = advertise<ProximityAlert>(*nh_, "proximity_alerts", 10);
     const BoxDepthReconfigureConfig fields = toReconfigureFields(settings);
     settings_.start(*pnh_, settings, &applyReconfigure, getName(), &fields);
+    startHealth("BoxDepth");
     onInitPostProcess();
   }
 

@@ -3,6 +3,7 @@
 // carry all the geometry. Thin glue around core::estimateCuboid; see doc/cuboid_fitting.md.
 #include "substation_perception/chain/cuboid_pose.h"
 #include "substation_perception/chain/cuboid_tracks.h"
+#include "substation_perception/common/config_error.h"
 #include "substation_perception/common/detection.h"
 #include "substation_perception/ros/chain/chain_conversions.h"
 #include "substation_perception/ros/chain/chain_params.h"
@@ -18,6 +19,8 @@
 
 #include <tf2_ros/transform_broadcaster.h>
 #include <pluginlib/class_list_macros.hpp>
+
+#include <cmath>
 
 namespace substation_perception
 {
@@ -41,13 +44,15 @@ private:
                      {
                        settings.pose = readCuboidPoseConfig(*pnh_);
                        catalog_ = readCatalog(*pnh_, true);
+                       pnh_->param("queue_size", queue_size_, 10);
+                       if (queue_size_ < 1) throw core::ConfigError("queue_size", "must be >= 1");
+                       pnh_->param("track_timeout", track_timeout_, track_timeout_);
+                       if (!(track_timeout_ >= 0.0 && std::isfinite(track_timeout_)))
+                         throw core::ConfigError("track_timeout", "must be >= 0 s (0: no track)");
                      });
     pnh_->param("publish_tf", settings.publish_tf, true);
     pnh_->param<std::string>("tf_prefix", tf_prefix_, "cuboid_");
-    pnh_->param("queue_size", queue_size_, 10);
-    double track_timeout = 1.0;
-    pnh_->param("track_timeout", track_timeout, track_timeout);
-    tracks_ = core::CuboidTracks(track_timeout);
+    tracks_ = core::CuboidTracks(track_timeout_);
     std::string up_frame;
     pnh_->param<std::string>("up_frame", up_frame, "");
     up_.start(up_frame, "CuboidPose");
@@ -59,6 +64,7 @@ private:
     tf_.reset(new tf2_ros::TransformBroadcaster());
     settings_.start(*pnh_, settings, &applyReconfigure, getName());
     NODELET_INFO("CuboidPose: %zu catalog classes", catalog_.classes().size());
+    startHealth("CuboidPose");
     onInitPostProcess();
   }
 
@@ -73,6 +79,7 @@ private:
 
   void process(const RectangleArrayConstPtr& rects)
   {
+    const HealthFrame health(health_.get(), rects->header.stamp);
     boost::mutex::scoped_lock lock(mutex_);  // the track map and the stamp; one frame at a time
     CuboidPoseSettings settings = settings_.get();
     CuboidArrayPtr out = boost::make_shared<CuboidArray>();
@@ -148,6 +155,7 @@ private:
   UpFromTf up_;
   core::Catalog catalog_;  // read once in onInit, then only read
   std::string tf_prefix_;
+  double track_timeout_ = 1.0;
   int queue_size_ = 10;
   core::CuboidTracks tracks_;
   ros::Time last_stamp_;

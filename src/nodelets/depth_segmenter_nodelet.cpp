@@ -57,6 +57,7 @@ private:
     pub_ = advertise<InstanceSegmentation>(*nh_, "segmentation", 1);
     // For rviz's Image display; made only while someone watches. Also subscribes the cloud (NodeletLazy).
     image_pub_ = advertise<sensor_msgs::Image>(*nh_, "segmentation_image", 1);
+    startHealth("DepthSegmenter");
     onInitPostProcess();
   }
 
@@ -83,12 +84,14 @@ private:
 
   void cloudCallback(const sensor_msgs::PointCloud2ConstPtr& msg)
   {
+    const HealthFrame health(health_.get(), msg->header.stamp);
     CameraFrame frame;
     frame.cloud = msg;
     segmentFrame(frame, cloudColour(*msg));  // flush panels' seams show in colour, not in depth
   }
   void depthCallback(const sensor_msgs::ImageConstPtr& depth, const sensor_msgs::CameraInfoConstPtr& info)
   {
+    const HealthFrame health(health_.get(), depth->header.stamp);
     CameraFrame frame;
     frame.depth = depth;
     frame.info = info;

@@ -11,6 +11,7 @@
 #include "substation_perception/common/detection.h"
 #include "substation_perception/ros/common/conversions.h"
 #include "substation_perception/ros/common/keyed_throttle.h"
+#include "substation_perception/ros/common/stage_health.h"
 #include "substation_perception/ros/common/tf_filtered_subscriber.h"
 #include "substation_perception/ros/map/frame_input.h"
 #include "substation_perception/ros/map/messages.h"
@@ -45,6 +46,7 @@ public:
     // Unload or shutdown: a last save (a SIGKILL gets none; the autosave covers it).
     autosave_timer_.stop();
     publish_timer_.stop();
+    health_reporter_ = HealthReporter();  // its timer before the health it reads
     cuboids_.shutdown();
     frames_.shutdown();
     if (services_ && p_.autosave_on_shutdown) services_->saveOnShutdown();
@@ -87,6 +89,8 @@ private:
     publish_timer_ = nh.createTimer(ros::Duration(p_.publish_period), &EnclosureMapNodelet::onPublish, this);
     if (p_.autosave_period > 0.0 && !p_.services.directory.empty())
       autosave_timer_ = nh.createTimer(ros::Duration(p_.autosave_period), &EnclosureMapNodelet::onAutosave, this);
+    health_.reset(new StageHealth(getName(), "EnclosureMap"));
+    health_reporter_.start(nh, pnh, health_.get());
     NODELET_INFO("EnclosureMap: frame %s, resolution %.3f m, max range %.1f m, confirm after %d, map %s/%s",
                  map_frame.c_str(), p_.map.resolution, p_.map.max_range, p_.registry.confirm_sightings,
                  p_.services.directory.empty() ? "(no directory: not saved)" : p_.services.directory.c_str(),
@@ -111,8 +115,9 @@ private:
 
   void onCuboids(const CuboidArrayConstPtr& msg)
   {
+    const HealthFrame health(health_.get(), msg->header.stamp);
     Eigen::Isometry3d T;
-    if (!lookup("cuboids", msg->header, &T)) return;
+    if (!lookup("cuboids", msg->header, &T)) return health_->empty("cuboids: no transform to the map frame");
     boost::mutex::scoped_lock lock(state_->mutex);
     for (const Cuboid& c : msg->cuboids)
     {
@@ -188,13 +193,16 @@ private:
 
   void onAutosave(const ros::TimerEvent&)
   {
-    services_->autosave();
+    const std::string problem = services_->autosave();
+    if (!problem.empty()) health_->problem(problem);
   }
 
   EnclosureMapParams p_;  // read in onInit, then only read
 
   std::unique_ptr<MapState> state_;  // map and registry, guarded by state_->mutex
   std::unique_ptr<MapServices> services_;
+  std::unique_ptr<StageHealth> health_;  // cuboids in, integrated; tf and autosave problems
+  HealthReporter health_reporter_;
   ros::Time last_stamp_;  // of the last cuboids (state_->mutex)
 
   KeyedThrottle throttle_;

@@ -8,12 +8,15 @@
 #include "substation_perception/ros/chain/chain_params.h"
 #include "substation_perception/ros/common/conversions.h"
 #include "substation_perception/ros/common/keyed_throttle.h"
+#include "substation_perception/ros/common/stage_health.h"
 #include "substation_perception/ros/common/up_from_tf.h"
 
 #include <substation_perception/FitCuboids.h>
 
 #include <nodelet/nodelet.h>
 #include <pluginlib/class_list_macros.hpp>
+
+#include <memory>
 
 namespace substation_perception
 {
@@ -45,12 +48,17 @@ private:
     pnh.param<std::string>("up_frame", up_frame, "");
     up_.start(up_frame, "FitCuboidsServer");
     server_ = getNodeHandle().advertiseService("fit_cuboids", &FitCuboidsServerNodelet::serve, this);
+    HealthThresholds thresholds;
+    thresholds.stale_s = 1e9;  // a service is called when needed: no calls for a while is no problem
+    health_.reset(new StageHealth(getName(), "FitCuboidsServer", thresholds));
+    health_reporter_.start(getNodeHandle(), pnh, health_.get());
     NODELET_INFO("FitCuboidsServer: service %s ready (%zu catalog classes)", server_.getService().c_str(),
                  catalog_.classes().size());
   }
 
   bool serve(FitCuboids::Request& req, FitCuboids::Response& res)
   {
+    const HealthFrame health(health_.get(), ros::Time());  // a request's cloud may be of any age
     res.cuboids.header = req.cloud.header;
     core::CloudView cloud;
     core::LabelView labels;
@@ -62,6 +70,7 @@ private:
     {
       // A bad request is answered (all instances failed, saying why), not refused: the client learns why.
       if (throttle_.pass(problem)) NODELET_WARN("fit_cuboids: %s", problem.c_str());
+      health_->empty("fit_cuboids: " + problem);
       res.status.assign(req.segmentation.detections.size(), problem);
       return true;
     }
@@ -88,6 +97,8 @@ private:
   UpFromTf up_;
   ros::ServiceServer server_;
   KeyedThrottle throttle_;
+  std::unique_ptr<StageHealth> health_;
+  HealthReporter health_reporter_;
 };
 
 }  // namespace substation_perception

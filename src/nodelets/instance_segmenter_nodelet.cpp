@@ -44,6 +44,7 @@ private:
                  config.nms_threshold, config.class_agnostic_nms ? " (class-agnostic)" : "");
     pub_ = advertise<InstanceSegmentation>(*nh_, "segmentation", 1);
     image_pub_ = advertise<sensor_msgs::Image>(*nh_, "segmentation_image", 1);  // for rviz, made while watched
+    startHealth("InstanceSegmenter");
     onInitPostProcess();
   }
 
@@ -57,6 +58,7 @@ private:
 
   void imageCallback(const sensor_msgs::ImageConstPtr& msg)
   {
+    const HealthFrame health(health_.get(), msg->header.stamp);
     core::ImageView view;
     if (!core::ImageView::parseEncoding(msg->encoding, view.encoding))
       return publishEmptyResult(*msg, "encoding '" + msg->encoding + "' is not rgb8, bgr8 or mono8");
@@ -112,6 +114,7 @@ private:
   {
     const std::string text = sub_.getTopic() + ": " + problem;
     if (throttle_.pass(text)) NODELET_ERROR("%s: result empty", text.c_str());
+    if (health_) health_->empty(text);
     pub_.publish(
         toMessage(core::InstanceMasks::empty(static_cast<int>(msg.width), static_cast<int>(msg.height)), msg.header));
   }

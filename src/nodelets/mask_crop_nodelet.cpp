@@ -32,6 +32,7 @@ private:
     readSyncParams("segmentation");
     pub_ = advertise<SegmentArray>(*nh_, "segments", 1);
     config_.start(*pnh_, config, &applyReconfigure, getName());
+    startHealth("MaskCrop");
     onInitPostProcess();
   }
 

@@ -36,6 +36,7 @@ private:
     if (upright_) up_.start(up_frame, "PlaneSegmentation");
     pub_ = advertise<FaceArray>(*nh_, "faces", 1);
     config_.start(*pnh_, config, &applyReconfigure, getName());
+    startHealth("PlaneSegmentation");
     onInitPostProcess();
   }
 

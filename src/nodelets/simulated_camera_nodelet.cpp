@@ -5,6 +5,7 @@
 #include "substation_perception/common/config_error.h"
 #include "substation_perception/io/camera_info_file.h"
 #include "substation_perception/ros/common/conversions.h"
+#include "substation_perception/ros/common/stage_health.h"
 #include "substation_perception/ros/sim/sim_messages.h"
 #include "substation_perception/ros/sim/sim_params.h"
 #include "substation_perception/sim/equipment.h"
@@ -68,6 +69,8 @@ private:
 
     publishStaticTf();
     timer_ = nh.createTimer(ros::Duration(1.0 / rate_), &SimulatedCameraNodelet::onTimer, this);
+    health_.reset(new StageHealth(getName(), "SimulatedCamera"));
+    health_reporter_.start(nh, getPrivateNodeHandle(), health_.get());
     NODELET_INFO("SimulatedCamera: scene '%s' (%zu enclosures, %zu objects), %dx%d at %.1f Hz, frame '%s'",
                  scene_file_.c_str(), renderer_->scene().enclosures().size(), renderer_->scene().objects.size(),
                  intrinsics_.width, intrinsics_.height, rate_, camera_frame_.c_str());
@@ -128,6 +131,7 @@ private:
   void onTimer(const ros::TimerEvent&)
   {
     const ros::Time stamp = ros::Time::now();
+    const HealthFrame health(health_.get(), stamp);  // a tick in, a frame out: the render's time
     // The pose is a function of the frame count, not of wall time, so a run is reproducible.
     const double t = static_cast<double>(frame_index_) / rate_ * time_scale_;
     const Eigen::Isometry3d T_map_cam = renderer_->scene().camera_path.poseAt(t);
@@ -228,6 +232,8 @@ private:
   tf2_ros::TransformBroadcaster tf_;
   tf2_ros::StaticTransformBroadcaster static_tf_;
   ros::Timer timer_;
+  std::unique_ptr<StageHealth> health_;
+  HealthReporter health_reporter_;
 };
 
 }  // namespace substation_perception

@@ -7,6 +7,7 @@
 #include "substation_perception/chain/cuboid_pose.h"
 #include "substation_perception/ros/common/conversions.h"
 
+#include <diagnostic_msgs/DiagnosticArray.h>
 #include <ros/ros.h>
 #include <sensor_msgs/PointCloud2.h>
 
@@ -122,6 +123,49 @@ void count(const std::string& topic, std::size_t items)
   s.items += items;
 }
 
+/// The nodelets' health from /diagnostics: the last status of each, and how many reports were WARN / ERROR.
+struct Health
+{
+  diagnostic_msgs::DiagnosticStatus last;
+  int reports = 0, warn = 0, error = 0;
+};
+std::map<std::string, Health> g_health;
+
+void onDiagnostics(const diagnostic_msgs::DiagnosticArrayConstPtr& m)
+{
+  for (const diagnostic_msgs::DiagnosticStatus& s : m->status)
+  {
+    Health& h = g_health[s.name];
+    h.last = s;
+    ++h.reports;
+    h.warn += s.level == diagnostic_msgs::DiagnosticStatus::WARN ? 1 : 0;
+    h.error += s.level == diagnostic_msgs::DiagnosticStatus::ERROR ? 1 : 0;
+  }
+}
+
+std::string valueOf(const diagnostic_msgs::DiagnosticStatus& s, const std::string& key)
+{
+  for (const auto& kv : s.values)
+    if (kv.key == key) return kv.value;
+  return "-";
+}
+
+void printHealth()
+{
+  if (g_health.empty()) return;
+  std::printf("  health (/diagnostics; in / out Hz, dropped and empty results in all, median processing ms):\n");
+  static const char* kLevel[] = {"OK", "WARN", "ERROR", "STALE"};
+  for (const auto& kv : g_health)
+  {
+    const diagnostic_msgs::DiagnosticStatus& s = kv.second.last;
+    std::printf("    %-5s %-44s %5s / %-5s  drop %-4s empty %-4s %6s ms  (%d WARN, %d ERROR of %d)  %s\n",
+                kLevel[std::min<int>(s.level, 3)], kv.first.c_str(), valueOf(s, "input rate (Hz)").c_str(),
+                valueOf(s, "output rate (Hz)").c_str(), valueOf(s, "dropped total").c_str(),
+                valueOf(s, "empty results total").c_str(), valueOf(s, "processing median (ms)").c_str(), kv.second.warn,
+                kv.second.error, kv.second.reports, s.message.c_str());
+  }
+}
+
 void printSummary(double elapsed, bool final_summary)
 {
   std::printf("%s after %.1f s:\n", final_summary ? "=== demo summary" : "--- demo", elapsed);
@@ -156,6 +200,7 @@ void printSummary(double elapsed, bool final_summary)
   std::string classes;
   for (const auto& c : g_classes_seen) classes += (classes.empty() ? "" : ", ") + c;
   std::printf("  enclosures seen: %zu distinct ids, classes: %s\n", g_ids_seen.size(), classes.c_str());
+  printHealth();
   std::fflush(stdout);
 }
 }  // namespace
@@ -219,6 +264,7 @@ int main(int argc, char** argv)
           g_last_distances += item;
         }
       }));
+  subs.push_back(nh.subscribe("/diagnostics", 50, &onDiagnostics));
   std::vector<std::string> extra;
   pnh.param("cuboid_topics", extra, extra);
   for (const std::string& topic : extra)

@@ -145,6 +145,20 @@ sp::Detection det(int id, const std::string& cls, int x, int y, int w, int h)
   return d;
 }
 
+TEST(BoxDepthBadParameters, ABadAlertIsRefusedWithItsNameAndTheManagerLives)
+{
+  // The alert settings were checked after the parameter reading that refuses a nodelet, so a bad one threw past
+  // the timer stop that keeps a refused nodelet from taking the manager down (found by the issue 15 audit).
+  nodelet::Loader loader(false);
+  ros::NodeHandle("/refused/box_depth").setParam("alert_hysteresis", -0.5);
+  EXPECT_FALSE(loader.load("/refused/box_depth", "substation_perception/BoxDepth", ros::M_string(), {}));
+  EXPECT_TRUE(g_log.saw(rosgraph_msgs::Log::ERROR, "BoxDepth not started", "hysteresis"));
+  ros::WallDuration(1.5).sleep();  // the refused nodelet's timers would fire here
+  // The manager still loads and runs a good one.
+  ASSERT_TRUE(loader.load("/ok/box_depth", "substation_perception/BoxDepth", ros::M_string(), {}));
+  EXPECT_TRUE(loader.unload("/ok/box_depth"));
+}
+
 TEST(BoxDepthBadInput, FlaggedResultsAndNamedWarnings)
 {
   nodelet::Loader loader(false);

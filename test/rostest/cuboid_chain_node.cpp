@@ -13,6 +13,7 @@
 #include "cuboid_errors.h"
 #include "recorder.h"
 
+#include <diagnostic_msgs/DiagnosticArray.h>
 #include <gtest/gtest.h>
 #include <nodelet/loader.h>
 #include <ros/ros.h>
@@ -24,6 +25,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <limits>
 #include <map>
@@ -42,6 +44,24 @@ Recorder<sp::SegmentArray> g_segments;
 Recorder<sp::FaceArray> g_faces;
 Recorder<sp::RectangleArray> g_rects;
 Recorder<sp::CuboidArray> g_cuboids, g_truth;
+Recorder<diagnostic_msgs::DiagnosticArray> g_diagnostics;
+
+/// The statuses named `name` (e.g. "/perception/mask_crop: MaskCrop") on /diagnostics so far.
+std::vector<diagnostic_msgs::DiagnosticStatus> statusesOf(const std::string& name)
+{
+  std::vector<diagnostic_msgs::DiagnosticStatus> out;
+  for (const auto& a : g_diagnostics.snapshot())
+    for (const auto& s : a->status)
+      if (s.name == name) out.push_back(s);
+  return out;
+}
+
+std::string valueOf(const diagnostic_msgs::DiagnosticStatus& s, const std::string& key)
+{
+  for (const auto& kv : s.values)
+    if (kv.key == key) return kv.value;
+  return "";
+}
 
 void load(const std::string& name, const std::string& type)
 {
@@ -80,6 +100,7 @@ protected:
     g_faces.subscribe(per, "faces");
     g_rects.subscribe(per, "rectangles");
     g_cuboids.subscribe(per, "cuboids");
+    g_diagnostics.subscribe(per, "/diagnostics", 1000);
     load("/camera/simulated_camera", "SimulatedCamera");
     ros::WallDuration(6.0).sleep();  // ~60 frames at 10 Hz
   }
@@ -108,6 +129,34 @@ TEST_F(CuboidChain, EveryAcceptedInputYieldsExactlyOneOutputPerStage)
   }
   EXPECT_GE(complete, 10);
   for (const auto& kv : segments) EXPECT_EQ(kv.second->cloud_width * kv.second->cloud_height, 640u * 480u);
+}
+
+TEST_F(CuboidChain, EveryStageReportsItsHealthOnDiagnostics)
+{
+  // Each nodelet publishes its status once a second; after 6 s of the 10 Hz camera the chain's are OK and count
+  // what went through.
+  for (const char* name : {"/perception/mask_crop: MaskCrop", "/perception/plane_segmentation: PlaneSegmentation",
+                           "/perception/axis_search: AxisSearch", "/perception/cuboid_pose: CuboidPose",
+                           "/camera/simulated_camera: SimulatedCamera"})
+  {
+    const auto statuses = statusesOf(name);
+    ASSERT_GE(statuses.size(), 3u) << name;
+    const diagnostic_msgs::DiagnosticStatus& last = statuses.back();
+    EXPECT_EQ(last.level, diagnostic_msgs::DiagnosticStatus::OK) << name << ": " << last.message;
+    const double in = std::atof(valueOf(last, "input rate (Hz)").c_str());
+    const double out = std::atof(valueOf(last, "output rate (Hz)").c_str());
+    EXPECT_GT(out, 5.0) << name;
+    EXPECT_NEAR(in, out, 2.5) << name;
+    EXPECT_EQ(valueOf(last, "dropped total"), "0") << name;
+    EXPECT_GT(std::atof(valueOf(last, "outputs total").c_str()), 20.0) << name;
+    std::printf("%s: %s, %s / %s Hz, median %s ms\n", name, last.message.c_str(),
+                valueOf(last, "input rate (Hz)").c_str(), valueOf(last, "output rate (Hz)").c_str(),
+                valueOf(last, "processing median (ms)").c_str());
+  }
+  // The service is not stale for being uncalled.
+  const auto server = statusesOf("/perception/fit_cuboids_server: FitCuboidsServer");
+  ASSERT_FALSE(server.empty());
+  EXPECT_EQ(server.back().level, diagnostic_msgs::DiagnosticStatus::OK) << server.back().message;
 }
 
 TEST_F(CuboidChain, FittedCuboidsMatchTheGroundTruth)
@@ -300,6 +349,13 @@ TEST_F(BadInput, LabelImageOfAnotherSize)
   ASSERT_TRUE(out != nullptr);
   EXPECT_TRUE(out->segments.empty());
   EXPECT_TRUE(g_log.saw(rosgraph_msgs::Log::WARN, "segmentation:", "differs from the cloud"));
+  // The operator sees it on /diagnostics too: the stage's next status is WARN and names the problem.
+  bool warned = false;
+  for (int i = 0; i < 40 && !warned; ++i, ros::WallDuration(0.1).sleep())
+    for (const auto& st : statusesOf("/bad/mask_crop: MaskCrop"))
+      warned = warned || (st.level == diagnostic_msgs::DiagnosticStatus::WARN &&
+                          st.message.find("differs from the cloud") != std::string::npos);
+  EXPECT_TRUE(warned) << "no WARN status of /bad/mask_crop naming the label image's size";
   expectStillRunning();
 }
 
@@ -454,6 +510,18 @@ double rotationErrorDeg(const sp::Cuboid& c, const Eigen::Matrix3d& R)
   for (const Eigen::Matrix3d& s : sp::core::boxSymmetries(Eigen::Vector3d(0.8, 0.6, 2.0), 1e-9))
     best = std::min(best, Eigen::AngleAxisd(Eigen::Matrix3d(R.transpose() * est * s)).angle() * 180.0 / M_PI);
   return best;
+}
+
+TEST(BadParameters, CuboidPoseRefusesAQueueOfNoneAndANegativeTrackTimeout)
+{
+  for (const char* ns : {"/refused_queue/cuboid_pose", "/refused_track/cuboid_pose"})
+    ros::NodeHandle(ns).setParam("catalog_file", std::string(SP_SOURCE_DIR) + "/config/catalog.yaml");
+  ros::NodeHandle("/refused_queue/cuboid_pose").setParam("queue_size", 0);
+  ros::NodeHandle("/refused_track/cuboid_pose").setParam("track_timeout", -1.0);
+  EXPECT_FALSE(g_loader->load("/refused_queue/cuboid_pose", "substation_perception/CuboidPose", ros::M_string(), {}));
+  EXPECT_TRUE(g_log.saw(rosgraph_msgs::Log::ERROR, "CuboidPose not started", "queue_size"));
+  EXPECT_FALSE(g_loader->load("/refused_track/cuboid_pose", "substation_perception/CuboidPose", ros::M_string(), {}));
+  EXPECT_TRUE(g_log.saw(rosgraph_msgs::Log::ERROR, "CuboidPose not started", "track_timeout"));
 }
 
 TEST(Track, AnEarlierWholeViewPicksTheFaceOfACutOne)

@@ -39,9 +39,12 @@ void MapServices::loadOnStart()
                   message.c_str());
 }
 
-void MapServices::autosave()
+std::string MapServices::autosave()
 {
-  if (!autosave_blocked_) save(config_.name, "autosave");
+  if (autosave_blocked_)
+    return "autosave off: the map on disk could not be loaded (save_map, load_map or reset turns it on)";
+  std::string message;
+  return save(config_.name, "autosave", &message) ? std::string() : message;
 }
 
 void MapServices::saveOnShutdown()

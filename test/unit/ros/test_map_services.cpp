@@ -170,7 +170,7 @@ TEST_F(MapServicesTest, AnUnreadableMapBlocksTheAutosaveUntilASave)
   services.loadOnStart();
   EXPECT_TRUE(services.autosaveBlocked());
   EXPECT_TRUE(fresh.registry.enclosures().empty());
-  services.autosave();  // must not overwrite the unreadable map
+  EXPECT_NE(services.autosave().find("autosave off"), std::string::npos);  // must not overwrite the unreadable map
   std::ifstream in(corrupt);
   EXPECT_EQ(std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>()), "not: [a map");
 

@@ -1,18 +1,21 @@
 /// \file
 /// \brief What every stage nodelet of the chain shares: lazy subscription (NodeletLazy), an onInit step that
 /// fails loudly, problems throttled per kind, and the rule that a frame-level problem still publishes an empty
-/// result with the input's header (downstream sees one output per input).
+/// result with the input's header (downstream sees one output per input), and its health on /diagnostics
+/// (stage_health.h).
 ///
 /// Threading: KeyedThrottle is thread-safe; the helpers hold no other state.
 #pragma once
 
 #include "substation_perception/ros/common/keyed_throttle.h"
+#include "substation_perception/ros/common/stage_health.h"
 
 #include <nodelet_topic_tools/nodelet_lazy.h>
 #include <ros/publisher.h>
 #include <ros/wall_timer.h>
 
 #include <exception>
+#include <memory>
 #include <string>
 
 namespace substation_perception
@@ -47,7 +50,21 @@ protected:
   void publishEmpty(const ros::Publisher& pub, const MsgPtr& out, const std::string& problem)
   {
     if (throttle_.pass(problem)) NODELET_WARN("%s: result empty", problem.c_str());
+    if (health_) health_->empty(problem);
     pub.publish(out);
+  }
+
+  /// \brief Reports the stage's health on /diagnostics from now on (~diagnostics_period); call in onInit once the
+  /// parameters are read. Idle while nobody subscribes to a lazy stage.
+  void startHealth(const char* stage)
+  {
+    health_.reset(new StageHealth(getName(), stage));
+    health_reporter_.start(*nh_, *pnh_, health_.get(),
+                           [this]
+                           {
+                             boost::mutex::scoped_lock lock(connection_mutex_);
+                             return !lazy_ || connection_status_ == nodelet_topic_tools::SUBSCRIBED;
+                           });
   }
 
   /// \brief NodeletLazy's, and then: subscribe at once when a publisher already has a subscriber. Debian 11's roscpp
@@ -70,6 +87,8 @@ protected:
   }
 
   KeyedThrottle throttle_;
+  std::unique_ptr<StageHealth> health_;  // before the reporter: its timer stops first
+  HealthReporter health_reporter_;
 };
 
 }  // namespace substation_perception

@@ -56,6 +56,15 @@ protected:
   void subscribe() override
   {
     upstream_sub_.subscribe(*nh_, upstream_topic_, queue_size_);
+    // The upstream results are the stage's inputs (a slower upstream is not a drop); one whose points never come
+    // is dropped by the sync once more than its queue wait.
+    if (health_)
+    {
+      health_->setUnmatched(queue_size_, "no " + std::string(depth_input_ ? "depth image" : "cloud") +
+                                             " with the stamp of the " + upstream_topic_ + " result (sync)");
+      count_connection_ =
+          upstream_sub_.registerCallback(boost::bind(&SyncedCloudStage::countUpstream, this, boost::placeholders::_1));
+    }
     if (depth_input_)
     {
       depth_sub_.subscribe(*nh_, "depth", queue_size_);
@@ -92,6 +101,7 @@ protected:
   void unsubscribe() override
   {
     // The synchronizers hold connections to the subscribers: destroy them first.
+    count_connection_.disconnect();
     exact_.reset();
     approx_.reset();
     depth_exact_.reset();
@@ -141,8 +151,11 @@ protected:
   int queue_size_ = 10;
 
 private:
+  void countUpstream(const UpstreamConstPtr&) { health_->input(); }
+
   void onPair(const CloudConstPtr& cloud, const UpstreamConstPtr& upstream)
   {
+    const HealthFrame health(health_.get(), cloud->header.stamp, false);
     CameraFrame frame;
     frame.cloud = cloud;
     process(frame, upstream);
@@ -150,6 +163,7 @@ private:
   void onDepth(const sensor_msgs::ImageConstPtr& depth, const sensor_msgs::CameraInfoConstPtr& info,
                const UpstreamConstPtr& upstream)
   {
+    const HealthFrame health(health_.get(), depth->header.stamp, false);
     CameraFrame frame;
     frame.depth = depth;
     frame.info = info;
@@ -176,6 +190,7 @@ private:
   std::unique_ptr<ApproxSync> approx_;
   std::unique_ptr<DepthExactSync> depth_exact_;
   std::unique_ptr<DepthApproxSync> depth_approx_;
+  message_filters::Connection count_connection_;
   boost::mutex stamp_mutex_;
   ros::Time last_stamp_;
 };

@@ -67,8 +67,9 @@ public:
   /// blocks the autosave (never overwrite what may be the only copy of a day's work) until save_map, load_map or
   /// reset. Logs what happened.
   void loadOnStart();
-  /// \brief The autosave timer: saves config.name unless blocked.
-  void autosave();
+  /// \brief The autosave timer: saves config.name unless blocked. The problem when it did not save ("" when it did),
+  /// for the nodelet's health; the next period tries again.
+  std::string autosave();
   /// \brief The last save when the nodelet is unloaded (when a directory is set).
   void saveOnShutdown();
   bool autosaveBlocked() const { return autosave_blocked_; }
