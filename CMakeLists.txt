@@ -296,6 +296,11 @@ if(CATKIN_ENABLE_TESTING)
   set_tests_properties(fit_scene_segmenters PROPERTIES SKIP_RETURN_CODE 77)
   add_test(NAME export_dataset COMMAND ${PROJECT_SOURCE_DIR}/test/tools/export_dataset.sh $<TARGET_FILE:export_dataset>)
 
+  # kill -9 of the demo's manager while it maps (scripts/kill_test; 50 kills by hand, 3 here).
+  add_test(NAME kill_test_short COMMAND ${CMAKE_COMMAND} -E env SP_KILL_NO_BUILD=1 SP_KILL_PORT=11517
+           SP_WORKSPACE=${CMAKE_BINARY_DIR}/..
+           ${PROJECT_SOURCE_DIR}/scripts/kill_test 3 2)
+
   # The dependency rule: the check passes on this tree and fails on a tree that breaks it.
   add_test(NAME layout_rule
     COMMAND ${CMAKE_COMMAND} -DSP_ROOT=${PROJECT_SOURCE_DIR} -P ${PROJECT_SOURCE_DIR}/cmake/check_layout.cmake)

@@ -42,7 +42,6 @@
   <exec_depend>message_runtime</exec_depend>
   <exec_depend>rviz</exec_depend>
   <exec_depend>tf2_tools</exec_depend>
-  <exec_depend>rosdiagnostic</exec_depend>
 
   <test_depend>rostest</test_depend>
   <exec_depend>rosbag</exec_depend>

@@ -10,6 +10,8 @@
   <arg name="monitor_duration" default="20"/>
   <arg name="manager" default="perception_manager"/>
   <arg name="box_depth" default="true" doc="also run BoxDepth on the scene's equipment"/>
+  <arg name="map_directory" default="" doc="where the map is saved (autosave) and loaded at start; empty: not saved"/>
+  <arg name="autosave_period" default="30.0"/>
   <arg name="segmentation" default="truth"
        doc="where the chain's masks come from: truth (the simulator's), depth (DepthSegmenter), onnx (InstanceSegmenter)"/>
   <arg name="model" default="" doc="segmentation:=onnx: the ONNX model"/>
@@ -58,6 +60,8 @@
     <arg name="manager" value="$(arg manager)"/>
     <arg name="start_manager" value="false"/>
     <arg name="inspection_id" value="1"/>
+    <arg name="map_directory" value="$(arg map_directory)"/>
+    <arg name="autosave_period" value="$(arg autosave_period)"/>
   </include>
 
   <node if="$(arg rviz)" pkg="rviz" type="rviz" name="rviz" args="-d $(arg rviz_config)"/>

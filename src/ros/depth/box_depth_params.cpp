@@ -72,7 +72,9 @@ std::string clearanceTable(const core::ProximityConfig& proximity)
 
 BoxDepthReconfigureConfig toReconfigureFields(const BoxDepthSettings& settings)
 {
-  BoxDepthReconfigureConfig fields;
+  // From the generated defaults: a default-constructed config leaves its groups' bool `state` unset, and copying it
+  // read an indeterminate bool (UBSan, scripts/test --sanitize).
+  BoxDepthReconfigureConfig fields = BoxDepthReconfigureConfig::__getDefault__();
   fields.method = depthMethodName(settings.depth.method);
   fields.downsample = settings.depth.downsample;
   fields.center_rate = settings.depth.center_rate;
