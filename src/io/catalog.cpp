@@ -4,6 +4,8 @@
 
 #include <yaml-cpp/yaml.h>
 
+#include <sys/stat.h>
+
 #include <cmath>
 
 namespace substation_perception
@@ -48,6 +50,11 @@ Catalog fromNode(const YAML::Node& root, const std::string& where)
 
 Catalog Catalog::load(const std::string& path)
 {
+  // A folder is not a file: yaml-cpp 0.7 opens it, fails reading and leaks its buffer (scripts/fuzz,
+  // fuzz_scene_yaml with `catalog_file: .`).
+  struct stat st;
+  if (::stat(path.c_str(), &st) == 0 && !S_ISREG(st.st_mode))
+    throw ConfigError(path, "cannot open catalog file: not a regular file");
   YAML::Node root;
   try
   {

@@ -12,6 +12,7 @@
 
 #include <cerrno>
 #include <cmath>
+#include <cstdint>
 #include <cstring>
 #include <fstream>
 #include <iomanip>
@@ -130,6 +131,13 @@ void readCloud(const std::string& path, SceneFolder& scene)
   }
   for (int k = 0; k < 3; ++k)
     if (offset[k] < 0) throw ConfigError(path, std::string("has no field ") + names[k]);
+  // PCL takes the header's offsets and steps as they are: a field past its point, or points past their row, read
+  // outside the data (scripts/fuzz, fuzz_scene_folder).
+  for (int k = 0; k < 4; ++k)
+    if (offset[k] >= 0 && static_cast<std::size_t>(offset[k]) + sizeof(float) > cloud.point_step)
+      throw ConfigError(path, std::string("field ") + names[k] + " lies outside its point (POINT_STEP / SIZE)");
+  if (static_cast<std::uint64_t>(cloud.point_step) * cloud.width > cloud.row_step)
+    throw ConfigError(path, "points overrun their row (WIDTH x point size > row)");
   scene.has_colour = offset[3] >= 0;
   scene.width = static_cast<int>(cloud.width);
   scene.height = static_cast<int>(cloud.height);

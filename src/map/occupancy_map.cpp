@@ -13,6 +13,7 @@
 #include <cstring>
 #include <limits>
 #include <sstream>
+#include <vector>
 
 namespace substation_perception
 {
@@ -623,6 +624,34 @@ std::string OccupancyMap::toBinaryData() const
   return s.str();
 }
 
+namespace
+{
+/// OctoMap's readBinaryNode recurses once for each child coded "has children" (both of its two bits set), with no
+/// bound on the depth and no check of the stream's end: a corrupt or crafted .bt overflowed the stack (found by
+/// scripts/fuzz, fuzz_map_files). The codes are walked here first, in the order it reads them (each node's two
+/// bytes, then its inner children depth first), with an explicit stack: at most the tree's 16 levels, within the
+/// bytes.
+void checkNodeStream(const std::string& bytes, std::size_t pos)
+{
+  constexpr int kTreeDepth = 16;
+  std::vector<int> pending = {0};  // depths of the nodes whose codes come next, the next one last
+  while (!pending.empty())
+  {
+    const int depth = pending.back();
+    pending.pop_back();
+    if (pos + 2 > bytes.size()) throw ConfigError("octree", "corrupt .bt data: the node stream ends early");
+    const unsigned codes = static_cast<unsigned char>(bytes[pos]) | static_cast<unsigned char>(bytes[pos + 1]) << 8;
+    pos += 2;
+    for (int i = 7; i >= 0; --i)  // pushed last to first: child 0 is read first
+    {
+      if (((codes >> (2 * i)) & 3u) != 3u) continue;
+      if (depth + 1 >= kTreeDepth) throw ConfigError("octree", "corrupt .bt data: nodes below the tree's 16 levels");
+      pending.push_back(depth + 1);
+    }
+  }
+}
+}  // namespace
+
 OccupancyMap OccupancyMap::fromBinary(const std::string& bytes, const OccupancyMapConfig& config)
 {
   OccupancyMap out(config);
@@ -632,6 +661,7 @@ OccupancyMap OccupancyMap::fromBinary(const std::string& bytes, const OccupancyM
   if (line.compare(0, 28, "# Octomap OcTree binary file") != 0) throw ConfigError("octree", "not an OctoMap .bt file");
   // Parse the header ourselves to compare the resolution before reading any node.
   double res = -1.0;
+  long long size = -1;
   std::string id;
   while (s.good())
   {
@@ -641,6 +671,8 @@ OccupancyMap OccupancyMap::fromBinary(const std::string& bytes, const OccupancyM
     ls >> token;
     if (token == "id")
       ls >> id;
+    else if (token == "size")
+      ls >> size;
     else if (token == "res")
       ls >> res;
     else if (token == "data")
@@ -654,6 +686,7 @@ OccupancyMap OccupancyMap::fromBinary(const std::string& bytes, const OccupancyM
     m << "resolution " << res << " m differs from the configured " << config.resolution << " m";
     throw ConfigError("octree", m.str());
   }
+  if (size > 0) checkNodeStream(bytes, static_cast<std::size_t>(s.tellg()));
   std::istringstream whole(bytes, std::ios::binary);
   if (!out.impl_->tree.readBinary(whole)) throw ConfigError("octree", "corrupt .bt data");
   applySensorModel(out.impl_->tree, config);  // readBinary keeps the tree's own model; the config's wins
