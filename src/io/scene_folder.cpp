@@ -18,6 +18,7 @@
 #include <iomanip>
 #include <limits>
 #include <sstream>
+#include <vector>
 
 namespace substation_perception
 {
@@ -100,9 +101,53 @@ std::vector<double> numbers(const YAML::Node& node, const std::string& path, con
   return out;
 }
 
+/// PCL's readHeader allocates WIDTH x HEIGHT x the point's size before it reads a point: a header claiming more
+/// points than the file holds allocated gigabytes (scripts/fuzz, fuzz_scene_folder: 2.3 GB from a 6 kB file). The
+/// header's numbers are checked against the file first: at most 16 M points (4096 x 4096), and for ascii and binary
+/// data the bytes they need at the least.
+void checkPcdSize(const std::string& path)
+{
+  std::ifstream in(path, std::ios::binary | std::ios::ate);
+  const double file_bytes = static_cast<double>(in.tellg());
+  in.seekg(0);
+  double width = 0.0, height = 0.0, point_bytes = 0.0, values = 0.0;
+  std::vector<double> sizes, counts;
+  std::string line, data;
+  for (int n = 0; n < 64 && data.empty() && std::getline(in, line); ++n)
+  {
+    std::istringstream ls(line);
+    std::string key;
+    ls >> key;
+    double v = 0.0;
+    if (key == "WIDTH")
+      ls >> width;
+    else if (key == "HEIGHT")
+      ls >> height;
+    else if (key == "SIZE")
+      while (ls >> v) sizes.push_back(v);
+    else if (key == "COUNT")
+      while (ls >> v) counts.push_back(v);
+    else if (key == "DATA")
+      ls >> data;
+  }
+  for (std::size_t k = 0; k < sizes.size(); ++k)
+  {
+    const double count = k < counts.size() ? counts[k] : 1.0;
+    point_bytes += sizes[k] * count;
+    values += count;
+  }
+  const double points = width * height;
+  if (!(points <= 4096.0 * 4096.0))
+    throw ConfigError(path, "WIDTH x HEIGHT is more than 16 M points: not a camera's cloud");
+  if ((data == "binary" && points * point_bytes > file_bytes) ||
+      (data == "ascii" && points * values * 2.0 > file_bytes))
+    throw ConfigError(path, "truncated: the header's WIDTH x HEIGHT points do not fit in the file");
+}
+
 void readCloud(const std::string& path, SceneFolder& scene)
 {
   if (!fileExists(path)) throw ConfigError(path, "missing (and no depth.png either)");
+  checkPcdSize(path);
   // The header first: PCL 1.13's PCDReader::read crashes on a file whose header it could not parse.
   pcl::PCDReader reader;
   pcl::PCLPointCloud2 header;
