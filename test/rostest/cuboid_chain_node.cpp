@@ -232,29 +232,6 @@ TEST_F(CuboidChain, ServiceGivesTheSameCuboidsAsTheTopics)
   EXPECT_GE(compared, 3);
 }
 
-TEST_F(CuboidChain, TheChainResumesByItselfWhenTheCameraStopsAndRestarts)
-{
-  // The camera nodelet unloaded (a driver that dies) and loaded again: no stage needs a restart.
-  ASSERT_TRUE(g_loader->unload("/camera/simulated_camera"));
-  ros::WallDuration(1.0).sleep();
-  const std::size_t before = g_cuboids.snapshot().size();
-  ros::WallDuration(1.0).sleep();
-  EXPECT_EQ(g_cuboids.snapshot().size(), before) << "cuboids without a camera";
-  const ros::Time restarted = ros::Time::now();
-  load("/camera/simulated_camera", "SimulatedCamera");
-  ros::WallDuration(3.0).sleep();  // ~30 frames at 10 Hz
-  int after = 0, fitted = 0;
-  for (const auto& c : g_cuboids.snapshot())
-    if (c->header.stamp > restarted)
-    {
-      ++after;
-      fitted += c->cuboids.empty() ? 0 : 1;
-    }
-  std::printf("after the camera's restart: %d cuboid messages in 3 s, %d with cuboids\n", after, fitted);
-  EXPECT_GE(after, 15);
-  EXPECT_GE(fitted, 10);
-}
-
 // ------------------------------------------------------------------------------------------------ bad input
 // A second chain in /bad, fed by hand. Each bad input must give a throttled warning naming the topic
 // and the problem, an output with the input's stamp, and the chain must keep running.
@@ -640,6 +617,31 @@ TEST(Track, WithUpFrameTheTrackFollowsTheCameraTurningAway)
   ASSERT_TRUE(cut != nullptr);
   EXPECT_TRUE(cut->face_from_track);
   EXPECT_LT(rotationErrorDeg(*cut, R1), 0.01) << cut->face;
+}
+
+TEST(CameraRestart, TheChainResumesByItselfWhenTheCameraStopsAndRestarts)
+{
+  // The camera nodelet unloaded (a driver that dies) and loaded again: no stage needs a restart. Last in the file:
+  // the bad-input tests take their good frame from the camera's recent ones, which a restart sends back to the
+  // start of its path.
+  ASSERT_TRUE(g_loader->unload("/camera/simulated_camera"));
+  ros::WallDuration(1.0).sleep();
+  const std::size_t before = g_cuboids.snapshot().size();
+  ros::WallDuration(1.0).sleep();
+  EXPECT_EQ(g_cuboids.snapshot().size(), before) << "cuboids without a camera";
+  const ros::Time restarted = ros::Time::now();
+  load("/camera/simulated_camera", "SimulatedCamera");
+  ros::WallDuration(3.0).sleep();  // ~30 frames at 10 Hz
+  int after = 0, fitted = 0;
+  for (const auto& c : g_cuboids.snapshot())
+    if (c->header.stamp > restarted)
+    {
+      ++after;
+      fitted += c->cuboids.empty() ? 0 : 1;
+    }
+  std::printf("after the camera's restart: %d cuboid messages in 3 s, %d with cuboids\n", after, fitted);
+  EXPECT_GE(after, 15);
+  EXPECT_GE(fitted, 10);
 }
 
 }  // namespace
