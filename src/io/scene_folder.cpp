@@ -101,8 +101,8 @@ std::vector<double> numbers(const YAML::Node& node, const std::string& path, con
   return out;
 }
 
-/// PCL's readHeader allocates WIDTH x HEIGHT x the point's size before it reads a point: a header claiming more
-/// points than the file holds allocated gigabytes (scripts/fuzz, fuzz_scene_folder: 2.3 GB from a 6 kB file). The
+/// PCL's readHeader allocates POINTS (or WIDTH x HEIGHT) x the point's size before it reads a point: a header claiming
+/// more points than the file holds allocated gigabytes (scripts/fuzz, fuzz_scene_folder: 2.3 GB from a 6 kB file). The
 /// header's numbers are checked against the file first: at most 16 M points (4096 x 4096), and for ascii and binary
 /// data the bytes they need at the least.
 void checkPcdSize(const std::string& path)
@@ -110,7 +110,7 @@ void checkPcdSize(const std::string& path)
   std::ifstream in(path, std::ios::binary | std::ios::ate);
   const double file_bytes = static_cast<double>(in.tellg());
   in.seekg(0);
-  double width = 0.0, height = 0.0, point_bytes = 0.0, values = 0.0;
+  double width = 0.0, height = 0.0, declared = 0.0, point_bytes = 0.0, values = 0.0;
   std::vector<double> sizes, counts;
   std::string line, data;
   for (int n = 0; n < 64 && data.empty() && std::getline(in, line); ++n)
@@ -123,6 +123,8 @@ void checkPcdSize(const std::string& path)
       ls >> width;
     else if (key == "HEIGHT")
       ls >> height;
+    else if (key == "POINTS")
+      ls >> declared;
     else if (key == "SIZE")
       while (ls >> v) sizes.push_back(v);
     else if (key == "COUNT")
@@ -136,9 +138,9 @@ void checkPcdSize(const std::string& path)
     point_bytes += sizes[k] * count;
     values += count;
   }
-  const double points = width * height;
+  const double points = std::max(width * height, declared);  // PCL sizes its buffer by either
   if (!(points <= 4096.0 * 4096.0))
-    throw ConfigError(path, "WIDTH x HEIGHT is more than 16 M points: not a camera's cloud");
+    throw ConfigError(path, "WIDTH x HEIGHT or POINTS is more than 16 M points: not a camera's cloud");
   if ((data == "binary" && points * point_bytes > file_bytes) ||
       (data == "ascii" && points * values * 2.0 > file_bytes))
     throw ConfigError(path, "truncated: the header's WIDTH x HEIGHT points do not fit in the file");
