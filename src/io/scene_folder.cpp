@@ -119,12 +119,13 @@ void checkPcdSize(const std::string& path)
     std::string key;
     ls >> key;
     double v = 0.0;
-    if (key == "WIDTH")
-      ls >> width;
-    else if (key == "HEIGHT")
-      ls >> height;
-    else if (key == "POINTS")
-      ls >> declared;
+    // A header may repeat a line: PCL allocates at each, so the largest counts.
+    if (key == "WIDTH" && ls >> v)
+      width = std::max(width, v);
+    else if (key == "HEIGHT" && ls >> v)
+      height = std::max(height, v);
+    else if (key == "POINTS" && ls >> v)
+      declared = std::max(declared, v);
     else if (key == "SIZE")
       while (ls >> v) sizes.push_back(v);
     else if (key == "COUNT")
