@@ -133,6 +133,11 @@ void checkPcdSize(const std::string& path)
     else if (key == "DATA")
       ls >> data;
   }
+  for (const double v : sizes)
+    if (!(v == 1.0 || v == 2.0 || v == 4.0 || v == 8.0)) throw ConfigError(path, "SIZE: each must be 1, 2, 4 or 8");
+  // PCL takes COUNT -1 as about 4 G values a field and spins over them (fuzz_scene_folder: 14 s for 124 bytes).
+  for (const double v : counts)
+    if (!(v >= 1.0 && v <= 65536.0)) throw ConfigError(path, "COUNT: each must be 1 to 65536");
   for (std::size_t k = 0; k < sizes.size(); ++k)
   {
     const double count = k < counts.size() ? counts[k] : 1.0;
