@@ -58,7 +58,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   labels.encoding = kEncodings[r.u8() % 7];
   labels.step = r.u32();
   std::vector<core::Detection2D> detections(r.u8() % 6);
-  const std::vector<std::string> classes = []
+  static const std::vector<std::string> classes = []  // once, not per input
   {
     std::vector<std::string> out;
     for (const auto& c : catalog().classes()) out.push_back(c.first);
