@@ -201,26 +201,12 @@ bool mapExists(const std::string& directory, const std::string& name)
   return ::stat(join(directory, name + ".yaml").c_str(), &st) == 0;
 }
 
-SavedMapInfo saveMap(const std::string& directory, const std::string& name, const OccupancyMap& map,
-                     const EnclosureRegistry& registry, const std::string& map_frame,
-                     const std::function<void()>& before_rename)
+namespace
 {
-  const std::string problem = checkMapName(name);
-  if (!problem.empty()) throw ConfigError("name", problem);
-  if (directory.empty()) throw ConfigError("map_directory", "not set");
-  makeDirectories(directory);
-  SavedMapInfo info;
-  info.yaml_path = join(directory, name + ".yaml");
-  const long generation = currentGeneration(info.yaml_path) + 1;
-  const std::string bt_file = name + "." + std::to_string(generation) + ".bt";
-  info.octree_path = join(directory, bt_file);
-
-  // 1. The new tree under a new name: the committed YAML still names the previous, complete one.
-  const std::string tree = map.toBinary();
-  writeFileAtomic(info.octree_path, tree);
-  info.octree_bytes = tree.size();
-
-  // 2. The YAML: the commit point.
+void writeRegistry(const std::string& yaml_path, const OccupancyMap& map, const EnclosureRegistry& registry,
+                   const std::string& map_frame, long generation, const std::string& bt_file, const std::string& tree,
+                   const std::function<void()>& before_rename)
+{
   YAML::Emitter out;
   out.SetDoublePrecision(17);
   out << YAML::BeginMap;
@@ -259,7 +245,40 @@ SavedMapInfo saveMap(const std::string& directory, const std::string& name, cons
     out << YAML::EndMap;
   }
   out << YAML::EndSeq << YAML::EndMap;
-  writeFileAtomic(info.yaml_path, std::string(out.c_str()) + "\n", before_rename);
+  writeFileAtomic(yaml_path, std::string(out.c_str()) + "\n", before_rename);
+}
+}  // namespace
+
+SavedMapInfo saveMap(const std::string& directory, const std::string& name, const OccupancyMap& map,
+                     const EnclosureRegistry& registry, const std::string& map_frame,
+                     const std::function<void()>& before_rename)
+{
+  const std::string problem = checkMapName(name);
+  if (!problem.empty()) throw ConfigError("name", problem);
+  if (directory.empty()) throw ConfigError("map_directory", "not set");
+  makeDirectories(directory);
+  SavedMapInfo info;
+  info.yaml_path = join(directory, name + ".yaml");
+  const long generation = currentGeneration(info.yaml_path) + 1;
+  const std::string bt_file = name + "." + std::to_string(generation) + ".bt";
+  info.octree_path = join(directory, bt_file);
+
+  // 1. The new tree under a new name: the committed YAML still names the previous, complete one.
+  const std::string tree = map.toBinary();
+  writeFileAtomic(info.octree_path, tree);
+  info.octree_bytes = tree.size();
+
+  // 2. The YAML: the commit point. If it fails (a full disk), the new tree is removed: uncommitted, it would only
+  // take the space the next attempt needs.
+  try
+  {
+    writeRegistry(info.yaml_path, map, registry, map_frame, generation, bt_file, tree, before_rename);
+  }
+  catch (...)
+  {
+    ::unlink(info.octree_path.c_str());
+    throw;
+  }
   info.enclosures = registry.enclosures().size();
 
   // 3. Older generations and leftovers of an interrupted save.

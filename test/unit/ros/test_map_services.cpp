@@ -1,16 +1,23 @@
 // EnclosureMap's services without a master: save then load round trip in a temporary directory, bad names
 // rejected with the reason, a failed load leaves the map unchanged, an unreadable map blocks the autosave until
-// a save, clear_bbx removes voxels and enclosures, list filters tentative ones, reset, get_inspection_path.
+// a save, clear_bbx removes voxels and enclosures, list filters tentative ones, reset, get_inspection_path; a map
+// directory that turns read-only or full: the autosave says why, the map stays in memory and on disk, it saves again
+// once it can.
 #include "substation_perception/map/map_store.h"
 #include "substation_perception/ros/map/services.h"
 
+#include "scratch_mount.h"
+
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cstdlib>
 #include <fstream>
 #include <stdexcept>
 #include <string>
 
+#include <dirent.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 namespace sp = substation_perception;
@@ -179,6 +186,117 @@ TEST_F(MapServicesTest, AnUnreadableMapBlocksTheAutosaveUntilASave)
   ASSERT_TRUE(services.onSave(req, res));
   EXPECT_TRUE(res.success) << res.message;
   EXPECT_FALSE(services.autosaveBlocked());
+}
+
+namespace
+{
+std::vector<std::string> filesIn(const std::string& directory)
+{
+  std::vector<std::string> files;
+  DIR* dir = ::opendir(directory.c_str());
+  if (dir == nullptr) return files;
+  while (const dirent* e = ::readdir(dir))
+    if (e->d_name[0] != '.') files.push_back(e->d_name);
+  ::closedir(dir);
+  std::sort(files.begin(), files.end());
+  return files;
+}
+
+/// The map on disk, read without touching the one in memory: its enclosures (-1 when it cannot be read).
+long enclosuresOnDisk(const std::string& directory)
+{
+  sp::core::OccupancyMap map{sp::core::OccupancyMapConfig()};
+  sp::core::EnclosureRegistry registry{sp::core::EnclosureRegistryConfig()};
+  try
+  {
+    sp::core::loadMap(directory, "bay", &map, &registry);
+  }
+  catch (const std::exception& e)
+  {
+    ADD_FAILURE() << e.what();
+    return -1;
+  }
+  return static_cast<long>(registry.enclosures().size());
+}
+
+class MapDirectoryFaults : public MapServicesTest
+{
+protected:
+  MapDirectoryFaults() : disk_(256 * 1024)
+  {
+    config_.directory = disk_.path() + "/maps";
+    services_.reset(new sp::MapServices(&state_, config_, "test_map_services"));
+  }
+  sp::test::ScratchMount disk_;
+};
+}  // namespace
+
+TEST_F(MapDirectoryFaults, ReadOnlyDirectoryFailsClearlyKeepsTheMapAndSavesOnceWritable)
+{
+  if (!disk_.ok()) GTEST_SKIP() << "no tmpfs of the test's own: " << disk_.reason();
+  fill();
+  ASSERT_EQ(services_->autosave(), "");
+  const std::vector<std::string> saved_files = filesIn(config_.directory);
+  ASSERT_EQ(enclosuresOnDisk(config_.directory), 3);
+
+  ASSERT_TRUE(disk_.setReadOnly(true));
+  state_.registry.observe(obs(Eigen::Vector3d(6, 0, 1), 10));  // a fourth, only in memory
+  for (int attempt = 0; attempt < 3; ++attempt)                // every autosave tries again, and says why it could not
+  {
+    const std::string problem = services_->autosave();
+    EXPECT_NE(problem.find("autosave save of 'bay' failed"), std::string::npos) << problem;
+    EXPECT_NE(problem.find("Read-only file system"), std::string::npos) << problem;
+    EXPECT_NE(problem.find(config_.directory), std::string::npos) << problem;  // which file
+  }
+  EXPECT_EQ(state_.registry.enclosures().size(), 4u);  // the map stays in memory
+  EXPECT_EQ(filesIn(config_.directory), saved_files);
+  EXPECT_EQ(enclosuresOnDisk(config_.directory), 3);  // and the last save on disk, readable
+
+  ASSERT_TRUE(disk_.setReadOnly(false));
+  EXPECT_EQ(services_->autosave(), "");
+  EXPECT_EQ(enclosuresOnDisk(config_.directory), 4);
+}
+
+TEST_F(MapDirectoryFaults, FullDiskFailsClearlyLeavesNoPartialFilesAndSavesOnceThereIsRoom)
+{
+  if (!disk_.ok()) GTEST_SKIP() << "no tmpfs of the test's own: " << disk_.reason();
+  fill();
+  ASSERT_EQ(services_->autosave(), "");
+  const std::vector<std::string> saved_files = filesIn(config_.directory);
+
+  state_.registry.observe(obs(Eigen::Vector3d(6, 0, 1), 10));
+  ASSERT_GT(disk_.fill(), 0u);
+  for (int attempt = 0; attempt < 3; ++attempt)
+  {
+    const std::string problem = services_->autosave();
+    EXPECT_NE(problem.find("No space left on device"), std::string::npos) << problem;
+  }
+  EXPECT_EQ(state_.registry.enclosures().size(), 4u);
+  EXPECT_EQ(filesIn(config_.directory), saved_files);  // no .tmp and no uncommitted octree left taking room
+  EXPECT_EQ(enclosuresOnDisk(config_.directory), 3);
+
+  // Room for the octree but not for the YAML after it: the new octree is removed again.
+  disk_.unfill();
+  const std::string tree = state_.map.toBinary();
+  {
+    std::ofstream(disk_.path() + "/probe") << tree;  // how much the octree takes
+  }
+  ::unlink((disk_.path() + "/probe").c_str());
+  disk_.fill();
+  // Free just the octree's pages: truncate the filler by the tree's size rounded up to pages, minus one page for the
+  // YAML (which needs its own).
+  const std::size_t page = 4096, tree_pages = (tree.size() + page - 1) / page;
+  struct stat st;
+  ASSERT_EQ(::stat(disk_.filler().c_str(), &st), 0);
+  ASSERT_EQ(::truncate(disk_.filler().c_str(), st.st_size - static_cast<off_t>(tree_pages * page)), 0);
+  const std::string problem = services_->autosave();
+  EXPECT_NE(problem.find("No space left on device"), std::string::npos) << problem;
+  EXPECT_NE(problem.find("bay.yaml.tmp"), std::string::npos) << problem;  // it failed at the YAML
+  EXPECT_EQ(filesIn(config_.directory), saved_files);
+
+  disk_.unfill();
+  EXPECT_EQ(services_->autosave(), "");
+  EXPECT_EQ(enclosuresOnDisk(config_.directory), 4);
 }
 
 TEST_F(MapServicesTest, ClearBoxRemovesVoxelsAndEnclosuresInside)
