@@ -659,26 +659,29 @@ OccupancyMap OccupancyMap::fromBinary(const std::string& bytes, const OccupancyM
   std::string line;
   std::getline(s, line);
   if (line.compare(0, 28, "# Octomap OcTree binary file") != 0) throw ConfigError("octree", "not an OctoMap .bt file");
-  // Parse the header ourselves to compare the resolution before reading any node.
+  // The header is parsed here, keyword by keyword as OctoMap's readHeader does, and the nodes are then read by
+  // readBinaryData from exactly the position checkNodeStream walked from: OctoMap's own readBinary parses the header
+  // again, and a header the two parsers read differently (a vertical tab, a repeated "size") let it recurse on bytes
+  // that were never checked (fuzz_map_files).
   double res = -1.0;
   long long size = -1;
-  std::string id;
-  while (s.good())
+  std::string id, token;
+  bool data = false;
+  while (!data && s >> token)
   {
-    std::getline(s, line);
-    std::istringstream ls(line);
-    std::string token;
-    ls >> token;
     if (token == "id")
-      ls >> id;
+      s >> id;
     else if (token == "size")
-      ls >> size;
+      s >> size;
     else if (token == "res")
-      ls >> res;
-    else if (token == "data")
-      break;
+      s >> res;
+    else
+    {
+      data = token == "data";
+      std::getline(s, line);  // the rest of a comment, an unknown keyword's line, or the line "data" ends
+    }
   }
-  if (!s.good() || res <= 0.0) throw ConfigError("octree", "truncated or corrupt .bt header");
+  if (!data || !s.good() || res <= 0.0 || size < 0) throw ConfigError("octree", "truncated or corrupt .bt header");
   if (id != "OcTree") throw ConfigError("octree", "tree type '" + id + "' is not OcTree");
   if (std::abs(res - config.resolution) > 1e-9)
   {
@@ -686,10 +689,16 @@ OccupancyMap OccupancyMap::fromBinary(const std::string& bytes, const OccupancyM
     m << "resolution " << res << " m differs from the configured " << config.resolution << " m";
     throw ConfigError("octree", m.str());
   }
-  if (size > 0) checkNodeStream(bytes, static_cast<std::size_t>(s.tellg()));
-  std::istringstream whole(bytes, std::ios::binary);
-  if (!out.impl_->tree.readBinary(whole)) throw ConfigError("octree", "corrupt .bt data");
-  applySensorModel(out.impl_->tree, config);  // readBinary keeps the tree's own model; the config's wins
+  octomap::OcTree& tree = out.impl_->tree;
+  if (size > 0)
+  {
+    checkNodeStream(bytes, static_cast<std::size_t>(s.tellg()));
+    tree.readBinaryData(s);
+    if (!s || static_cast<long long>(tree.size()) != size)
+      throw ConfigError("octree", "corrupt .bt data: " + std::to_string(tree.size()) + " nodes, the header says " +
+                                      std::to_string(size));
+  }
+  applySensorModel(tree, config);  // the file's sensor model is not kept; the config's wins
   return out;
 }
 
