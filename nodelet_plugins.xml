@@ -39,4 +39,8 @@
          base_class_type="nodelet::Nodelet">
     <description>image -> segmentation: an ONNX instance-segmentation or detection network (YOLOv8/v5, YOLOX layouts) run with OpenCV DNN.</description>
   </class>
+  <class name="substation_perception/LatencyProbe" type="substation_perception::LatencyProbeNodelet"
+         base_class_type="nodelet::Nodelet">
+    <description>points + cuboids / distances -> /diagnostics: latency from the cloud's arrival to its results (p50, p99), clouds with no result.</description>
+  </class>
 </library>

@@ -1,6 +1,7 @@
-<!-- Latency of the cuboid chain on the simulated bay at 30 Hz: all nodelets in one manager (zero copy),
-     or (standalone:=true) every stage in a process of its own, so the cloud is serialised to each.
-     Run by bench/chain_latency, which prints the figures. -->
+<!-- Latency of the cuboid chain on the simulated bay at 30 Hz, from the cloud's publication (LatencyProbe, in the
+     camera's manager) to the CuboidArray: all nodelets in one manager (zero copy), or (standalone:=true) every stage
+     of the chain in a process of its own, so the cloud is serialised to each. Run by bench/chain_latency, which
+     prints the figures. -->
 <launch>
   <arg name="standalone" default="false"/>
   <arg name="duration" default="20"/>
@@ -12,7 +13,8 @@
 
   <node pkg="nodelet" type="nodelet" name="perception_manager" args="manager" output="screen"/>
   <group ns="camera">
-    <node pkg="nodelet" type="nodelet" name="simulated_camera" args="$(arg mode) substation_perception/SimulatedCamera $(arg manager)">
+    <node pkg="nodelet" type="nodelet" name="simulated_camera"
+          args="load substation_perception/SimulatedCamera /perception_manager">
       <param name="scene_file" value="$(find substation_perception)/config/scenes/substation_bay.yaml"/>
     </node>
   </group>
@@ -29,6 +31,11 @@
       <param name="catalog_file" value="$(arg catalog_file)"/>
     </node>
   </group>
+  <!-- Beside the camera in both modes: it sees each cloud as it is published. -->
+  <node pkg="nodelet" type="nodelet" name="latency_probe" ns="perception"
+        args="load substation_perception/LatencyProbe /perception_manager">
+    <remap from="points" to="/camera/points"/>
+  </node>
   <node pkg="substation_perception" type="demo_monitor" name="monitor" output="screen" required="true">
     <param name="duration" value="$(arg duration)"/>
   </node>

@@ -12,6 +12,7 @@
   <arg name="box_depth" default="true" doc="also run BoxDepth on the scene's equipment"/>
   <arg name="map_directory" default="" doc="where the map is saved (autosave) and loaded at start; empty: not saved"/>
   <arg name="autosave_period" default="30.0"/>
+  <arg name="latency_probe" default="true" doc="the chain's latency from the cloud's arrival on /diagnostics"/>
   <arg name="segmentation" default="truth"
        doc="where the chain's masks come from: truth (the simulator's), depth (DepthSegmenter), onnx (InstanceSegmenter)"/>
   <arg name="model" default="" doc="segmentation:=onnx: the ONNX model"/>
@@ -63,6 +64,12 @@
     <arg name="map_directory" value="$(arg map_directory)"/>
     <arg name="autosave_period" value="$(arg autosave_period)"/>
   </include>
+
+  <!-- Latency from the cloud's arrival in the manager to the cuboids and distances of the same stamp (p50, p99). -->
+  <node if="$(arg latency_probe)" pkg="nodelet" type="nodelet" name="latency_probe" ns="perception"
+        args="load substation_perception/LatencyProbe /$(arg manager)">
+    <remap from="points" to="/camera/points"/>
+  </node>
 
   <node if="$(arg rviz)" pkg="rviz" type="rviz" name="rviz" args="-d $(arg rviz_config)"/>
 

@@ -158,11 +158,31 @@ void printHealth()
   for (const auto& kv : g_health)
   {
     const diagnostic_msgs::DiagnosticStatus& s = kv.second.last;
+    if (s.hardware_id == "LatencyProbe") continue;  // below
     std::printf("    %-5s %-44s %5s / %-5s  drop %-4s empty %-4s %6s ms  (%d WARN, %d ERROR of %d)  %s\n",
                 kLevel[std::min<int>(s.level, 3)], kv.first.c_str(), valueOf(s, "input rate (Hz)").c_str(),
                 valueOf(s, "output rate (Hz)").c_str(), valueOf(s, "dropped total").c_str(),
                 valueOf(s, "empty results total").c_str(), valueOf(s, "processing median (ms)").c_str(), kv.second.warn,
                 kv.second.error, kv.second.reports, s.message.c_str());
+  }
+  for (const auto& kv : g_health)
+  {
+    const diagnostic_msgs::DiagnosticStatus& s = kv.second.last;
+    if (s.hardware_id != "LatencyProbe") continue;
+    std::printf("  latency from the cloud's arrival (%s, %s; last second | since the start):\n", kv.first.c_str(),
+                s.message.c_str());
+    for (const char* out : {"cuboids", "distances"})
+    {
+      const std::string p = std::string("points->") + out + " ";
+      if (valueOf(s, p + "inputs total") == "-") continue;
+      std::printf("    %-9s p50 %5s  p99 %5s  max %5s ms | p50 %5s  p99 %5s  max %5s ms; %s of %s clouds answered, %s "
+                  "lost\n",
+                  out, valueOf(s, p + "p50 (ms)").c_str(), valueOf(s, p + "p99 (ms)").c_str(),
+                  valueOf(s, p + "max (ms)").c_str(), valueOf(s, p + "p50 total (ms)").c_str(),
+                  valueOf(s, p + "p99 total (ms)").c_str(), valueOf(s, p + "max total (ms)").c_str(),
+                  valueOf(s, p + "answered total").c_str(), valueOf(s, p + "inputs total").c_str(),
+                  valueOf(s, p + "lost total").c_str());
+    }
   }
 }
 

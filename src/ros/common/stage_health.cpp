@@ -186,8 +186,13 @@ HealthFrame::~HealthFrame()
 void HealthReporter::start(ros::NodeHandle& nh, ros::NodeHandle& private_nh, StageHealth* health,
                            std::function<bool()> subscribed)
 {
-  health_ = health;
-  subscribed_ = std::move(subscribed);
+  start(nh, private_nh, [health, subscribed] { return health->report(!subscribed || subscribed()); });
+}
+
+void HealthReporter::start(ros::NodeHandle& nh, ros::NodeHandle& private_nh,
+                           std::function<diagnostic_msgs::DiagnosticStatus()> report)
+{
+  report_ = std::move(report);
   double period = 1.0;
   private_nh.param("diagnostics_period", period, 1.0);
   if (!(period > 0.0)) return;  // off
@@ -197,7 +202,7 @@ void HealthReporter::start(ros::NodeHandle& nh, ros::NodeHandle& private_nh, Sta
                               {
                                 diagnostic_msgs::DiagnosticArray array;
                                 array.header.stamp = ros::Time::now();
-                                array.status.push_back(health_->report(!subscribed_ || subscribed_()));
+                                array.status.push_back(report_());
                                 pub_.publish(array);
                               });
 }

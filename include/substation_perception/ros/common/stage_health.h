@@ -93,10 +93,12 @@ public:
   /// subscribed: whether the stage is subscribed now (nullptr: always).
   void start(ros::NodeHandle& nh, ros::NodeHandle& private_nh, StageHealth* health,
              std::function<bool()> subscribed = nullptr);
+  /// For a node with a status of its own (LatencyProbe): report() makes it, on the timer's thread.
+  void start(ros::NodeHandle& nh, ros::NodeHandle& private_nh,
+             std::function<diagnostic_msgs::DiagnosticStatus()> report);
 
 private:
-  StageHealth* health_ = nullptr;
-  std::function<bool()> subscribed_;
+  std::function<diagnostic_msgs::DiagnosticStatus()> report_;
   ros::Publisher pub_;
   ros::WallTimer timer_;
 };

@@ -1,0 +1,74 @@
+// LatencyTracker: outputs matched to their inputs by stamp, percentiles within a bin (0.1 ms) of the exact ones,
+// inputs without an output counted as lost after the timeout, outputs without an input counted apart, windows.
+#include "substation_perception/common/latency_tracker.h"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <random>
+#include <vector>
+
+namespace sp = substation_perception;
+
+TEST(LatencyTracker, PercentilesOfMatchedOutputsAreWithinABinOfTheExactOnes)
+{
+  sp::core::LatencyTracker t(1.0);
+  std::mt19937 rng(3);
+  std::exponential_distribution<double> delay(1.0 / 0.015);  // a long tail, mean 15 ms
+  std::vector<double> exact;
+  double now = 0.0;
+  for (int i = 0; i < 3000; ++i)
+  {
+    const double stamp = i / 30.0;
+    now = stamp + 0.002;
+    t.input(stamp, now);
+    const double d = std::min(0.5, delay(rng));
+    ASSERT_TRUE(t.output(stamp, now + d));
+    exact.push_back(d * 1e3);
+  }
+  std::sort(exact.begin(), exact.end());
+  const sp::core::LatencyFigures f = t.total();
+  EXPECT_EQ(f.inputs, 3000);
+  EXPECT_EQ(f.matched, 3000);
+  EXPECT_EQ(f.lost, 0);
+  EXPECT_EQ(f.unmatched, 0);
+  const auto rank = [&](double q) { return exact[static_cast<std::size_t>(std::ceil(q * exact.size())) - 1]; };
+  EXPECT_NEAR(f.p50_ms, rank(0.50), 0.1);
+  EXPECT_NEAR(f.p90_ms, rank(0.90), 0.1);
+  EXPECT_NEAR(f.p99_ms, rank(0.99), 0.1);
+  EXPECT_GE(f.p99_ms, rank(0.99));
+  EXPECT_NEAR(f.max_ms, exact.back(), 1e-9);
+}
+
+TEST(LatencyTracker, InputsWithoutOutputAreLostAfterTheTimeoutAndStrayOutputsCountApart)
+{
+  sp::core::LatencyTracker t(0.5);
+  t.input(1.0, 10.0);
+  t.input(2.0, 10.1);
+  t.input(3.0, 10.2);
+  EXPECT_TRUE(t.output(2.0, 10.15));   // out of order is fine: matched by stamp
+  EXPECT_FALSE(t.output(2.0, 10.16));  // a second output of the same stamp
+  EXPECT_FALSE(t.output(9.0, 10.17));  // never seen
+  t.expire(10.55);                     // 1.0 is over the timeout, 3.0 not yet
+  sp::core::LatencyFigures f = t.total();
+  EXPECT_EQ(f.lost, 1);
+  EXPECT_EQ(f.unmatched, 2);
+  EXPECT_EQ(f.matched, 1);
+  EXPECT_NEAR(f.p50_ms, 50.0, 0.1);
+  EXPECT_FALSE(t.output(1.0, 10.6));  // too late: already lost
+  EXPECT_TRUE(t.output(3.0, 10.6));
+}
+
+TEST(LatencyTracker, WindowsStartAfreshTheTotalKeepsAll)
+{
+  sp::core::LatencyTracker t(1.0, 4);
+  for (int i = 0; i < 6; ++i) t.input(i, i * 0.01);  // 6 inputs, room for 4: the two oldest are lost
+  EXPECT_EQ(t.takeWindow().lost, 2);
+  const sp::core::LatencyFigures empty = t.takeWindow();
+  EXPECT_EQ(empty.inputs, 0);
+  EXPECT_EQ(empty.p50_ms, -1.0);
+  EXPECT_TRUE(t.output(5, 0.2));
+  EXPECT_EQ(t.takeWindow().matched, 1);
+  EXPECT_EQ(t.total().inputs, 6);
+  EXPECT_EQ(t.total().matched, 1);
+}
