@@ -9,6 +9,7 @@
 #include "substation_perception/ros/chain/chain_params.h"
 #include "substation_perception/ros/chain/cuboid_markers.h"
 #include "substation_perception/ros/common/conversions.h"
+#include "substation_perception/ros/common/newest_wins.h"
 #include "substation_perception/ros/common/reconfigurable_config.h"
 #include "substation_perception/ros/common/stage_nodelet.h"
 #include "substation_perception/ros/common/up_from_tf.h"
@@ -65,10 +66,16 @@ private:
     settings_.start(*pnh_, settings, &applyReconfigure, getName());
     NODELET_INFO("CuboidPose: %zu catalog classes", catalog_.classes().size());
     startHealth("CuboidPose");
+    newest_.init([this](const RectangleArrayConstPtr& r) { process(r); },
+                 [this] { health_->dropped(1, "superseded: a newer frame arrived before its turn (newest wins)"); },
+                 postTo(nh_->getCallbackQueue(), this));
     onInitPostProcess();
   }
 
-  void subscribe() override { sub_ = nh_->subscribe("rectangles", queue_size_, &CuboidPoseNodelet::process, this); }
+  void subscribe() override
+  {
+    sub_ = nh_->subscribe("rectangles", queue_size_, &CuboidPoseNodelet::onRectangles, this);
+  }
   void unsubscribe() override { sub_.shutdown(); }
 
   static void applyReconfigure(const CuboidPoseReconfigureConfig& rc, CuboidPoseSettings* s)
@@ -77,9 +84,16 @@ private:
     s->publish_tf = rc.publish_tf;
   }
 
+  /// Newest wins, as in the synced stages: a frame that waited for its turn and was replaced is dropped.
+  void onRectangles(const RectangleArrayConstPtr& rects)
+  {
+    if (health_) health_->input();
+    newest_.admit(rects);
+  }
+
   void process(const RectangleArrayConstPtr& rects)
   {
-    const HealthFrame health(health_.get(), rects->header.stamp);
+    const HealthFrame health(health_.get(), rects->header.stamp, false);
     boost::mutex::scoped_lock lock(mutex_);  // the track map and the stamp; one frame at a time
     CuboidPoseSettings settings = settings_.get();
     CuboidArrayPtr out = boost::make_shared<CuboidArray>();
@@ -157,6 +171,7 @@ private:
   std::string tf_prefix_;
   double track_timeout_ = 1.0;
   int queue_size_ = 10;
+  NewestWins<RectangleArrayConstPtr> newest_;
   core::CuboidTracks tracks_;
   ros::Time last_stamp_;
   boost::mutex mutex_;

@@ -8,6 +8,7 @@
 #include "substation_perception/ros/chain/chain_params.h"
 #include "substation_perception/ros/common/camera_frame.h"
 #include "substation_perception/ros/common/conversions.h"
+#include "substation_perception/ros/common/newest_wins.h"
 #include "substation_perception/ros/common/stage_nodelet.h"
 #include "substation_perception/ros/common/up_from_tf.h"
 #include "substation_perception/ros/segment/depth_segmenter_params.h"
@@ -58,6 +59,9 @@ private:
     // For rviz's Image display; made only while someone watches. Also subscribes the cloud (NodeletLazy).
     image_pub_ = advertise<sensor_msgs::Image>(*nh_, "segmentation_image", 1);
     startHealth("DepthSegmenter");
+    newest_.init([this](const CameraFrame& f) { process(f); },
+                 [this] { health_->dropped(1, "superseded: a newer frame arrived before its turn (newest wins)"); },
+                 postTo(nh_->getCallbackQueue(), this));
     onInitPostProcess();
   }
 
@@ -65,7 +69,7 @@ private:
   {
     if (!depth_input_)
     {
-      sub_ = nh_->subscribe("points", 1, &DepthSegmenterNodelet::cloudCallback, this);
+      sub_ = nh_->subscribe("points", 5, &DepthSegmenterNodelet::cloudCallback, this);
       return;
     }
     depth_sub_.subscribe(*nh_, "depth", 2);
@@ -82,20 +86,30 @@ private:
     sub_.shutdown();
   }
 
+  // Newest wins (ros/common/newest_wins.h): the callbacks hand the frame over; segmenting runs in its own turn.
   void cloudCallback(const sensor_msgs::PointCloud2ConstPtr& msg)
   {
-    const HealthFrame health(health_.get(), msg->header.stamp);
     CameraFrame frame;
     frame.cloud = msg;
-    segmentFrame(frame, cloudColour(*msg));  // flush panels' seams show in colour, not in depth
+    admit(frame);
   }
   void depthCallback(const sensor_msgs::ImageConstPtr& depth, const sensor_msgs::CameraInfoConstPtr& info)
   {
-    const HealthFrame health(health_.get(), depth->header.stamp);
     CameraFrame frame;
     frame.depth = depth;
     frame.info = info;
-    segmentFrame(frame, core::CloudColour());
+    admit(frame);
+  }
+  void admit(const CameraFrame& frame)
+  {
+    if (health_) health_->input();
+    newest_.admit(frame);
+  }
+  void process(const CameraFrame& frame)
+  {
+    const HealthFrame health(health_.get(), frame.header().stamp, false);
+    // flush panels' seams show in colour, not in depth
+    segmentFrame(frame, frame.cloud ? cloudColour(*frame.cloud) : core::CloudColour());
   }
 
   void segmentFrame(const CameraFrame& frame, const core::CloudColour& colour)
@@ -117,6 +131,7 @@ private:
   }
 
   std::unique_ptr<core::DepthSegmenter> segmenter_;
+  NewestWins<CameraFrame> newest_;
   UpFromTf up_;
   bool depth_input_ = false;
   ros::Subscriber sub_;

@@ -5,6 +5,7 @@
 // Threading: image_transport calls imageCallback from the manager's threads, one call at a time for this
 // subscription; segment_mutex_ guards the segmenter (its scratch buffers and network) all the same.
 #include "substation_perception/common/config_error.h"
+#include "substation_perception/ros/common/newest_wins.h"
 #include "substation_perception/ros/common/stage_nodelet.h"
 #include "substation_perception/ros/segment/segmentation_messages.h"
 #include "substation_perception/segment/network_segmenter.h"
@@ -45,20 +46,30 @@ private:
     pub_ = advertise<InstanceSegmentation>(*nh_, "segmentation", 1);
     image_pub_ = advertise<sensor_msgs::Image>(*nh_, "segmentation_image", 1);  // for rviz, made while watched
     startHealth("InstanceSegmenter");
+    newest_.init([this](const sensor_msgs::ImageConstPtr& m) { process(m); },
+                 [this] { health_->dropped(1, "superseded: a newer frame arrived before its turn (newest wins)"); },
+                 postTo(nh_->getCallbackQueue(), this));
     onInitPostProcess();
   }
 
   void subscribe() override
   {
     image_transport::ImageTransport it(*nh_);
-    sub_ = it.subscribe("image", 1, &InstanceSegmenterNodelet::imageCallback, this);
+    sub_ = it.subscribe("image", 5, &InstanceSegmenterNodelet::imageCallback, this);
   }
 
   void unsubscribe() override { sub_.shutdown(); }
 
+  // Newest wins (ros/common/newest_wins.h): the callback hands the image over; the network runs in its own turn.
   void imageCallback(const sensor_msgs::ImageConstPtr& msg)
   {
-    const HealthFrame health(health_.get(), msg->header.stamp);
+    if (health_) health_->input();
+    newest_.admit(msg);
+  }
+
+  void process(const sensor_msgs::ImageConstPtr& msg)
+  {
+    const HealthFrame health(health_.get(), msg->header.stamp, false);
     core::ImageView view;
     if (!core::ImageView::parseEncoding(msg->encoding, view.encoding))
       return publishEmptyResult(*msg, "encoding '" + msg->encoding + "' is not rgb8, bgr8 or mono8");
@@ -121,6 +132,7 @@ private:
 
   std::unique_ptr<core::NetworkSegmenter> segmenter_;
   boost::mutex segment_mutex_;
+  NewestWins<sensor_msgs::ImageConstPtr> newest_;
   image_transport::Subscriber sub_;
   ros::Publisher pub_, image_pub_;
 };

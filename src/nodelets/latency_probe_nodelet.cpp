@@ -10,9 +10,9 @@
 #include <substation_perception/ObjectDistanceArray.h>
 
 #include <nodelet/nodelet.h>
-#include <pluginlib/class_list_macros.hpp>
 #include <ros/ros.h>
 #include <sensor_msgs/PointCloud2.h>
+#include <pluginlib/class_list_macros.hpp>
 
 #include <boost/thread/mutex.hpp>
 
@@ -39,7 +39,8 @@ private:
     cuboids_.reset(new core::LatencyTracker(timeout));
     distances_.reset(new core::LatencyTracker(timeout));
     points_sub_ = nh.subscribe("points", 10, &LatencyProbeNodelet::onPoints, this);
-    cuboids_sub_ = nh.subscribe<CuboidArray>("cuboids", 10, [this](const CuboidArrayConstPtr& m)
+    cuboids_sub_ = nh.subscribe<CuboidArray>("cuboids", 10,
+                                             [this](const CuboidArrayConstPtr& m)
                                              { answered(cuboids_.get(), &saw_cuboids_, m->header.stamp); });
     distances_sub_ = nh.subscribe<ObjectDistanceArray>(
         "distances", 10,

@@ -153,17 +153,22 @@ std::string valueOf(const diagnostic_msgs::DiagnosticStatus& s, const std::strin
 void printHealth()
 {
   if (g_health.empty()) return;
-  std::printf("  health (/diagnostics; in / out Hz, dropped and empty results in all, median processing ms):\n");
+  std::printf(
+      "  health (/diagnostics; in / out Hz, in / out messages, dropped and empty results in all, median "
+      "processing ms):\n");
   static const char* kLevel[] = {"OK", "WARN", "ERROR", "STALE"};
   for (const auto& kv : g_health)
   {
     const diagnostic_msgs::DiagnosticStatus& s = kv.second.last;
     if (s.hardware_id == "LatencyProbe") continue;  // below
-    std::printf("    %-5s %-44s %5s / %-5s  drop %-4s empty %-4s %6s ms  (%d WARN, %d ERROR of %d)  %s\n",
+    const std::string drop_why = valueOf(s, "last drop reason");
+    std::printf("    %-5s %-44s %5s / %-5s %7s / %-7s drop %-4s empty %-4s %6s ms  (%d WARN, %d ERROR of %d)  %s%s%s\n",
                 kLevel[std::min<int>(s.level, 3)], kv.first.c_str(), valueOf(s, "input rate (Hz)").c_str(),
-                valueOf(s, "output rate (Hz)").c_str(), valueOf(s, "dropped total").c_str(),
+                valueOf(s, "output rate (Hz)").c_str(), valueOf(s, "inputs total").c_str(),
+                valueOf(s, "outputs total").c_str(), valueOf(s, "dropped total").c_str(),
                 valueOf(s, "empty results total").c_str(), valueOf(s, "processing median (ms)").c_str(), kv.second.warn,
-                kv.second.error, kv.second.reports, s.message.c_str());
+                kv.second.error, kv.second.reports, s.message.c_str(),
+                drop_why == "-" ? "" : "; dropped: ", drop_why == "-" ? "" : drop_why.c_str());
   }
   for (const auto& kv : g_health)
   {
@@ -175,13 +180,14 @@ void printHealth()
     {
       const std::string p = std::string("points->") + out + " ";
       if (valueOf(s, p + "inputs total") == "-") continue;
-      std::printf("    %-9s p50 %5s  p99 %5s  max %5s ms | p50 %5s  p99 %5s  max %5s ms; %s of %s clouds answered, %s "
-                  "lost\n",
-                  out, valueOf(s, p + "p50 (ms)").c_str(), valueOf(s, p + "p99 (ms)").c_str(),
-                  valueOf(s, p + "max (ms)").c_str(), valueOf(s, p + "p50 total (ms)").c_str(),
-                  valueOf(s, p + "p99 total (ms)").c_str(), valueOf(s, p + "max total (ms)").c_str(),
-                  valueOf(s, p + "answered total").c_str(), valueOf(s, p + "inputs total").c_str(),
-                  valueOf(s, p + "lost total").c_str());
+      std::printf(
+          "    %-9s p50 %5s  p99 %5s  max %5s ms | p50 %5s  p99 %5s  max %5s ms; %s of %s clouds answered, %s "
+          "lost\n",
+          out, valueOf(s, p + "p50 (ms)").c_str(), valueOf(s, p + "p99 (ms)").c_str(),
+          valueOf(s, p + "max (ms)").c_str(), valueOf(s, p + "p50 total (ms)").c_str(),
+          valueOf(s, p + "p99 total (ms)").c_str(), valueOf(s, p + "max total (ms)").c_str(),
+          valueOf(s, p + "answered total").c_str(), valueOf(s, p + "inputs total").c_str(),
+          valueOf(s, p + "lost total").c_str());
     }
   }
 }

@@ -15,10 +15,10 @@ namespace core
 {
 struct LatencyFigures
 {
-  long long inputs = 0;      ///< inputs seen
-  long long matched = 0;     ///< outputs that found their input
-  long long lost = 0;        ///< inputs with no output within the timeout
-  long long unmatched = 0;   ///< outputs whose input was never seen (or had expired)
+  long long inputs = 0;     ///< inputs seen
+  long long matched = 0;    ///< outputs that found their input
+  long long lost = 0;       ///< inputs with no output within the timeout
+  long long unmatched = 0;  ///< outputs whose input was never seen (or had expired)
   double p50_ms = -1.0, p90_ms = -1.0, p99_ms = -1.0, max_ms = -1.0;  ///< of the matched ones; -1: none yet
 };
 

@@ -4,14 +4,16 @@
 /// and the one-output-per-accepted-input rule. The points are the organized cloud `points`, or with
 /// `~depth_input` a driver's depth image `depth` (16UC1 mm / 32FC1 m) and its `camera_info`, read in place.
 ///
-/// Threading: NodeletLazy runs callbacks on the multi-threaded queue by default; the synchronizer
-/// calls process() for one pair at a time per stage only if callbacks are serialised, so subclasses
-/// keep their mutable state guarded (the reconfigurable config in a ReconfigurableConfig).
+/// Threading: NodeletLazy runs callbacks on the multi-threaded queue by default; process() runs as a callback of its
+/// own, one frame at a time per stage (NewestWins: a frame arriving before its turn waits, a newer one replaces it,
+/// counted as dropped), so results are published in order. Subclasses still guard state the reconfigure callback
+/// touches (the reconfigurable config in a ReconfigurableConfig).
 #pragma once
 
 #include "substation_perception/ros/common/camera_frame.h"
 #include "substation_perception/ros/common/conversions.h"
 #include "substation_perception/ros/common/index_check.h"
+#include "substation_perception/ros/common/newest_wins.h"
 #include "substation_perception/ros/common/stage_nodelet.h"
 
 #include <message_filters/subscriber.h>
@@ -51,6 +53,7 @@ protected:
       NODELET_WARN("~queue_size %d < 1, using 1", queue_size_);
       queue_size_ = 1;
     }
+    startNewestWins();
   }
 
   void subscribe() override
@@ -155,19 +158,42 @@ private:
 
   void onPair(const CloudConstPtr& cloud, const UpstreamConstPtr& upstream)
   {
-    const HealthFrame health(health_.get(), cloud->header.stamp, false);
-    CameraFrame frame;
-    frame.cloud = cloud;
-    process(frame, upstream);
+    Matched m;
+    m.frame.cloud = cloud;
+    m.upstream = upstream;
+    admit(std::move(m));
   }
   void onDepth(const sensor_msgs::ImageConstPtr& depth, const sensor_msgs::CameraInfoConstPtr& info,
                const UpstreamConstPtr& upstream)
   {
-    const HealthFrame health(health_.get(), depth->header.stamp, false);
+    Matched m;
+    m.frame.depth = depth;
+    m.frame.info = info;
+    m.upstream = upstream;
+    admit(std::move(m));
+  }
+
+  /// One synchronised frame: newest wins (a frame that waited while the stage was busy and was replaced by a newer
+  /// one is counted as dropped).
+  struct Matched
+  {
     CameraFrame frame;
-    frame.depth = depth;
-    frame.info = info;
-    process(frame, upstream);
+    UpstreamConstPtr upstream;
+  };
+  void admit(Matched m) { newest_.admit(std::move(m)); }
+  void startNewestWins()
+  {
+    newest_.init(
+        [this](const Matched& f)
+        {
+          const HealthFrame health(health_.get(), f.frame.header().stamp, false);
+          process(f.frame, f.upstream);
+        },
+        [this]
+        {
+          if (health_) health_->dropped(1, "superseded: a newer frame arrived before its turn (newest wins)");
+        },
+        postTo(nh_->getCallbackQueue(), this));
   }
 
   using ExactPolicy = message_filters::sync_policies::ExactTime<sensor_msgs::PointCloud2, Upstream>;
@@ -193,6 +219,7 @@ private:
   message_filters::Connection count_connection_;
   boost::mutex stamp_mutex_;
   ros::Time last_stamp_;
+  NewestWins<Matched> newest_;
 };
 
 }  // namespace substation_perception
