@@ -5,29 +5,34 @@
 <launch>
   <arg name="standalone" default="false"/>
   <arg name="duration" default="20"/>
+  <arg name="rate" default="30.0" doc="the camera's frame rate"/>
+  <arg name="manager_prefix" default="" doc="launch-prefix of the manager (camera, probe; e.g. taskset -c 0)"/>
+  <arg name="chain_prefix" default="" doc="launch-prefix of the chain's processes when standalone (bench/overload)"/>
   <arg name="catalog_file" default="$(find substation_perception)/config/catalog.yaml"/>
   <arg name="mode" value="standalone" if="$(arg standalone)"/>
   <arg name="mode" value="load" unless="$(arg standalone)"/>
   <arg name="manager" value="" if="$(arg standalone)"/>
   <arg name="manager" value="/perception_manager" unless="$(arg standalone)"/>
 
-  <node pkg="nodelet" type="nodelet" name="perception_manager" args="manager" output="screen"/>
+  <node pkg="nodelet" type="nodelet" name="perception_manager" args="manager" output="screen"
+        launch-prefix="$(arg manager_prefix)"/>
   <group ns="camera">
     <node pkg="nodelet" type="nodelet" name="simulated_camera"
           args="load substation_perception/SimulatedCamera /perception_manager">
       <param name="scene_file" value="$(find substation_perception)/config/scenes/substation_bay.yaml"/>
+      <param name="rate" value="$(arg rate)"/>
     </node>
   </group>
   <group ns="perception">
     <remap from="points" to="/camera/points"/>
     <remap from="segmentation" to="/camera/segmentation"/>
-    <node pkg="nodelet" type="nodelet" name="mask_crop" args="$(arg mode) substation_perception/MaskCrop $(arg manager)">
+    <node pkg="nodelet" type="nodelet" name="mask_crop" launch-prefix="$(arg chain_prefix)" args="$(arg mode) substation_perception/MaskCrop $(arg manager)">
       <param name="catalog_file" value="$(arg catalog_file)"/>
     </node>
-    <node pkg="nodelet" type="nodelet" name="plane_segmentation"
+    <node pkg="nodelet" type="nodelet" name="plane_segmentation" launch-prefix="$(arg chain_prefix)"
           args="$(arg mode) substation_perception/PlaneSegmentation $(arg manager)"/>
-    <node pkg="nodelet" type="nodelet" name="axis_search" args="$(arg mode) substation_perception/AxisSearch $(arg manager)"/>
-    <node pkg="nodelet" type="nodelet" name="cuboid_pose" args="$(arg mode) substation_perception/CuboidPose $(arg manager)">
+    <node pkg="nodelet" type="nodelet" name="axis_search" launch-prefix="$(arg chain_prefix)" args="$(arg mode) substation_perception/AxisSearch $(arg manager)"/>
+    <node pkg="nodelet" type="nodelet" name="cuboid_pose" launch-prefix="$(arg chain_prefix)" args="$(arg mode) substation_perception/CuboidPose $(arg manager)">
       <param name="catalog_file" value="$(arg catalog_file)"/>
     </node>
   </group>
@@ -36,7 +41,8 @@
         args="load substation_perception/LatencyProbe /perception_manager">
     <remap from="points" to="/camera/points"/>
   </node>
-  <node pkg="substation_perception" type="demo_monitor" name="monitor" output="screen" required="true">
+  <node pkg="substation_perception" type="demo_monitor" name="monitor" output="screen" required="true"
+        launch-prefix="$(arg manager_prefix)">
     <param name="duration" value="$(arg duration)"/>
   </node>
 </launch>

@@ -25,12 +25,7 @@ void LatencyTracker::input(double stamp, double now)
   expire(now);
   ++total_.inputs;
   ++window_.inputs;
-  if (pending_.size() >= max_pending_)
-  {
-    pending_.pop_front();
-    ++total_.lost;
-    ++window_.lost;
-  }
+  if (pending_.size() >= max_pending_) expireOne();
   pending_.emplace_back(stamp, now);
 }
 
@@ -51,9 +46,20 @@ bool LatencyTracker::output(double stamp, double now)
 
 void LatencyTracker::expire(double now)
 {
-  while (!pending_.empty() && now - pending_.front().second > timeout_s_)
+  while (!pending_.empty() && now - pending_.front().second > timeout_s_) expireOne();
+}
+
+void LatencyTracker::expireOne()
+{
+  pending_.pop_front();
+  // Until the first output the chain is not connected yet (lazy subscriptions, processes starting): not a loss.
+  if (total_.matched == 0)
   {
-    pending_.pop_front();
+    ++total_.before_first;
+    ++window_.before_first;
+  }
+  else
+  {
     ++total_.lost;
     ++window_.lost;
   }
@@ -85,6 +91,7 @@ LatencyFigures LatencyTracker::figures(const Counts& c)
   f.matched = c.matched;
   f.lost = c.lost;
   f.unmatched = c.unmatched;
+  f.before_first = c.before_first;
   f.max_ms = c.max_ms;
   if (c.matched == 0) return f;
   // The upper edge of the bin that holds the q-quantile (nearest rank): never below the true value.

@@ -182,12 +182,12 @@ void printHealth()
       if (valueOf(s, p + "inputs total") == "-") continue;
       std::printf(
           "    %-9s p50 %5s  p99 %5s  max %5s ms | p50 %5s  p99 %5s  max %5s ms; %s of %s clouds answered, %s "
-          "lost\n",
+          "lost, %s before the first\n",
           out, valueOf(s, p + "p50 (ms)").c_str(), valueOf(s, p + "p99 (ms)").c_str(),
           valueOf(s, p + "max (ms)").c_str(), valueOf(s, p + "p50 total (ms)").c_str(),
           valueOf(s, p + "p99 total (ms)").c_str(), valueOf(s, p + "max total (ms)").c_str(),
           valueOf(s, p + "answered total").c_str(), valueOf(s, p + "inputs total").c_str(),
-          valueOf(s, p + "lost total").c_str());
+          valueOf(s, p + "lost total").c_str(), valueOf(s, p + "before the first answer total").c_str());
     }
   }
 }

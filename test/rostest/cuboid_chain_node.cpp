@@ -22,6 +22,8 @@
 #include <tf2_eigen/tf2_eigen.h>
 #include <tf2_ros/transform_broadcaster.h>
 
+#include <boost/make_shared.hpp>
+
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -101,6 +103,8 @@ protected:
     g_rects.subscribe(per, "rectangles");
     g_cuboids.subscribe(per, "cuboids");
     g_diagnostics.subscribe(per, "/diagnostics", 1000);
+    ASSERT_TRUE(g_loader->load("/perception/latency_probe", "substation_perception/LatencyProbe",
+                               {{"/perception/points", "/camera/points"}}, {}));
     load("/camera/simulated_camera", "SimulatedCamera");
     ros::WallDuration(6.0).sleep();  // ~60 frames at 10 Hz
   }
@@ -157,6 +161,28 @@ TEST_F(CuboidChain, EveryStageReportsItsHealthOnDiagnostics)
   const auto server = statusesOf("/perception/fit_cuboids_server: FitCuboidsServer");
   ASSERT_FALSE(server.empty());
   EXPECT_EQ(server.back().level, diagnostic_msgs::DiagnosticStatus::OK) << server.back().message;
+}
+
+TEST_F(CuboidChain, LatencyProbeMatchesEveryCloudToItsCuboids)
+{
+  const auto statuses = statusesOf("/perception/latency_probe");
+  ASSERT_GE(statuses.size(), 3u);
+  const diagnostic_msgs::DiagnosticStatus& last = statuses.back();
+  EXPECT_EQ(last.level, diagnostic_msgs::DiagnosticStatus::OK) << last.message;
+  const auto figure = [&](const std::string& key)
+  { return std::atof(valueOf(last, "points->cuboids " + key).c_str()); };
+  const double inputs = figure("inputs total"), answered = figure("answered total"), lost = figure("lost total");
+  std::printf("latency probe: %.0f clouds, %.0f answered, %.0f lost; p50 %.1f ms, p99 %.1f ms, max %.1f ms\n", inputs,
+              answered, lost, figure("p50 total (ms)"), figure("p99 total (ms)"), figure("max total (ms)"));
+  EXPECT_GE(inputs, 30.0);
+  EXPECT_GE(answered, inputs - 3.0);  // the last may be in flight
+  EXPECT_LE(answered + lost, inputs);
+  EXPECT_EQ(figure("outputs without input total"), 0.0);
+  EXPECT_GT(figure("p50 total (ms)"), 0.0);
+  EXPECT_LE(figure("p50 total (ms)"), figure("p99 total (ms)"));
+  EXPECT_LE(figure("p99 total (ms)"), figure("max total (ms)"));
+  // Nothing publishes distances here: the probe leaves that output out instead of reporting every cloud lost.
+  EXPECT_EQ(valueOf(last, "points->distances inputs total"), "");
 }
 
 TEST_F(CuboidChain, FittedCuboidsMatchTheGroundTruth)
@@ -617,6 +643,75 @@ TEST(Track, WithUpFrameTheTrackFollowsTheCameraTurningAway)
   ASSERT_TRUE(cut != nullptr);
   EXPECT_TRUE(cut->face_from_track);
   EXPECT_LT(rotationErrorDeg(*cut, R1), 0.01) << cut->face;
+}
+
+TEST(Overload, ABurstFasterThanTheChainEndsWithTheNewestFrameAndCountsEveryDrop)
+{
+  // A third chain in /burst, fed zero-copy from this process with N frames at once: more than the chain can take
+  // before the next arrives. Newest wins: the last frame is always fitted, results come in order, and every frame
+  // is either answered or counted as dropped by a stage (queues deep enough that roscpp itself drops none).
+  const int n = 20;
+  for (const char* s : {"mask_crop", "plane_segmentation", "axis_search", "cuboid_pose"})
+  {
+    ros::NodeHandle pnh(std::string("/burst/") + s);
+    pnh.setParam("lazy", false);
+    pnh.setParam("queue_size", 2 * n);
+  }
+  load("/burst/mask_crop", "MaskCrop");
+  load("/burst/plane_segmentation", "PlaneSegmentation");
+  load("/burst/axis_search", "AxisSearch");
+  load("/burst/cuboid_pose", "CuboidPose");
+  ros::NodeHandle nh("/burst");
+  ros::Publisher points = nh.advertise<sensor_msgs::PointCloud2>("points", 2 * n);
+  ros::Publisher seg = nh.advertise<sp::InstanceSegmentation>("segmentation", 2 * n);
+  Recorder<sp::CuboidArray> cuboids;
+  cuboids.subscribe(nh, "cuboids");
+  ros::WallDuration(1.0).sleep();
+
+  const auto clouds = g_cloud.snapshot();
+  const auto segs = g_seg.byStamp();
+  sensor_msgs::PointCloud2ConstPtr cloud;
+  sp::InstanceSegmentationConstPtr labels;
+  for (auto it = clouds.rbegin(); it != clouds.rend() && !cloud; ++it)
+    if (segs.count((*it)->header.stamp.toSec()) && segs.at((*it)->header.stamp.toSec())->detections.size() >= 2)
+    {
+      cloud = *it;
+      labels = segs.at(cloud->header.stamp.toSec());
+    }
+  ASSERT_TRUE(cloud != nullptr);
+  std::vector<sensor_msgs::PointCloud2Ptr> frames;
+  std::vector<sp::InstanceSegmentationPtr> masks;
+  for (int i = 0; i < n; ++i)  // copied first, so that the burst itself is only pointers
+  {
+    frames.push_back(boost::make_shared<sensor_msgs::PointCloud2>(*cloud));
+    masks.push_back(boost::make_shared<sp::InstanceSegmentation>(*labels));
+    frames.back()->header.stamp = masks.back()->header.stamp = masks.back()->labels.header.stamp =
+        ros::Time(2000.0 + 0.1 * i);
+  }
+  for (int i = 0; i < n; ++i)
+  {
+    points.publish(sensor_msgs::PointCloud2ConstPtr(frames[i]));
+    seg.publish(sp::InstanceSegmentationConstPtr(masks[i]));
+  }
+  ros::WallDuration(3.0).sleep();  // the chain done, and a health report after it
+
+  const auto got = cuboids.snapshot();
+  ASSERT_FALSE(got.empty());
+  for (std::size_t i = 1; i < got.size(); ++i) EXPECT_LT(got[i - 1]->header.stamp, got[i]->header.stamp);
+  EXPECT_EQ(got.back()->header.stamp, ros::Time(2000.0 + 0.1 * (n - 1))) << "the newest frame was not fitted";
+  EXPECT_FALSE(got.back()->cuboids.empty());
+  long long dropped = 0;
+  for (const char* name : {"/burst/mask_crop: MaskCrop", "/burst/plane_segmentation: PlaneSegmentation",
+                           "/burst/axis_search: AxisSearch", "/burst/cuboid_pose: CuboidPose"})
+  {
+    const auto statuses = statusesOf(name);
+    ASSERT_FALSE(statuses.empty()) << name;
+    const long long d = std::atoll(valueOf(statuses.back(), "dropped total").c_str());
+    std::printf("%s: %lld dropped (%s)\n", name, d, valueOf(statuses.back(), "last drop reason").c_str());
+    dropped += d;
+  }
+  std::printf("burst of %d frames: %zu answered, %lld dropped\n", n, got.size(), dropped);
+  EXPECT_EQ(static_cast<long long>(got.size()) + dropped, n) << "frames neither answered nor counted as dropped";
 }
 
 TEST(CameraRestart, TheChainResumesByItselfWhenTheCameraStopsAndRestarts)

@@ -15,10 +15,11 @@ namespace core
 {
 struct LatencyFigures
 {
-  long long inputs = 0;     ///< inputs seen
-  long long matched = 0;    ///< outputs that found their input
-  long long lost = 0;       ///< inputs with no output within the timeout
-  long long unmatched = 0;  ///< outputs whose input was never seen (or had expired)
+  long long inputs = 0;        ///< inputs seen
+  long long matched = 0;       ///< outputs that found their input
+  long long lost = 0;          ///< inputs with no output within the timeout, once outputs have begun
+  long long before_first = 0;  ///< inputs that expired before the first output: the chain not connected yet
+  long long unmatched = 0;     ///< outputs whose input was never seen (or had expired)
   double p50_ms = -1.0, p90_ms = -1.0, p99_ms = -1.0, max_ms = -1.0;  ///< of the matched ones; -1: none yet
 };
 
@@ -43,11 +44,12 @@ public:
 private:
   struct Counts
   {
-    long long inputs = 0, matched = 0, lost = 0, unmatched = 0;
+    long long inputs = 0, matched = 0, lost = 0, unmatched = 0, before_first = 0;
     double max_ms = -1.0;
     std::vector<std::uint32_t> histogram;
   };
   void record(double latency_ms);
+  void expireOne();
   static LatencyFigures figures(const Counts& c);
 
   double timeout_s_;

@@ -49,6 +49,7 @@ diagnostic_msgs::DiagnosticStatus latencyStatus(const std::string& name, const s
     add(&s, p + "inputs total", std::to_string(r.total.inputs));
     add(&s, p + "answered total", std::to_string(r.total.matched));
     add(&s, p + "lost total", std::to_string(r.total.lost));
+    add(&s, p + "before the first answer total", std::to_string(r.total.before_first));
     add(&s, p + "outputs without input total", std::to_string(r.total.unmatched));
     std::string problem;
     if (r.window.lost > 0 && r.window.matched == 0)
@@ -60,6 +61,11 @@ diagnostic_msgs::DiagnosticStatus latencyStatus(const std::string& name, const s
     {
       s.level = std::max<unsigned char>(s.level, diagnostic_msgs::DiagnosticStatus::WARN);
       problem = r.output + ": " + std::to_string(r.window.lost) + " inputs lost";
+    }
+    else if (r.window.before_first > 0)
+    {
+      s.level = std::max<unsigned char>(s.level, diagnostic_msgs::DiagnosticStatus::WARN);
+      problem = r.output + ": none yet for " + std::to_string(r.total.before_first) + " inputs";
     }
     else if (r.window.p99_ms > warn_p99_ms)
     {

@@ -1,5 +1,6 @@
 // LatencyTracker: outputs matched to their inputs by stamp, percentiles within a bin (0.1 ms) of the exact ones,
-// inputs without an output counted as lost after the timeout, outputs without an input counted apart, windows.
+// inputs without an output counted as lost after the timeout (before the first output: not connected yet), outputs
+// without an input counted apart, windows.
 #include "substation_perception/common/latency_tracker.h"
 
 #include <gtest/gtest.h>
@@ -62,8 +63,10 @@ TEST(LatencyTracker, InputsWithoutOutputAreLostAfterTheTimeoutAndStrayOutputsCou
 TEST(LatencyTracker, WindowsStartAfreshTheTotalKeepsAll)
 {
   sp::core::LatencyTracker t(1.0, 4);
-  for (int i = 0; i < 6; ++i) t.input(i, i * 0.01);  // 6 inputs, room for 4: the two oldest are lost
-  EXPECT_EQ(t.takeWindow().lost, 2);
+  for (int i = 0; i < 6; ++i) t.input(i, i * 0.01);  // 6 inputs, room for 4: the two oldest go
+  const sp::core::LatencyFigures first = t.takeWindow();
+  EXPECT_EQ(first.before_first, 2);  // no output yet: the chain is not connected, that is not a loss
+  EXPECT_EQ(first.lost, 0);
   const sp::core::LatencyFigures empty = t.takeWindow();
   EXPECT_EQ(empty.inputs, 0);
   EXPECT_EQ(empty.p50_ms, -1.0);
@@ -71,4 +74,7 @@ TEST(LatencyTracker, WindowsStartAfreshTheTotalKeepsAll)
   EXPECT_EQ(t.takeWindow().matched, 1);
   EXPECT_EQ(t.total().inputs, 6);
   EXPECT_EQ(t.total().matched, 1);
+  for (int i = 6; i < 11; ++i) t.input(i, 0.3);  // after the first output an input pushed out is lost
+  EXPECT_EQ(t.total().lost, 4);                  // 2, 3, 4 (still pending) and 6 make room for 7 to 10
+  EXPECT_EQ(t.total().before_first, 2);
 }
