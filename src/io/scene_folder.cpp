@@ -105,6 +105,35 @@ std::vector<double> numbers(const YAML::Node& node, const std::string& path, con
 /// more points than the file holds allocated gigabytes (scripts/fuzz, fuzz_scene_folder: 2.3 GB from a 6 kB file). The
 /// header's numbers are checked against the file first: at most 16 M points (4096 x 4096), and for ascii and binary
 /// data the bytes they need at the least.
+/// A scene folder's PNG, decoded by OpenCV only once it is known to be a PNG of a sane size: cv::imread picks its
+/// decoder from the content, so a file named .png could reach any of OpenCV's readers (BMP, Sun raster, PxM, HDR,
+/// ...), the less-fuzzed ones included (fuzz_scene_folder found the heap overwritten by a reader that is not
+/// instrumented); and a PNG's header alone makes OpenCV allocate what it claims.
+cv::Mat readPng(const std::string& path, int flags)
+{
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw ConfigError(path, "cannot be read (missing, or no permission)");
+  const std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  static const char kSignature[] = "\x89PNG\r\n\x1a\n";
+  if (bytes.size() < 33 || bytes.compare(0, 8, kSignature, 8) != 0 || bytes.compare(12, 4, "IHDR") != 0)
+    throw ConfigError(path, "not a PNG file (the scene folder's images are PNGs)");
+  const auto be32 = [&](std::size_t at)
+  {
+    return static_cast<std::uint32_t>(static_cast<unsigned char>(bytes[at])) << 24 |
+           static_cast<std::uint32_t>(static_cast<unsigned char>(bytes[at + 1])) << 16 |
+           static_cast<std::uint32_t>(static_cast<unsigned char>(bytes[at + 2])) << 8 |
+           static_cast<std::uint32_t>(static_cast<unsigned char>(bytes[at + 3]));
+  };
+  const std::uint64_t width = be32(16), height = be32(20);
+  if (width == 0 || height == 0 || width * height > (16u << 20))
+    throw ConfigError(path, "PNG of " + std::to_string(width) + "x" + std::to_string(height) +
+                                " pixels: not a camera's image (at most 16 M pixels)");
+  const cv::Mat buffer(1, static_cast<int>(bytes.size()), CV_8U, const_cast<char*>(bytes.data()));
+  cv::Mat image = cv::imdecode(buffer, flags);
+  if (image.empty()) throw ConfigError(path, "cannot be decoded as a PNG");
+  return image;
+}
+
 void checkPcdSize(const std::string& path)
 {
   std::ifstream in(path, std::ios::binary | std::ios::ate);
@@ -213,8 +242,7 @@ void readCloud(const std::string& path, SceneFolder& scene)
 
 void readDepthPng(const std::string& path, SceneFolder& scene)
 {
-  const cv::Mat image = cv::imread(path, cv::IMREAD_UNCHANGED);
-  if (image.empty()) throw ConfigError(path, "cannot be read as an image");
+  const cv::Mat image = readPng(path, cv::IMREAD_UNCHANGED);
   if (image.channels() != 1 || image.depth() != CV_16U)
     throw ConfigError(path, "must be a single-channel 16-bit PNG of millimetres");
   if (image.rows <= 1) throw ConfigError(path, "is not organized (one row)");
@@ -239,8 +267,7 @@ void depthToPoints(const std::string& directory, SceneFolder& scene)
   }
   const std::string color = join(directory, "color.png");
   if (!fileExists(color)) return;
-  const cv::Mat image = cv::imread(color, cv::IMREAD_COLOR);  // BGR
-  if (image.empty()) throw ConfigError(color, "cannot be read as an image");
+  const cv::Mat image = readPng(color, cv::IMREAD_COLOR);  // BGR
   if (image.cols != scene.width || image.rows != scene.height)
   {
     std::ostringstream s;
@@ -261,8 +288,7 @@ void depthToPoints(const std::string& directory, SceneFolder& scene)
 void readLabels(const std::string& path, SceneFolder& scene)
 {
   if (!fileExists(path)) throw ConfigError(path, "missing");
-  const cv::Mat image = cv::imread(path, cv::IMREAD_UNCHANGED);
-  if (image.empty()) throw ConfigError(path, "cannot be read as an image");
+  const cv::Mat image = readPng(path, cv::IMREAD_UNCHANGED);
   if (image.channels() != 1) throw ConfigError(path, "must be a single-channel image");
   if (image.depth() != CV_8U && image.depth() != CV_16U) throw ConfigError(path, "must be 8- or 16-bit");
   if (image.cols != scene.width || image.rows != scene.height)

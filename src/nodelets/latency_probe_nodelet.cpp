@@ -17,6 +17,7 @@
 #include <boost/thread/mutex.hpp>
 
 #include <memory>
+#include <stdexcept>
 
 namespace substation_perception
 {
@@ -32,9 +33,9 @@ private:
     pnh.param("warn_p99_ms", warn_p99_ms_, warn_p99_ms_);
     if (!(timeout > 0.0) || !(warn_p99_ms_ > 0.0))
     {
-      NODELET_ERROR("LatencyProbe: ~timeout (%g s) and ~warn_p99_ms (%g) must be > 0; not started", timeout,
+      NODELET_ERROR("LatencyProbe not started: ~timeout (%g s) and ~warn_p99_ms (%g) must be > 0", timeout,
                     warn_p99_ms_);
-      return;
+      throw std::invalid_argument("LatencyProbe: bad parameters");  // the load fails, as the stages' do
     }
     cuboids_.reset(new core::LatencyTracker(timeout));
     distances_.reset(new core::LatencyTracker(timeout));

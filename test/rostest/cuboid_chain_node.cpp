@@ -550,6 +550,13 @@ TEST(BadParameters, CuboidPoseRefusesAQueueOfNoneAndANegativeTrackTimeout)
   EXPECT_TRUE(g_log.saw(rosgraph_msgs::Log::ERROR, "CuboidPose not started", "track_timeout"));
 }
 
+TEST(BadParameters, LatencyProbeRefusesANonPositiveTimeout)
+{
+  ros::NodeHandle("/refused/latency_probe").setParam("timeout", 0.0);
+  EXPECT_FALSE(g_loader->load("/refused/latency_probe", "substation_perception/LatencyProbe", ros::M_string(), {}));
+  EXPECT_TRUE(g_log.saw(rosgraph_msgs::Log::ERROR, "LatencyProbe not started", "~timeout"));
+}
+
 TEST(Track, AnEarlierWholeViewPicksTheFaceOfACutOne)
 {
   load("/track/cuboid_pose", "CuboidPose");

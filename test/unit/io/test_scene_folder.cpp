@@ -73,7 +73,7 @@ sp::SceneFolder sampleScene()
   return s;
 }
 
-void expectErrorNaming(const std::string& dir, const std::string& file)
+void expectErrorNaming(const std::string& dir, const std::string& file, const std::string& why = "")
 {
   try
   {
@@ -83,6 +83,7 @@ void expectErrorNaming(const std::string& dir, const std::string& file)
   catch (const sp::ConfigError& e)
   {
     EXPECT_NE(std::string(e.what()).find(file), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find(why), std::string::npos) << e.what();
   }
 }
 }  // namespace
@@ -180,6 +181,32 @@ TEST(SceneFolder, ErrorsNameTheFile)
   ASSERT_TRUE(cv::imwrite(small + "/depth.png", cv::Mat(s.height, s.width, CV_16UC1, cv::Scalar(1500))));
   ASSERT_TRUE(cv::imwrite(small + "/color.png", cv::Mat(4, 4, CV_8UC3, cv::Scalar(0, 0, 0))));
   expectErrorNaming(small, "color.png");
+}
+
+TEST(SceneFolder, ImagesMustBePngsOfACamerasSize)
+{
+  // cv::imread would pick any of OpenCV's decoders from the content: only PNGs reach it, and only of a sane size.
+  const TempDir tmp;
+  const sp::SceneFolder s = sampleScene();
+  const std::string bmp = tmp.path() + "/bmp";
+  sp::writeSceneFolder(bmp, s);
+  ASSERT_TRUE(cv::imwrite(bmp + "/labels.bmp", cv::Mat(s.height, s.width, CV_8UC1, cv::Scalar(0))));
+  ASSERT_EQ(std::rename((bmp + "/labels.bmp").c_str(), (bmp + "/labels.png").c_str()), 0);
+  expectErrorNaming(bmp, "labels.png", "not a PNG file");
+
+  const std::string huge = tmp.path() + "/huge";
+  sp::writeSceneFolder(huge, s);
+  {
+    // A valid PNG whose IHDR claims 100000 x 100000 pixels (the CRC is not checked before the size).
+    std::ifstream in(huge + "/labels.png", std::ios::binary);
+    std::string png((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    ASSERT_GT(png.size(), 24u);
+    const char dims[8] = {0, 1, static_cast<char>(0x86), static_cast<char>(0xa0),
+                          0, 1, static_cast<char>(0x86), static_cast<char>(0xa0)};
+    png.replace(16, 8, dims, 8);
+    std::ofstream(huge + "/labels.png", std::ios::binary) << png;
+  }
+  expectErrorNaming(huge, "labels.png", "100000x100000 pixels");
 }
 
 TEST(SceneFolder, ReadsADepthPngFolderInPlace)
