@@ -10,6 +10,7 @@
 
 #include <sys/stat.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <cmath>
 #include <cstdint>
@@ -134,48 +135,79 @@ cv::Mat readPng(const std::string& path, int flags)
   return image;
 }
 
-void checkPcdSize(const std::string& path)
+/// The PCD header as the format defines it, checked before PCL reads the file: PCL parses line by line and acts on
+/// each (sizes, offsets, allocation), so a header with repeated, missing or misordered lines left its buffer and its
+/// writes inconsistent (fuzz_scene_folder: bytes written past the cloud's buffer by PCL's ASCII reader, which ASan
+/// does not instrument; a huge POINTS allocated gigabytes; COUNT -1 spun for seconds).
+void checkPcdHeader(const std::string& path)
 {
   std::ifstream in(path, std::ios::binary | std::ios::ate);
   const double file_bytes = static_cast<double>(in.tellg());
   in.seekg(0);
-  double width = 0.0, height = 0.0, declared = 0.0, point_bytes = 0.0, values = 0.0;
+  static const std::vector<std::string> kOrder = {"VERSION", "FIELDS", "SIZE",      "TYPE",   "COUNT",
+                                                  "WIDTH",   "HEIGHT", "VIEWPOINT", "POINTS", "DATA"};
+  std::size_t next = 0;  // the next keyword allowed in kOrder
+  std::vector<std::string> fields, types;
   std::vector<double> sizes, counts;
+  double width = 0.0, height = 0.0, points = 0.0;
   std::string line, data;
   for (int n = 0; n < 64 && data.empty() && std::getline(in, line); ++n)
   {
     std::istringstream ls(line);
     std::string key;
-    ls >> key;
+    if (!(ls >> key) || key[0] == '#') continue;
+    const auto at = std::find(kOrder.begin() + static_cast<long>(next), kOrder.end(), key);
+    if (at == kOrder.end())
+      throw ConfigError(path, "PCD header line '" + key +
+                                  "' unknown, repeated or out of order (VERSION FIELDS SIZE "
+                                  "TYPE COUNT WIDTH HEIGHT VIEWPOINT POINTS DATA, each once)");
+    next = static_cast<std::size_t>(at - kOrder.begin()) + 1;
+    std::string word;
     double v = 0.0;
-    // A header may repeat a line: PCL allocates at each, so the largest counts.
-    if (key == "WIDTH" && ls >> v)
-      width = std::max(width, v);
-    else if (key == "HEIGHT" && ls >> v)
-      height = std::max(height, v);
-    else if (key == "POINTS" && ls >> v)
-      declared = std::max(declared, v);
+    if (key == "FIELDS")
+      while (ls >> word) fields.push_back(word);
+    else if (key == "TYPE")
+      while (ls >> word) types.push_back(word);
     else if (key == "SIZE")
       while (ls >> v) sizes.push_back(v);
     else if (key == "COUNT")
       while (ls >> v) counts.push_back(v);
+    else if (key == "WIDTH")
+      ls >> width;
+    else if (key == "HEIGHT")
+      ls >> height;
+    else if (key == "POINTS")
+      ls >> points;
     else if (key == "DATA")
       ls >> data;
   }
-  for (const double v : sizes)
+  if (data != "ascii" && data != "binary" && data != "binary_compressed")
+    throw ConfigError(path, "not a PCD file (no DATA ascii / binary / binary_compressed line)");
+  if (fields.empty() || sizes.size() != fields.size() || types.size() != fields.size() ||
+      (!counts.empty() && counts.size() != fields.size()))
+    throw ConfigError(path, "PCD header: FIELDS, SIZE, TYPE (and COUNT) must name the same number of fields");
+  for (std::size_t k = 0; k < fields.size(); ++k)
+  {
+    const double v = sizes[k];
     if (!(v == 1.0 || v == 2.0 || v == 4.0 || v == 8.0)) throw ConfigError(path, "SIZE: each must be 1, 2, 4 or 8");
+    if (types[k] != "I" && types[k] != "U" && (types[k] != "F" || v < 4.0))
+      throw ConfigError(path, "TYPE: each must be I, U or F (F of SIZE 4 or 8)");
+  }
   // PCL takes COUNT -1 as about 4 G values a field and spins over them (fuzz_scene_folder: 14 s for 124 bytes).
   for (const double v : counts)
     if (!(v >= 1.0 && v <= 65536.0)) throw ConfigError(path, "COUNT: each must be 1 to 65536");
+  if (!(width >= 1.0 && height >= 1.0) || width != std::floor(width) || height != std::floor(height) ||
+      points != width * height)
+    throw ConfigError(path, "PCD header: WIDTH and HEIGHT must be positive and POINTS their product");
+  if (!(points <= 4096.0 * 4096.0))
+    throw ConfigError(path, "WIDTH x HEIGHT or POINTS is more than 16 M points: not a camera's cloud");
+  double point_bytes = 0.0, values = 0.0;
   for (std::size_t k = 0; k < sizes.size(); ++k)
   {
     const double count = k < counts.size() ? counts[k] : 1.0;
     point_bytes += sizes[k] * count;
     values += count;
   }
-  const double points = std::max(width * height, declared);  // PCL sizes its buffer by either
-  if (!(points <= 4096.0 * 4096.0))
-    throw ConfigError(path, "WIDTH x HEIGHT or POINTS is more than 16 M points: not a camera's cloud");
   if ((data == "binary" && points * point_bytes > file_bytes) ||
       (data == "ascii" && points * values * 2.0 > file_bytes))
     throw ConfigError(path, "truncated: the header's WIDTH x HEIGHT points do not fit in the file");
@@ -184,7 +216,7 @@ void checkPcdSize(const std::string& path)
 void readCloud(const std::string& path, SceneFolder& scene)
 {
   if (!fileExists(path)) throw ConfigError(path, "missing (and no depth.png either)");
-  checkPcdSize(path);
+  checkPcdHeader(path);
   // The header first: PCL 1.13's PCDReader::read crashes on a file whose header it could not parse.
   pcl::PCDReader reader;
   pcl::PCLPointCloud2 header;
@@ -267,7 +299,12 @@ void depthToPoints(const std::string& directory, SceneFolder& scene)
   }
   const std::string color = join(directory, "color.png");
   if (!fileExists(color)) return;
-  const cv::Mat image = readPng(color, cv::IMREAD_COLOR);  // BGR
+  // Decoded as stored and converted here: OpenCV's IMREAD_COLOR conversions run in its uninstrumented code, where
+  // fuzz_scene_folder saw three bytes written past a buffer.
+  const cv::Mat stored = readPng(color, cv::IMREAD_UNCHANGED);
+  if (stored.depth() != CV_8U || (stored.channels() != 1 && stored.channels() != 3 && stored.channels() != 4))
+    throw ConfigError(color, "must be an 8-bit grey, RGB or RGBA PNG");
+  const cv::Mat& image = stored;
   if (image.cols != scene.width || image.rows != scene.height)
   {
     std::ostringstream s;
@@ -277,7 +314,9 @@ void depthToPoints(const std::string& directory, SceneFolder& scene)
   for (int v = 0; v < image.rows; ++v)
     for (int u = 0; u < image.cols; ++u)
     {
-      const cv::Vec3b bgr = image.at<cv::Vec3b>(v, u);
+      const std::uint8_t* px = image.ptr<std::uint8_t>(v) + static_cast<std::size_t>(u) * image.channels();
+      const std::uint8_t grey = px[0];
+      const cv::Vec3b bgr = image.channels() == 1 ? cv::Vec3b(grey, grey, grey) : cv::Vec3b(px[0], px[1], px[2]);
       const std::uint32_t rgb = (static_cast<std::uint32_t>(bgr[2]) << 16) | (static_cast<std::uint32_t>(bgr[1]) << 8) |
                                 static_cast<std::uint32_t>(bgr[0]);
       std::memcpy(&scene.points[4 * (static_cast<std::size_t>(v) * scene.width + u) + 3], &rgb, sizeof(rgb));

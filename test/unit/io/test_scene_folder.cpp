@@ -183,6 +183,30 @@ TEST(SceneFolder, ErrorsNameTheFile)
   expectErrorNaming(small, "color.png");
 }
 
+TEST(SceneFolder, PcdHeadersMustHaveEachLineOnceInOrder)
+{
+  // PCL acts on each header line as it comes: a repeated or misplaced one left its buffer smaller than its writes.
+  const TempDir tmp;
+  const sp::SceneFolder s = sampleScene();
+  const auto edited = [&](const std::string& name, const std::string& from, const std::string& to)
+  {
+    const std::string dir = tmp.path() + "/" + name;
+    sp::writeSceneFolder(dir, s);
+    std::ifstream in(dir + "/cloud.pcd", std::ios::binary);
+    std::string pcd((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    const std::size_t at = pcd.find(from);
+    EXPECT_NE(at, std::string::npos) << from;
+    if (at != std::string::npos) pcd.replace(at, from.size(), to);
+    std::ofstream(dir + "/cloud.pcd", std::ios::binary) << pcd;
+    return dir;
+  };
+  expectErrorNaming(edited("repeated", "\nDATA", "\nWIDTH 99999\nDATA"), "cloud.pcd", "repeated or out of order");
+  expectErrorNaming(edited("order", "\nWIDTH", "\nDATA binary\nWIDTH"), "cloud.pcd", "PCD header");
+  expectErrorNaming(edited("points", "\nPOINTS ", "\nPOINTS 1"), "cloud.pcd", "POINTS their product");
+  expectErrorNaming(edited("sizes", "\nSIZE 4", "\nSIZE 4 4"), "cloud.pcd", "same number of fields");
+  EXPECT_NO_THROW(sp::readSceneFolder(edited("comment", "\nFIELDS", "\n# a comment\nFIELDS")));
+}
+
 TEST(SceneFolder, ImagesMustBePngsOfACamerasSize)
 {
   // cv::imread would pick any of OpenCV's decoders from the content: only PNGs reach it, and only of a sane size.
