@@ -108,8 +108,7 @@ std::vector<double> numbers(const YAML::Node& node, const std::string& path, con
 /// data the bytes they need at the least.
 /// A scene folder's PNG, decoded by OpenCV only once it is known to be a PNG of a sane size: cv::imread picks its
 /// decoder from the content, so a file named .png could reach any of OpenCV's readers (BMP, Sun raster, PxM, HDR,
-/// ...), the less-fuzzed ones included (fuzz_scene_folder found the heap overwritten by a reader that is not
-/// instrumented); and a PNG's header alone makes OpenCV allocate what it claims.
+/// ...), the less-fuzzed ones included; and a PNG's header alone makes OpenCV allocate what it claims.
 cv::Mat readPng(const std::string& path, int flags)
 {
   std::ifstream in(path, std::ios::binary);
@@ -136,9 +135,9 @@ cv::Mat readPng(const std::string& path, int flags)
 }
 
 /// The PCD header as the format defines it, checked before PCL reads the file: PCL parses line by line and acts on
-/// each (sizes, offsets, allocation), so a header with repeated, missing or misordered lines left its buffer and its
-/// writes inconsistent (fuzz_scene_folder: bytes written past the cloud's buffer by PCL's ASCII reader, which ASan
-/// does not instrument; a huge POINTS allocated gigabytes; COUNT -1 spun for seconds).
+/// each (sizes, offsets, allocation), so a header with repeated, missing or misordered lines can leave its buffer and
+/// its offsets inconsistent, in code ASan does not instrument (fuzz_scene_folder: a huge POINTS allocated gigabytes;
+/// COUNT -1 spun for seconds).
 void checkPcdHeader(const std::string& path)
 {
   std::ifstream in(path, std::ios::binary | std::ios::ate);
@@ -299,12 +298,11 @@ void depthToPoints(const std::string& directory, SceneFolder& scene)
   }
   const std::string color = join(directory, "color.png");
   if (!fileExists(color)) return;
-  // Decoded as stored and converted here: OpenCV's IMREAD_COLOR conversions run in its uninstrumented code, where
-  // fuzz_scene_folder saw three bytes written past a buffer.
-  const cv::Mat stored = readPng(color, cv::IMREAD_UNCHANGED);
-  if (stored.depth() != CV_8U || (stored.channels() != 1 && stored.channels() != 3 && stored.channels() != 4))
+  // Decoded as stored and converted here, so that less of the work runs in OpenCV's uninstrumented code (the open
+  // fuzz_scene_folder finding, doc/reliability.md).
+  const cv::Mat image = readPng(color, cv::IMREAD_UNCHANGED);
+  if (image.depth() != CV_8U || (image.channels() != 1 && image.channels() != 3 && image.channels() != 4))
     throw ConfigError(color, "must be an 8-bit grey, RGB or RGBA PNG");
-  const cv::Mat& image = stored;
   if (image.cols != scene.width || image.rows != scene.height)
   {
     std::ostringstream s;
