@@ -71,6 +71,9 @@ private:
     if (p_.load_on_start) services_->loadOnStart();
     const std::string& map_frame = p_.services.map_frame;
 
+    // Before the first subscription: its callbacks run on the nodelet's thread while onInit goes on.
+    health_.reset(new StageHealth(getName(), "EnclosureMap"));
+    health_reporter_.start(nh, pnh, health_.get());
     tf_buffer_.reset(new tf2_ros::Buffer(ros::Duration(30.0)));
     tf_listener_.reset(new tf2_ros::TransformListener(*tf_buffer_, nh));
 
@@ -89,8 +92,6 @@ private:
     publish_timer_ = nh.createTimer(ros::Duration(p_.publish_period), &EnclosureMapNodelet::onPublish, this);
     if (p_.autosave_period > 0.0 && !p_.services.directory.empty())
       autosave_timer_ = nh.createTimer(ros::Duration(p_.autosave_period), &EnclosureMapNodelet::onAutosave, this);
-    health_.reset(new StageHealth(getName(), "EnclosureMap"));
-    health_reporter_.start(nh, pnh, health_.get());
     NODELET_INFO("EnclosureMap: frame %s, resolution %.3f m, max range %.1f m, confirm after %d, map %s/%s",
                  map_frame.c_str(), p_.map.resolution, p_.map.max_range, p_.registry.confirm_sightings,
                  p_.services.directory.empty() ? "(no directory: not saved)" : p_.services.directory.c_str(),

@@ -68,9 +68,9 @@ private:
     }
 
     publishStaticTf();
-    timer_ = nh.createTimer(ros::Duration(1.0 / rate_), &SimulatedCameraNodelet::onTimer, this);
-    health_.reset(new StageHealth(getName(), "SimulatedCamera"));
+    health_.reset(new StageHealth(getName(), "SimulatedCamera"));  // before the timer that counts in it
     health_reporter_.start(nh, getPrivateNodeHandle(), health_.get());
+    timer_ = nh.createTimer(ros::Duration(1.0 / rate_), &SimulatedCameraNodelet::onTimer, this);
     NODELET_INFO("SimulatedCamera: scene '%s' (%zu enclosures, %zu objects), %dx%d at %.1f Hz, frame '%s'",
                  scene_file_.c_str(), renderer_->scene().enclosures().size(), renderer_->scene().objects.size(),
                  intrinsics_.width, intrinsics_.height, rate_, camera_frame_.c_str());

@@ -67,15 +67,16 @@ protected:
                            });
   }
 
-  /// \brief NodeletLazy's, and then: subscribe at once when a publisher already has a subscriber. Debian 11's roscpp
-  /// (1.15.9) calls no connect callback for a subscriber in the same process that existed before the advertise (a
-  /// nodelet loaded after its consumer in one manager), so NodeletLazy alone would never subscribe there.
+  /// \brief The end of onInit: from here on a subscriber of an output subscribes the inputs. NodeletLazy's, and then:
+  /// subscribe at once when a publisher already has a subscriber. Debian 11's roscpp (1.15.9) calls no connect
+  /// callback for a subscriber in the same process that existed before the advertise (a nodelet loaded after its
+  /// consumer in one manager), and the callbacks that came before this point were ignored (connectionCallback).
   void onInitPostProcess() override
   {
     NodeletLazy::onInitPostProcess();
-    if (!lazy_) return;
     boost::mutex::scoped_lock lock(connection_mutex_);
-    if (connection_status_ == nodelet_topic_tools::SUBSCRIBED) return;
+    started_ = true;
+    if (!lazy_ || connection_status_ == nodelet_topic_tools::SUBSCRIBED) return;
     for (const ros::Publisher& pub : publishers_)
       if (pub.getNumSubscribers() > 0)
       {
@@ -89,6 +90,22 @@ protected:
   KeyedThrottle throttle_;
   std::unique_ptr<StageHealth> health_;  // before the reporter: its timer stops first
   HealthReporter health_reporter_;
+
+private:
+  /// roscpp queues a connect callback at the advertise, and the nodelet's other threads run it while onInit is still
+  /// setting up what subscribe() and the frames need (the health, the reconfigure server): a stage subscribed then
+  /// counted no input (the 20-minute soak: BoxDepth "no input yet" with 35,955 outputs). Until onInitPostProcess the
+  /// callbacks are ignored; it subscribes for the subscribers that came meanwhile.
+  void connectionCallback(const ros::SingleSubscriberPublisher& pub) override
+  {
+    {
+      boost::mutex::scoped_lock lock(connection_mutex_);
+      if (!started_) return;
+    }
+    NodeletLazy::connectionCallback(pub);
+  }
+
+  bool started_ = false;  // guarded by connection_mutex_
 };
 
 }  // namespace substation_perception

@@ -60,14 +60,13 @@ protected:
   {
     upstream_sub_.subscribe(*nh_, upstream_topic_, queue_size_);
     // The upstream results are the stage's inputs (a slower upstream is not a drop); one whose points never come
-    // is dropped by the sync once more than its queue wait.
+    // is dropped by the sync once more than its queue wait. subscribe() runs after onInit (StageNodelet), whose
+    // startHealth made the health.
     if (health_)
-    {
       health_->setUnmatched(queue_size_, "no " + std::string(depth_input_ ? "depth image" : "cloud") +
                                              " with the stamp of the " + upstream_topic_ + " result (sync)");
-      count_connection_ =
-          upstream_sub_.registerCallback(boost::bind(&SyncedCloudStage::countUpstream, this, boost::placeholders::_1));
-    }
+    count_connection_ =
+        upstream_sub_.registerCallback(boost::bind(&SyncedCloudStage::countUpstream, this, boost::placeholders::_1));
     if (depth_input_)
     {
       depth_sub_.subscribe(*nh_, "depth", queue_size_);
@@ -154,7 +153,10 @@ protected:
   int queue_size_ = 10;
 
 private:
-  void countUpstream(const UpstreamConstPtr&) { health_->input(); }
+  void countUpstream(const UpstreamConstPtr&)
+  {
+    if (health_) health_->input();
+  }
 
   void onPair(const CloudConstPtr& cloud, const UpstreamConstPtr& upstream)
   {
