@@ -273,6 +273,20 @@ if(CATKIN_ENABLE_TESTING)
   # -D${PROJECT_NAME}_FUZZ=ON; in every other build each replays its corpus (seeds and the regression inputs of
   # crashes found) as a test, in seconds.
   option(${PROJECT_NAME}_FUZZ "Build test/fuzz as libFuzzer targets (clang)" OFF)
+  # A developer's check: PCL's PCD reader compiled from a PCL source tree of the installed version into
+  # fuzz_scene_folder, so that ASan sees its writes (the installed library is not instrumented: the PCL 1.13 overrun
+  # of regression-pcd-header-after-data showed only as damaged heap metadata). scripts/fuzz: SP_FUZZ_PCL_SOURCE.
+  set(${PROJECT_NAME}_FUZZ_PCL_SOURCE "" CACHE PATH "PCL source tree (of PCL ${PCL_VERSION}) for fuzz_scene_folder")
+  if(${PROJECT_NAME}_FUZZ AND ${PROJECT_NAME}_FUZZ_PCL_SOURCE)
+    set(pcl_src ${${PROJECT_NAME}_FUZZ_PCL_SOURCE})
+    file(STRINGS ${pcl_src}/CMakeLists.txt pcl_project REGEX "^project\\(PCL VERSION")
+    string(REGEX REPLACE ".*VERSION ([0-9.]+).*" "\\1" pcl_src_version "${pcl_project}")
+    if(NOT pcl_src_version VERSION_EQUAL PCL_VERSION)
+      message(FATAL_ERROR "${pcl_src} is PCL '${pcl_src_version}', the installed PCL is ${PCL_VERSION}: check out "
+                          "pcl-${PCL_VERSION}")
+    endif()
+    message(STATUS "fuzz_scene_folder: PCL's PCD reader from ${pcl_src} (${pcl_src_version}), instrumented")
+  endif()
   file(GLOB SP_FUZZ_TARGETS CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/test/fuzz/fuzz_*.cpp)
   foreach(fuzz_src ${SP_FUZZ_TARGETS})
     get_filename_component(fuzz_name ${fuzz_src} NAME_WE)
@@ -280,6 +294,13 @@ if(CATKIN_ENABLE_TESTING)
       add_executable(${fuzz_name} ${fuzz_src})
       target_compile_options(${fuzz_name} PRIVATE -fsanitize=fuzzer)
       target_link_libraries(${fuzz_name} -fsanitize=fuzzer)
+      if(fuzz_name STREQUAL "fuzz_scene_folder" AND ${PROJECT_NAME}_FUZZ_PCL_SOURCE)
+        # The executable's definitions take the place of libpcl_io's (the static io library calls them).
+        target_sources(${fuzz_name} PRIVATE ${pcl_src}/io/src/pcd_io.cpp)
+        set_source_files_properties(${pcl_src}/io/src/pcd_io.cpp PROPERTIES COMPILE_OPTIONS -w)  # not our code
+        target_include_directories(${fuzz_name} SYSTEM BEFORE PRIVATE ${pcl_src}/io/include)
+        target_include_directories(${fuzz_name} SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
+      endif()
     else()
       add_executable(${fuzz_name} ${fuzz_src} ${PROJECT_SOURCE_DIR}/test/fuzz/replay_main.cpp)
       add_test(NAME ${fuzz_name}_corpus COMMAND ${fuzz_name} ${PROJECT_SOURCE_DIR}/test/fuzz/corpus/${fuzz_name})

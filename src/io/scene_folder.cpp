@@ -182,6 +182,24 @@ void checkPcdHeader(const std::string& path)
   }
   if (data != "ascii" && data != "binary" && data != "binary_compressed")
     throw ConfigError(path, "not a PCD file (no DATA ascii / binary / binary_compressed line)");
+  // PCL before 1.15 (Debian 12 has 1.13) reads header lines past DATA until one starts with no keyword: a SIZE or
+  // COUNT there made its points wider after their buffer was sized, and the reader wrote past it (fuzz_scene_folder;
+  // fixed upstream by PCL commit 231bf39). The lines PCL would still take as header are refused here.
+  while (std::getline(in, line))
+  {
+    if (line.empty()) continue;
+    std::istringstream ls(line);
+    std::string key;
+    ls >> key;
+    if (key.empty()) break;  // whitespace only: PCL stops here
+    if (key[0] == '#' || key.compare(0, 7, "VERSION") == 0) continue;
+    static const std::vector<std::string> kPrefixes = {"FIELDS", "COLUMNS", "SIZE",      "TYPE",   "COUNT",
+                                                       "WIDTH",  "HEIGHT",  "VIEWPOINT", "POINTS", "DATA"};
+    for (const std::string& prefix : kPrefixes)
+      if (key.compare(0, prefix.size(), prefix) == 0)
+        throw ConfigError(path, "PCD header line '" + prefix + "' after DATA: the header ends at DATA");
+    break;  // the first point
+  }
   if (fields.empty() || sizes.size() != fields.size() || types.size() != fields.size() ||
       (!counts.empty() && counts.size() != fields.size()))
     throw ConfigError(path, "PCD header: FIELDS, SIZE, TYPE (and COUNT) must name the same number of fields");

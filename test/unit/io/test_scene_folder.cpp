@@ -205,6 +205,11 @@ TEST(SceneFolder, PcdHeadersMustHaveEachLineOnceInOrder)
   expectErrorNaming(edited("points", "\nPOINTS ", "\nPOINTS 1"), "cloud.pcd", "POINTS their product");
   expectErrorNaming(edited("sizes", "\nSIZE 4", "\nSIZE 4 4"), "cloud.pcd", "same number of fields");
   EXPECT_NO_THROW(sp::readSceneFolder(edited("comment", "\nFIELDS", "\n# a comment\nFIELDS")));
+  // PCL 1.13 takes keyword lines after DATA as header too: a COUNT there widened the points past their buffer.
+  expectErrorNaming(edited("after_data", "DATA binary\n", "DATA binary\nCOUNT 1 1 1 4\n"), "cloud.pcd",
+                    "'COUNT' after DATA");
+  expectErrorNaming(edited("after_comment", "DATA binary\n", "DATA binary\n# c\n\nPOINTS 1\n"), "cloud.pcd",
+                    "'POINTS' after DATA");
 }
 
 TEST(SceneFolder, ImagesMustBePngsOfACamerasSize)
