@@ -297,7 +297,10 @@ if(CATKIN_ENABLE_TESTING)
       if(fuzz_name STREQUAL "fuzz_scene_folder" AND ${PROJECT_NAME}_FUZZ_PCL_SOURCE)
         # The executable's definitions take the place of libpcl_io's (the static io library calls them).
         target_sources(${fuzz_name} PRIVATE ${pcl_src}/io/src/pcd_io.cpp)
-        set_source_files_properties(${pcl_src}/io/src/pcd_io.cpp PROPERTIES COMPILE_OPTIONS -w)  # not our code
+        # Not our code: no warnings; and PCL's cast of an out-of-range number into an integer field (UB that x86
+        # turns into a wrong value, not a crash) is PCL's, not looked for: its memory errors are.
+        set_source_files_properties(${pcl_src}/io/src/pcd_io.cpp PROPERTIES
+          COMPILE_OPTIONS "-w;-fno-sanitize=float-cast-overflow")
         target_include_directories(${fuzz_name} SYSTEM BEFORE PRIVATE ${pcl_src}/io/include)
         target_include_directories(${fuzz_name} SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
       endif()

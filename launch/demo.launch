@@ -9,6 +9,10 @@
   <arg name="monitor" default="false" doc="print what the chain saw (headless demo)"/>
   <arg name="monitor_duration" default="20"/>
   <arg name="manager" default="perception_manager"/>
+  <!-- nodelet hands a callback to an idle worker thread, else to the one with the fewest waiting: with one thread a
+       core (nodelet's default) on 2 cores a stage's 0.5 ms frame waits behind the camera's 13 ms render and is
+       superseded (doc/reliability.md, "Latency and overload"). -->
+  <arg name="num_worker_threads" default="4" doc="the manager's worker threads (0: nodelet's default, one a core)"/>
   <arg name="box_depth" default="true" doc="also run BoxDepth on the scene's equipment"/>
   <arg name="map_directory" default="" doc="where the map is saved (autosave) and loaded at start; empty: not saved"/>
   <arg name="autosave_period" default="30.0"/>
@@ -25,6 +29,7 @@
     <arg name="manager" value="$(arg manager)"/>
     <arg name="scene" value="$(arg scene)"/>
     <arg name="rate" value="$(arg rate)"/>
+    <arg name="num_worker_threads" value="$(arg num_worker_threads)"/>
   </include>
 
   <!-- The chain's masks from a front end of the suite instead of the simulator's ground truth. -->

@@ -17,6 +17,8 @@
   <arg name="camera_ns" default="/camera" doc="the driver's namespace"/>
   <arg name="manager" default="perception_manager"/>
   <arg name="start_manager" default="true" doc="false: load into the driver's running manager (zero copy)"/>
+  <arg name="num_worker_threads" default="0"
+       doc="the manager's worker threads when it starts here (0: one a core; on 2 cores 4 is better: doc/reliability.md)"/>
   <arg name="points" default="$(arg camera_ns)/points" doc="camera:=cloud: the organized cloud"/>
   <arg name="segmentation" default="depth" doc="depth | onnx | topic"/>
   <arg name="segmentation_topic" default="$(arg camera_ns)/segmentation" doc="segmentation:=topic: its topic"/>
@@ -51,7 +53,9 @@
   <arg if="$(eval segmentation == 'onnx')" name="masks" value="/perception/network_segmentation"/>
   <arg if="$(eval segmentation == 'topic')" name="masks" value="$(arg segmentation_topic)"/>
 
-  <node if="$(arg start_manager)" pkg="nodelet" type="nodelet" name="$(arg manager)" args="manager" output="screen"/>
+  <node if="$(arg start_manager)" pkg="nodelet" type="nodelet" name="$(arg manager)" args="manager" output="screen">
+    <param if="$(eval int(num_worker_threads) > 0)" name="num_worker_threads" value="$(arg num_worker_threads)"/>
+  </node>
 
   <include if="$(eval segmentation == 'depth')" file="$(find substation_perception)/launch/depth_segmenter.launch">
     <arg name="manager" value="$(arg manager)"/>

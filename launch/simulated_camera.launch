@@ -14,9 +14,12 @@
   <arg name="shift_u_px" default="0"/>
   <arg name="drop_probability" default="0.0"/>
   <arg name="false_positives" default="0"/>
+  <arg name="num_worker_threads" default="0" doc="the manager's worker threads (0: nodelet's default, one a core)"/>
 
   <node if="$(arg start_manager)" pkg="nodelet" type="nodelet" name="$(arg manager)" args="manager"
-        output="screen" respawn="$(arg respawn)"/>
+        output="screen" respawn="$(arg respawn)">
+    <param if="$(eval int(num_worker_threads) > 0)" name="num_worker_threads" value="$(arg num_worker_threads)"/>
+  </node>
 
   <group ns="camera">
     <node pkg="nodelet" type="nodelet" name="simulated_camera"

@@ -9,7 +9,7 @@
 
 #include <diagnostic_msgs/DiagnosticArray.h>
 #include <ros/ros.h>
-#include <sensor_msgs/PointCloud2.h>
+#include <sensor_msgs/CameraInfo.h>
 
 #include <algorithm>
 #include <cmath>
@@ -240,10 +240,13 @@ int main(int argc, char** argv)
   pnh.param("duration", duration, duration);
 
   std::vector<ros::Subscriber> subs;
-  subs.push_back(subscribe<sensor_msgs::PointCloud2>(
-      nh, "camera/points",
-      [](const sensor_msgs::PointCloud2ConstPtr& m)
-      { count("camera/points (" + std::to_string(m->width) + "x" + std::to_string(m->height) + ")", 0); }));
+  // The camera's frames counted by their camera_info (published with each cloud): a subscription to the 5 MB clouds
+  // made the camera serialise each one for this process.
+  subs.push_back(subscribe<sensor_msgs::CameraInfo>(
+      nh, "camera/color/camera_info",
+      [](const sensor_msgs::CameraInfoConstPtr& m) {
+        count("camera frames (camera_info, " + std::to_string(m->width) + "x" + std::to_string(m->height) + ")", 0);
+      }));
   subs.push_back(subscribe<substation_perception::InstanceSegmentation>(
       nh, "camera/segmentation",
       [](const substation_perception::InstanceSegmentationConstPtr& m)
