@@ -193,11 +193,10 @@ void checkPcdHeader(const std::string& path)
     ls >> key;
     if (key.empty()) break;  // whitespace only: PCL stops here
     if (key[0] == '#' || key.compare(0, 7, "VERSION") == 0) continue;
-    static const std::vector<std::string> kPrefixes = {"FIELDS", "COLUMNS", "SIZE",      "TYPE",   "COUNT",
-                                                       "WIDTH",  "HEIGHT",  "VIEWPOINT", "POINTS", "DATA"};
-    for (const std::string& prefix : kPrefixes)
-      if (key.compare(0, prefix.size(), prefix) == 0)
-        throw ConfigError(path, "PCD header line '" + prefix + "' after DATA: the header ends at DATA");
+    // PCL matches each keyword (and COLUMNS, its old name of FIELDS) as a prefix.
+    for (const std::string& keyword : kOrder)
+      if (key.compare(0, keyword.size(), keyword) == 0 || key.compare(0, 7, "COLUMNS") == 0)
+        throw ConfigError(path, "PCD header line '" + key.substr(0, 9) + "' after DATA: the header ends at DATA");
     break;  // the first point
   }
   if (fields.empty() || sizes.size() != fields.size() || types.size() != fields.size() ||
