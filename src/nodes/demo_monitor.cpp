@@ -6,6 +6,7 @@
 
 #include "substation_perception/chain/cuboid_pose.h"
 #include "substation_perception/ros/common/conversions.h"
+#include "substation_perception/ros/common/subscriber_queue_stats.h"
 
 #include <diagnostic_msgs/DiagnosticArray.h>
 #include <ros/ros.h>
@@ -192,6 +193,38 @@ void printHealth()
   }
 }
 
+/// What roscpp itself dropped from full subscriber queues in each node that reports health (the stages' own
+/// counts do not include it): a line a node, and the topics with drops.
+void printQueueDrops()
+{
+  bool header = false;
+  for (const std::string& node : substation_perception::publishersOf("/diagnostics"))
+  {
+    if (node == ros::this_node::getName()) continue;
+    if (!header)
+      std::printf("  roscpp subscriber queues (getBusStats; messages pushed out of a full queue before a callback):\n");
+    header = true;
+    std::string error;
+    const auto stats = substation_perception::subscriberQueueStats(node, &error);
+    if (!error.empty())
+    {
+      std::printf("    %s: %s\n", node.c_str(), error.c_str());
+      continue;
+    }
+    long long received = 0, dropped = 0;
+    std::string topics;
+    for (const auto& s : stats)
+    {
+      received += s.received;
+      dropped += s.dropped;
+      if (s.dropped > 0) topics += "; " + s.topic + " " + std::to_string(s.dropped);
+    }
+    // The drops are all of a topic's callbacks in that node together, the messages received once a topic.
+    std::printf("    %s: roscpp queue drops %lld, %lld messages received (%zu topics)%s\n", node.c_str(), dropped,
+                received, stats.size(), topics.c_str());
+  }
+}
+
 void printSummary(double elapsed, bool final_summary)
 {
   std::printf("%s after %.1f s:\n", final_summary ? "=== demo summary" : "--- demo", elapsed);
@@ -227,6 +260,7 @@ void printSummary(double elapsed, bool final_summary)
   for (const auto& c : g_classes_seen) classes += (classes.empty() ? "" : ", ") + c;
   std::printf("  enclosures seen: %zu distinct ids, classes: %s\n", g_ids_seen.size(), classes.c_str());
   printHealth();
+  printQueueDrops();
   std::fflush(stdout);
 }
 }  // namespace
