@@ -9,6 +9,7 @@
 #include <substation_perception/SegmentArray.h>
 
 #include "cuboid_errors.h"
+#include "in_process_loader.h"
 #include "recorder.h"
 
 #include <gtest/gtest.h>
@@ -43,7 +44,7 @@ protected:
   {
     g_log.start();
     ros::NodeHandle cam("/camera"), per("/perception");
-    g_loader = new nodelet::Loader(false);
+    g_loader = makeLoader().release();
     // realsense2_camera's names: aligned_depth_to_color/image_raw and color/camera_info.
     const ros::M_string remap = {{"/perception/depth", "/camera/aligned_depth_to_color/image_raw"},
                                  {"/perception/camera_info", "/camera/color/camera_info"},
