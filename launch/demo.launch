@@ -13,6 +13,8 @@
        core (nodelet's default) on 2 cores a stage's 0.5 ms frame waits behind the camera's 13 ms render and is
        superseded (doc/reliability.md, "Latency and overload"). -->
   <arg name="num_worker_threads" default="4" doc="the manager's worker threads (0: nodelet's default, one a core)"/>
+  <arg name="malloc_mmap_threshold" default="1048576"
+       doc="bytes: the manager's buffers this large (clouds, images) get memory of their own from the system, handed back when freed (glibc's MALLOC_MMAP_THRESHOLD_; 0: glibc's default, whose threshold rises to the clouds' size: doc/reliability.md, Soak)"/>
   <arg name="box_depth" default="true" doc="also run BoxDepth on the scene's equipment"/>
   <arg name="map_directory" default="" doc="where the map is saved (autosave) and loaded at start; empty: not saved"/>
   <arg name="autosave_period" default="30.0"/>
@@ -30,6 +32,7 @@
     <arg name="scene" value="$(arg scene)"/>
     <arg name="rate" value="$(arg rate)"/>
     <arg name="num_worker_threads" value="$(arg num_worker_threads)"/>
+    <arg name="malloc_mmap_threshold" value="$(arg malloc_mmap_threshold)"/>
   </include>
 
   <!-- The chain's masks from a front end of the suite instead of the simulator's ground truth. -->

@@ -19,6 +19,8 @@
   <arg name="start_manager" default="true" doc="false: load into the driver's running manager (zero copy)"/>
   <arg name="num_worker_threads" default="0"
        doc="the manager's worker threads when it starts here (0: one a core; on 2 cores 4 is better: doc/reliability.md)"/>
+  <arg name="malloc_mmap_threshold" default="0"
+       doc="bytes, when the manager starts here: buffers this large get memory of their own from the system (glibc's MALLOC_MMAP_THRESHOLD_; 0: glibc's default; 1048576 holds the RSS flat: doc/reliability.md, Soak)"/>
   <arg name="points" default="$(arg camera_ns)/points" doc="camera:=cloud: the organized cloud"/>
   <arg name="segmentation" default="depth" doc="depth | onnx | topic"/>
   <arg name="segmentation_topic" default="$(arg camera_ns)/segmentation" doc="segmentation:=topic: its topic"/>
@@ -55,6 +57,7 @@
 
   <node if="$(arg start_manager)" pkg="nodelet" type="nodelet" name="$(arg manager)" args="manager" output="screen">
     <param if="$(eval int(num_worker_threads) > 0)" name="num_worker_threads" value="$(arg num_worker_threads)"/>
+    <env if="$(eval int(malloc_mmap_threshold) > 0)" name="MALLOC_MMAP_THRESHOLD_" value="$(arg malloc_mmap_threshold)"/>
   </node>
 
   <include if="$(eval segmentation == 'depth')" file="$(find substation_perception)/launch/depth_segmenter.launch">

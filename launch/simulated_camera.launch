@@ -15,10 +15,13 @@
   <arg name="drop_probability" default="0.0"/>
   <arg name="false_positives" default="0"/>
   <arg name="num_worker_threads" default="0" doc="the manager's worker threads (0: nodelet's default, one a core)"/>
+  <arg name="malloc_mmap_threshold" default="0"
+       doc="bytes: the manager's buffers this large get memory of their own from the system (glibc's MALLOC_MMAP_THRESHOLD_; 0: glibc's default; doc/reliability.md, Soak)"/>
 
   <node if="$(arg start_manager)" pkg="nodelet" type="nodelet" name="$(arg manager)" args="manager"
         output="screen" respawn="$(arg respawn)">
     <param if="$(eval int(num_worker_threads) > 0)" name="num_worker_threads" value="$(arg num_worker_threads)"/>
+    <env if="$(eval int(malloc_mmap_threshold) > 0)" name="MALLOC_MMAP_THRESHOLD_" value="$(arg malloc_mmap_threshold)"/>
   </node>
 
   <group ns="camera">
