@@ -167,7 +167,13 @@ TEST_F(DepthInput, ADepthImageOfAnotherEncodingGetsOneWarningAndAnEmptyResult)
   ros::Publisher depth_pub = bad.advertise<sensor_msgs::Image>("depth", 2);
   ros::Publisher info_pub = bad.advertise<sensor_msgs::CameraInfo>("camera_info", 2);
   ros::Publisher seg_pub = bad.advertise<sp::InstanceSegmentation>("segmentation", 2);
-  ros::WallDuration(1.0).sleep();
+  // MaskCrop's sync needs all three inputs connected; a fixed second was too short once under the sanitizers (a
+  // frame published before one connection existed gave no result).
+  for (int i = 0; i < 200 && (depth_pub.getNumSubscribers() == 0 || info_pub.getNumSubscribers() == 0 ||
+                              seg_pub.getNumSubscribers() == 0);
+       ++i)
+    ros::WallDuration(0.05).sleep();
+  ASSERT_GT(depth_pub.getNumSubscribers() * info_pub.getNumSubscribers() * seg_pub.getNumSubscribers(), 0u);
   for (int i = 0; i < 3; ++i)
   {
     sensor_msgs::Image depth;
@@ -195,7 +201,7 @@ TEST_F(DepthInput, ADepthImageOfAnotherEncodingGetsOneWarningAndAnEmptyResult)
     seg_pub.publish(seg);
     ros::WallDuration(0.2).sleep();
   }
-  ros::WallDuration(0.5).sleep();
+  for (int i = 0; i < 100 && out.snapshot().size() < 3; ++i) ros::WallDuration(0.05).sleep();
   const auto results = out.snapshot();
   ASSERT_EQ(results.size(), 3u);
   for (const auto& r : results)
