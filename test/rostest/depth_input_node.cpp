@@ -9,7 +9,6 @@
 #include <substation_perception/SegmentArray.h>
 
 #include "cuboid_errors.h"
-#include "in_process_loader.h"
 #include "recorder.h"
 
 #include <gtest/gtest.h>
@@ -44,7 +43,10 @@ protected:
   {
     g_log.start();
     ros::NodeHandle cam("/camera"), per("/perception");
-    g_loader = makeLoader().release();
+    // nodelet's default threads (one a core), not makeLoader()'s 4: with 4, both cameras' renders (slow under the
+    // sanitizers) run beside MaskCrop and its bad-encoding frames were superseded (2 of 3 results, twice in the
+    // full sanitized suite; never with the default in earlier runs).
+    g_loader = new nodelet::Loader(false);
     // realsense2_camera's names: aligned_depth_to_color/image_raw and color/camera_info.
     const ros::M_string remap = {{"/perception/depth", "/camera/aligned_depth_to_color/image_raw"},
                                  {"/perception/camera_info", "/camera/color/camera_info"},
