@@ -7,7 +7,6 @@
 #include <substation_perception/ObjectDistanceArray.h>
 #include <substation_perception/ProximityAlert.h>
 
-#include "in_process_loader.h"
 #include "recorder.h"
 
 #include <gtest/gtest.h>
@@ -33,7 +32,7 @@ LogCatcher g_log;
 
 TEST(BoxDepthWithCamera, DistancesAndAlerts)
 {
-  auto loader = makeLoader();
+  nodelet::Loader loader(false);
   ros::NodeHandle nh("/depth");
   Recorder<sp::InstanceSegmentation> detections;
   Recorder<sp::ObjectDistanceArray> distances, truth;
@@ -42,10 +41,10 @@ TEST(BoxDepthWithCamera, DistancesAndAlerts)
   truth.subscribe(nh, "ground_truth/distances");
   alerts.subscribe(nh, "proximity_alerts");
   distances.subscribe(nh, "distances");
-  ASSERT_TRUE(loader->load("/depth/box_depth", "substation_perception/BoxDepth", ros::M_string(), {}));
-  ASSERT_TRUE(loader->load("/depth/simulated_camera", "substation_perception/SimulatedCamera", ros::M_string(), {}));
+  ASSERT_TRUE(loader.load("/depth/box_depth", "substation_perception/BoxDepth", ros::M_string(), {}));
+  ASSERT_TRUE(loader.load("/depth/simulated_camera", "substation_perception/SimulatedCamera", ros::M_string(), {}));
   ros::WallDuration(9.5).sleep();  // the whole 8 s approach and retreat
-  loader->clear();
+  loader.clear();
   ros::WallDuration(0.3).sleep();
 
   const auto in = detections.snapshot();
@@ -150,25 +149,25 @@ TEST(BoxDepthBadParameters, ABadAlertIsRefusedWithItsNameAndTheManagerLives)
 {
   // The alert settings were checked after the parameter reading that refuses a nodelet, so a bad one threw past
   // the timer stop that keeps a refused nodelet from taking the manager down (found by the issue 15 audit).
-  auto loader = makeLoader();
+  nodelet::Loader loader(false);
   ros::NodeHandle("/refused/box_depth").setParam("alert_hysteresis", -0.5);
-  EXPECT_FALSE(loader->load("/refused/box_depth", "substation_perception/BoxDepth", ros::M_string(), {}));
+  EXPECT_FALSE(loader.load("/refused/box_depth", "substation_perception/BoxDepth", ros::M_string(), {}));
   EXPECT_TRUE(g_log.saw(rosgraph_msgs::Log::ERROR, "BoxDepth not started", "hysteresis"));
   ros::WallDuration(1.5).sleep();  // the refused nodelet's timers would fire here
   // The manager still loads and runs a good one.
-  ASSERT_TRUE(loader->load("/ok/box_depth", "substation_perception/BoxDepth", ros::M_string(), {}));
-  EXPECT_TRUE(loader->unload("/ok/box_depth"));
+  ASSERT_TRUE(loader.load("/ok/box_depth", "substation_perception/BoxDepth", ros::M_string(), {}));
+  EXPECT_TRUE(loader.unload("/ok/box_depth"));
 }
 
 TEST(BoxDepthBadInput, FlaggedResultsAndNamedWarnings)
 {
-  auto loader = makeLoader();
+  nodelet::Loader loader(false);
   ros::NodeHandle nh("/bad");
   Recorder<sp::ObjectDistanceArray> distances;
   distances.subscribe(nh, "distances");
   ros::Publisher cloud_pub = nh.advertise<sensor_msgs::PointCloud2>("points", 5);
   ros::Publisher det_pub = nh.advertise<sp::InstanceSegmentation>("detections", 5);
-  ASSERT_TRUE(loader->load("/bad/box_depth", "substation_perception/BoxDepth", ros::M_string(), {}));
+  ASSERT_TRUE(loader.load("/bad/box_depth", "substation_perception/BoxDepth", ros::M_string(), {}));
   for (int i = 0; i < 50 && (cloud_pub.getNumSubscribers() == 0 || det_pub.getNumSubscribers() == 0); ++i)
     ros::WallDuration(0.1).sleep();
   ASSERT_GT(det_pub.getNumSubscribers(), 0u);

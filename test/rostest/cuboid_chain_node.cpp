@@ -11,7 +11,6 @@
 #include <substation_perception/SegmentArray.h>
 
 #include "cuboid_errors.h"
-#include "in_process_loader.h"
 #include "recorder.h"
 
 #include <diagnostic_msgs/DiagnosticArray.h>
@@ -82,7 +81,12 @@ protected:
       ros::console::notifyLoggerLevelsChanged();
     ros::NodeHandle cam("/camera"), per("/perception");
     ros::NodeHandle("/perception/mask_crop").setParam("lazy", true);
-    g_loader = makeLoader().release();  // demo.launch's 4 worker threads (in_process_loader.h says why)
+    // 4 worker threads, as demo.launch's manager: with one a core (Loader(false)) a stage's callback can wait behind
+    // the camera's render on the same thread, and under the sanitizers (a render of 50 ms and more) the next frame
+    // superseded it (a counted drop these tests do not expect at 10 Hz). The loader's services go to ~loader.
+    ros::NodeHandle loader_nh("~loader");
+    loader_nh.setParam("num_worker_threads", 4);
+    g_loader = new nodelet::Loader(loader_nh);
     // Stages see /camera/points and /camera/segmentation as points / segmentation through the remaps.
     ros::M_string remap = {{"/perception/points", "/camera/points"},
                            {"/perception/segmentation", "/camera/segmentation"}};

@@ -8,7 +8,6 @@
 #include <substation_perception/InstanceSegmentation.h>
 #include <substation_perception/ListEnclosures.h>
 
-#include "in_process_loader.h"
 #include "recorder.h"
 
 #include <gtest/gtest.h>
@@ -41,7 +40,7 @@ protected:
   {
     g_log.start();
     ros::NodeHandle cam("/camera"), per("/perception"), bad("/bad");
-    g_loader = makeLoader().release();
+    g_loader = new nodelet::Loader(false);
     // The chain reads the DepthSegmenter's masks, not the simulator's /camera/segmentation.
     const ros::M_string remap = {{"/perception/points", "/camera/points"},
                                  {"/perception/segmentation", "/perception/depth_segmentation"}};

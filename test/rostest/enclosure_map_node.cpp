@@ -14,7 +14,6 @@
 
 #include <gtest/gtest.h>
 #include <nodelet/loader.h>
-#include "in_process_loader.h"
 #include "recorder.h"
 
 #include <ros/ros.h>
@@ -110,7 +109,7 @@ protected:
     p.setParam("insert_cloud", false);
     p.setParam("publish_period", 0.2);
     p.setParam("autosave_period", 0.0);
-    g_loader = makeLoader().release();
+    g_loader = new nodelet::Loader(false);
     ASSERT_TRUE(g_loader->load("/map", "substation_perception/EnclosureMap", {{"/map/cuboids", "/cuboids"}}, {}));
     ros::WallDuration(0.5).sleep();
   }

@@ -5,7 +5,6 @@
 // that cannot be loaded gives an error naming the file, nothing advertised, and the manager carries on.
 #include <substation_perception/InstanceSegmentation.h>
 
-#include "in_process_loader.h"
 #include "recorder.h"
 
 #include <gtest/gtest.h>
@@ -63,12 +62,12 @@ boost::shared_ptr<const sp::InstanceSegmentation> resultFor(ros::Publisher& pub,
 
 TEST(InstanceSegmenter, SegmentsTheImageAndFlagsBadEncodings)
 {
-  auto loader = makeLoader();
+  nodelet::Loader loader(false);
   ros::NodeHandle nh("/seg");
   Recorder<sp::InstanceSegmentation> out;
   out.subscribe(nh, "segmentation");
   ros::Publisher pub = nh.advertise<sensor_msgs::Image>("image", 5);
-  ASSERT_TRUE(loader->load("/seg/instance_segmenter", "substation_perception/InstanceSegmenter", ros::M_string(), {}));
+  ASSERT_TRUE(loader.load("/seg/instance_segmenter", "substation_perception/InstanceSegmenter", ros::M_string(), {}));
   for (int i = 0; i < 50 && pub.getNumSubscribers() == 0; ++i) ros::WallDuration(0.1).sleep();
   ASSERT_GT(pub.getNumSubscribers(), 0u);
 
@@ -116,24 +115,23 @@ TEST(InstanceSegmenter, SegmentsTheImageAndFlagsBadEncodings)
   const auto again = resultFor(pub, out, makeImage("mono8", 640, 480, 1, 7.0));
   ASSERT_TRUE(again != nullptr);
   EXPECT_EQ(again->detections.size(), 4u);
-  loader->clear();
+  loader.clear();
 }
 
 TEST(InstanceSegmenter, UnloadableModelIsAnErrorNotACrash)
 {
-  auto loader = makeLoader();
+  nodelet::Loader loader(false);
   // Loaded, but idle: an error naming the file, no segmentation topic.
   ASSERT_TRUE(
-      loader->load("/missing/instance_segmenter", "substation_perception/InstanceSegmenter", ros::M_string(), {}));
+      loader.load("/missing/instance_segmenter", "substation_perception/InstanceSegmenter", ros::M_string(), {}));
   EXPECT_TRUE(g_log.saw(rosgraph_msgs::Log::ERROR, "/nonexistent/model.onnx", "cannot be read"));
   ros::master::V_TopicInfo topics;
   ASSERT_TRUE(ros::master::getTopics(topics));
   for (const ros::master::TopicInfo& t : topics) EXPECT_NE(t.name, "/missing/segmentation");
   // The manager carries on: another nodelet loads next to it (its model set in the .test file).
-  EXPECT_TRUE(
-      loader->load("/again/instance_segmenter", "substation_perception/InstanceSegmenter", ros::M_string(), {}));
-  EXPECT_EQ(loader->listLoadedNodelets().size(), 2u);
-  loader->clear();
+  EXPECT_TRUE(loader.load("/again/instance_segmenter", "substation_perception/InstanceSegmenter", ros::M_string(), {}));
+  EXPECT_EQ(loader.listLoadedNodelets().size(), 2u);
+  loader.clear();
 }
 
 }  // namespace

@@ -4,7 +4,6 @@
 #include <substation_perception/CuboidArray.h>
 #include <substation_perception/InstanceSegmentation.h>
 
-#include "in_process_loader.h"
 #include "recorder.h"
 
 #include <gtest/gtest.h>
@@ -49,7 +48,7 @@ class SimulatedCameraTest : public ::testing::Test
 protected:
   static void SetUpTestCase()
   {
-    loader_ = makeLoader().release();  // in-process manager
+    loader_ = new nodelet::Loader(false);  // in-process manager, no ROS API
     ros::NodeHandle nh(kCameraNs);
     cloud_.subscribe(nh, "points");
     cloud_twin_.subscribe(nh, "points");
@@ -242,10 +241,10 @@ void expectRefusal(const std::string& name, const std::string& scene_file, const
   LogCatcher log;
   log.start();
   ros::WallDuration(0.3).sleep();  // let the /rosout subscription connect
-  auto loader = makeLoader("refusing_loader");
-  EXPECT_FALSE(loader->load("/" + name, "substation_perception/SimulatedCamera", ros::M_string(), {}))
+  nodelet::Loader loader(false);
+  EXPECT_FALSE(loader.load("/" + name, "substation_perception/SimulatedCamera", ros::M_string(), {}))
       << name << ": the nodelet started on bad input";
-  EXPECT_TRUE(loader->listLoadedNodelets().empty());
+  EXPECT_TRUE(loader.listLoadedNodelets().empty());
   EXPECT_TRUE(log.saw(rosgraph_msgs::Log::ERROR, expected_text))
       << name << ": no error naming '" << expected_text << "'";
   EXPECT_TRUE(ros::ok());  // the manager (this process) is still alive
