@@ -43,9 +43,6 @@ protected:
   {
     g_log.start();
     ros::NodeHandle cam("/camera"), per("/perception");
-    // nodelet's default threads (one a core), not makeLoader()'s 4: with 4, both cameras' renders (slow under the
-    // sanitizers) run beside MaskCrop and its bad-encoding frames were superseded (2 of 3 results, twice in the
-    // full sanitized suite; never with the default in earlier runs).
     g_loader = new nodelet::Loader(false);
     // realsense2_camera's names: aligned_depth_to_color/image_raw and color/camera_info.
     const ros::M_string remap = {{"/perception/depth", "/camera/aligned_depth_to_color/image_raw"},
@@ -169,8 +166,7 @@ TEST_F(DepthInput, ADepthImageOfAnotherEncodingGetsOneWarningAndAnEmptyResult)
   ros::Publisher depth_pub = bad.advertise<sensor_msgs::Image>("depth", 2);
   ros::Publisher info_pub = bad.advertise<sensor_msgs::CameraInfo>("camera_info", 2);
   ros::Publisher seg_pub = bad.advertise<sp::InstanceSegmentation>("segmentation", 2);
-  // MaskCrop's sync needs all three inputs connected; a fixed second was too short once under the sanitizers (a
-  // frame published before one connection existed gave no result).
+  // MaskCrop's sync needs all three inputs connected before the first frame (not a fixed wait).
   for (int i = 0; i < 200 && (depth_pub.getNumSubscribers() == 0 || info_pub.getNumSubscribers() == 0 ||
                               seg_pub.getNumSubscribers() == 0);
        ++i)
