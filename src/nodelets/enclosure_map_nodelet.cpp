@@ -72,7 +72,7 @@ private:
     const std::string& map_frame = p_.services.map_frame;
 
     // Before the first subscription: its callbacks run on the nodelet's thread while onInit goes on.
-    health_.reset(new StageHealth(getName(), "EnclosureMap"));
+    health_.reset(new StageHealth(getName(), "EnclosureMap", readHealthThresholds(pnh)));
     health_reporter_.start(nh, pnh, health_.get());
     tf_buffer_.reset(new tf2_ros::Buffer(ros::Duration(30.0)));
     tf_listener_.reset(new tf2_ros::TransformListener(*tf_buffer_, nh));

@@ -50,7 +50,7 @@ private:
     HealthThresholds thresholds;
     thresholds.stale_s = 1e9;  // a service is called when needed: no calls for a while is no problem
     // Before the service: a call may come while onInit goes on.
-    health_.reset(new StageHealth(getName(), "FitCuboidsServer", thresholds));
+    health_.reset(new StageHealth(getName(), "FitCuboidsServer", readHealthThresholds(pnh, thresholds)));
     health_reporter_.start(getNodeHandle(), pnh, health_.get());
     server_ = getNodeHandle().advertiseService("fit_cuboids", &FitCuboidsServerNodelet::serve, this);
     NODELET_INFO("FitCuboidsServer: service %s ready (%zu catalog classes)", server_.getService().c_str(),

@@ -68,7 +68,8 @@ private:
     }
 
     publishStaticTf();
-    health_.reset(new StageHealth(getName(), "SimulatedCamera"));  // before the timer that counts in it
+    // Before the timer that counts in it.
+    health_.reset(new StageHealth(getName(), "SimulatedCamera", readHealthThresholds(getPrivateNodeHandle())));
     health_reporter_.start(nh, getPrivateNodeHandle(), health_.get());
     timer_ = nh.createTimer(ros::Duration(1.0 / rate_), &SimulatedCameraNodelet::onTimer, this);
     NODELET_INFO("SimulatedCamera: scene '%s' (%zu enclosures, %zu objects), %dx%d at %.1f Hz, frame '%s'",

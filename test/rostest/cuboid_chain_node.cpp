@@ -81,6 +81,13 @@ protected:
       ros::console::notifyLoggerLevelsChanged();
     ros::NodeHandle cam("/camera"), per("/perception");
     ros::NodeHandle("/perception/mask_crop").setParam("lazy", true);
+#ifdef __SANITIZE_ADDRESS__
+    // The sanitizers make the render ~5 times slower (a median of 101-106 ms, over the 100 ms of "slow"): speed is the
+    // benchmarks' business, these tests want every other health figure OK.
+    for (const char* name : {"/camera/simulated_camera", "/perception/mask_crop", "/perception/plane_segmentation",
+                             "/perception/axis_search", "/perception/cuboid_pose"})
+      ros::NodeHandle(name).setParam("diagnostics_slow_ms", 1000.0);
+#endif
     // 4 worker threads, as demo.launch's manager: with one a core (Loader(false)) a stage's callback can wait behind
     // the camera's render on the same thread, and under the sanitizers (a render of 50 ms and more) the next frame
     // superseded it (a counted drop these tests do not expect at 10 Hz). The loader's services go to ~loader.

@@ -3,6 +3,7 @@
 // start is). roscpp queues the connect callback at the advertise, and the nodelet's other threads run it at once; a
 // stage that subscribed then did so before its health existed and counted no input while it worked (found by the
 // 20-minute soak: BoxDepth "no input yet" with 35,955 outputs). Now the subscription waits for onInitPostProcess.
+// Also the health thresholds from the private parameters (readHealthThresholds).
 #include "substation_perception/ros/common/synced_stage.h"
 
 #include "recorder.h"
@@ -16,6 +17,7 @@
 
 #include <atomic>
 #include <string>
+#include <vector>
 
 namespace sp = substation_perception;
 
@@ -68,6 +70,15 @@ std::string lastValue(Recorder<diagnostic_msgs::DiagnosticArray>& diagnostics, c
   return value;
 }
 
+std::string lastValue(const std::vector<diagnostic_msgs::DiagnosticStatus>& statuses, const std::string& key)
+{
+  std::string value;
+  for (const auto& status : statuses)
+    for (const auto& kv : status.values)
+      if (kv.key == key) value = kv.value;
+  return value;
+}
+
 TEST(StageStart, ASubscriberBeforeTheLoadIsServedAfterTheStartAndEveryInputCounted)
 {
   ros::NodeHandle nh;
@@ -113,6 +124,72 @@ TEST(StageStart, ASubscriberBeforeTheLoadIsServedAfterTheStartAndEveryInputCount
   EXPECT_EQ(inputs, std::to_string(frames));
   EXPECT_EQ(lastValue(diagnostics, "/slow_stage", "outputs total"), std::to_string(frames));
   spinner.stop();
+}
+
+/// Runs a SlowStartStage named `ns`/stage with `slow_ms` as its ~diagnostics_slow_ms, feeds it 5 frames on `ns`'s
+/// topics, and returns its statuses until one counts all 5 outputs.
+std::vector<diagnostic_msgs::DiagnosticStatus> statusesOfARun(const std::string& ns, double slow_ms)
+{
+  ros::NodeHandle nh(ns);
+  const std::string name = ns + "/stage";
+  ros::NodeHandle(name).setParam("diagnostics_period", 0.2);
+  ros::NodeHandle(name).setParam("diagnostics_slow_ms", slow_ms);
+  Recorder<sensor_msgs::Image> out;  // a lazy stage works for a subscriber
+  Recorder<diagnostic_msgs::DiagnosticArray> diagnostics;
+  out.subscribe(nh, "out");
+  diagnostics.subscribe(nh, "/diagnostics");
+  ros::CallbackQueue queue;
+  ros::AsyncSpinner spinner(2, &queue);
+  spinner.start();
+  SlowStartStage stage;
+  stage.init(name, ros::M_string(), ros::V_string(), &queue, &queue);
+  ros::Publisher points = nh.advertise<sensor_msgs::PointCloud2>("points", 10);
+  ros::Publisher upstream = nh.advertise<sensor_msgs::Image>("upstream", 10);
+  for (int i = 0; i < 100 && (points.getNumSubscribers() == 0 || upstream.getNumSubscribers() == 0); ++i)
+    ros::WallDuration(0.02).sleep();
+  for (int i = 0; i < 5; ++i)
+  {
+    sensor_msgs::PointCloud2 cloud;
+    sensor_msgs::Image result;
+    cloud.header.stamp = result.header.stamp = ros::Time(100 + i);
+    cloud.header.frame_id = result.header.frame_id = "camera";
+    points.publish(cloud);
+    upstream.publish(result);
+    ros::WallDuration(0.05).sleep();
+  }
+  std::vector<diagnostic_msgs::DiagnosticStatus> statuses;
+  for (int i = 0; i < 100 && lastValue(diagnostics, name, "outputs total") != "5"; ++i) ros::WallDuration(0.05).sleep();
+  for (const auto& array : diagnostics.snapshot())
+    for (const auto& status : array->status)
+      if (status.hardware_id == name) statuses.push_back(status);
+  spinner.stop();
+  return statuses;
+}
+
+bool anySlow(const std::vector<diagnostic_msgs::DiagnosticStatus>& statuses)
+{
+  for (const auto& s : statuses)
+    if (s.level == diagnostic_msgs::DiagnosticStatus::WARN && s.message.rfind("slow: median processing", 0) == 0)
+      return true;
+  return false;
+}
+
+TEST(StageHealthParameters, DiagnosticsSlowMsSetsWhenTheStageWarnsSlow)
+{
+  // Its callback takes far more than a microsecond: with ~diagnostics_slow_ms 0.001 a window with frames is slow.
+  const auto statuses = statusesOfARun("/slow_threshold", 0.001);
+  ASSERT_FALSE(statuses.empty());
+  EXPECT_TRUE(anySlow(statuses)) << "last: " << statuses.back().message;
+  EXPECT_EQ(lastValue(statuses, "outputs total"), "5");
+}
+
+TEST(StageHealthParameters, ANonPositiveSlowMsKeepsTheDefaultAndTheStageRuns)
+{
+  const auto statuses = statusesOfARun("/bad_threshold", -5.0);
+  ASSERT_FALSE(statuses.empty());
+  EXPECT_FALSE(anySlow(statuses)) << "-5 ms taken as the threshold";
+  EXPECT_EQ(lastValue(statuses, "outputs total"), "5");
+  for (const auto& s : statuses) EXPECT_EQ(s.level, diagnostic_msgs::DiagnosticStatus::OK) << s.message;
 }
 
 }  // namespace

@@ -2,6 +2,7 @@
 
 #include <diagnostic_msgs/DiagnosticArray.h>
 #include <diagnostic_msgs/KeyValue.h>
+#include <ros/console.h>
 
 #include <algorithm>
 #include <cstdio>
@@ -181,6 +182,22 @@ HealthFrame::~HealthFrame()
   if (!health_) return;
   const double age = stamp_.isZero() ? -1.0 : (ros::Time::now() - stamp_).toSec();
   health_->output((ros::WallTime::now() - start_).toSec(), age);
+}
+
+HealthThresholds readHealthThresholds(const ros::NodeHandle& private_nh, HealthThresholds defaults)
+{
+  const auto read = [&private_nh](const char* name, double& value)
+  {
+    double x = value;
+    if (!private_nh.getParam(name, x)) return;
+    if (x > 0.0)
+      value = x;
+    else
+      ROS_ERROR("%s/%s: %g must be > 0: the default %g kept", private_nh.getNamespace().c_str(), name, x, value);
+  };
+  read("diagnostics_slow_ms", defaults.slow_ms);
+  read("diagnostics_stale_s", defaults.stale_s);
+  return defaults;
 }
 
 void HealthReporter::start(ros::NodeHandle& nh, ros::NodeHandle& private_nh, StageHealth* health,

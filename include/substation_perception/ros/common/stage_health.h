@@ -32,6 +32,12 @@ struct HealthThresholds
   double slow_ms = 100.0;        ///< median processing time above which it warns
 };
 
+/// `defaults` with what the nodelet's private parameters change: ~diagnostics_slow_ms (a robot with a slower CPU, or a
+/// sanitized build, raises it) and ~diagnostics_stale_s (a camera slower than one frame in 5 s). A value that is not
+/// > 0 is logged as an error and the default kept: a threshold of the report never stops a stage.
+HealthThresholds readHealthThresholds(const ros::NodeHandle& private_nh,
+                                      HealthThresholds defaults = HealthThresholds());
+
 class StageHealth
 {
 public:

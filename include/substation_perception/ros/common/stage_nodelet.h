@@ -55,10 +55,11 @@ protected:
   }
 
   /// \brief Reports the stage's health on /diagnostics from now on (~diagnostics_period); call in onInit once the
-  /// parameters are read. Idle while nobody subscribes to a lazy stage.
+  /// parameters are read (~diagnostics_slow_ms, ~diagnostics_stale_s: readHealthThresholds). Idle while nobody
+  /// subscribes to a lazy stage.
   void startHealth(const char* stage)
   {
-    health_.reset(new StageHealth(getName(), stage));
+    health_.reset(new StageHealth(getName(), stage, readHealthThresholds(*pnh_)));
     health_reporter_.start(*nh_, *pnh_, health_.get(),
                            [this]
                            {
