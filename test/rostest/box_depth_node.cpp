@@ -43,14 +43,17 @@ TEST(BoxDepthWithCamera, DistancesAndAlerts)
   distances.subscribe(nh, "distances");
   ASSERT_TRUE(loader.load("/depth/box_depth", "substation_perception/BoxDepth", ros::M_string(), {}));
   ASSERT_TRUE(loader.load("/depth/simulated_camera", "substation_perception/SimulatedCamera", ros::M_string(), {}));
-  ros::WallDuration(9.5).sleep();  // the whole 8 s approach and retreat
+  // The whole 8 s approach and retreat: the scene's time is the frame count (10 Hz), so wait for the frames, not a
+  // fixed time (under the sanitizers the render is slower than the rate).
+  const std::size_t frames = 85;
+  for (int i = 0; i < 600 && detections.snapshot().size() < frames; ++i) ros::WallDuration(0.05).sleep();
   loader.clear();
   ros::WallDuration(0.3).sleep();
 
   const auto in = detections.snapshot();
   const auto out = distances.snapshot();
   const auto gt = truth.snapshot();
-  ASSERT_GT(in.size(), 60u);
+  ASSERT_GE(in.size(), frames) << "the camera did not finish the approach in 30 s";
   // One output per input, same stamp, one entry per detection (the last frames may be in flight).
   std::map<double, boost::shared_ptr<const sp::InstanceSegmentation>> in_by_stamp;
   for (const auto& m : in) in_by_stamp[m->header.stamp.toSec()] = m;

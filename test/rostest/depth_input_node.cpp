@@ -197,9 +197,11 @@ TEST_F(DepthInput, ADepthImageOfAnotherEncodingGetsOneWarningAndAnEmptyResult)
     depth_pub.publish(depth);
     info_pub.publish(info);
     seg_pub.publish(seg);
-    ros::WallDuration(0.2).sleep();
+    // The next frame only after this one's result: with the cameras' renders on the loader's threads (slow under the
+    // sanitizers) a frame sent sooner could supersede this one (a counted drop, not what this test is about).
+    for (int k = 0; k < 200 && out.snapshot().size() < static_cast<std::size_t>(i + 1); ++k)
+      ros::WallDuration(0.05).sleep();
   }
-  for (int i = 0; i < 100 && out.snapshot().size() < 3; ++i) ros::WallDuration(0.05).sleep();
   const auto results = out.snapshot();
   ASSERT_EQ(results.size(), 3u);
   for (const auto& r : results)
