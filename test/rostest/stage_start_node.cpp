@@ -70,6 +70,21 @@ std::string lastValue(Recorder<diagnostic_msgs::DiagnosticArray>& diagnostics, c
   return value;
 }
 
+/// Publishes `frames` cloud + upstream pairs, stamps 100, 101, ..., `gap_s` apart.
+void publishFrames(const ros::Publisher& points, const ros::Publisher& upstream, int frames, double gap_s)
+{
+  for (int i = 0; i < frames; ++i)
+  {
+    sensor_msgs::PointCloud2 cloud;
+    sensor_msgs::Image result;
+    cloud.header.stamp = result.header.stamp = ros::Time(100 + i);
+    cloud.header.frame_id = result.header.frame_id = "camera";
+    points.publish(cloud);
+    upstream.publish(result);
+    ros::WallDuration(gap_s).sleep();
+  }
+}
+
 std::string lastValue(const std::vector<diagnostic_msgs::DiagnosticStatus>& statuses, const std::string& key)
 {
   std::string value;
@@ -101,16 +116,7 @@ TEST(StageStart, ASubscriberBeforeTheLoadIsServedAfterTheStartAndEveryInputCount
     ros::WallDuration(0.02).sleep();
   ASSERT_GT(points.getNumSubscribers(), 0u);
   const int frames = 5;
-  for (int i = 0; i < frames; ++i)
-  {
-    sensor_msgs::PointCloud2 cloud;
-    sensor_msgs::Image result;
-    cloud.header.stamp = result.header.stamp = ros::Time(100 + i);
-    cloud.header.frame_id = result.header.frame_id = "camera";
-    points.publish(cloud);
-    upstream.publish(result);
-    ros::WallDuration(0.1).sleep();
-  }
+  publishFrames(points, upstream, frames, 0.1);
   for (int i = 0; i < 100 && out.snapshot().size() < frames; ++i) ros::WallDuration(0.02).sleep();
   EXPECT_EQ(out.snapshot().size(), static_cast<std::size_t>(frames));
   EXPECT_EQ(stage.processed.load(), frames);
@@ -147,16 +153,7 @@ std::vector<diagnostic_msgs::DiagnosticStatus> statusesOfARun(const std::string&
   ros::Publisher upstream = nh.advertise<sensor_msgs::Image>("upstream", 10);
   for (int i = 0; i < 100 && (points.getNumSubscribers() == 0 || upstream.getNumSubscribers() == 0); ++i)
     ros::WallDuration(0.02).sleep();
-  for (int i = 0; i < 5; ++i)
-  {
-    sensor_msgs::PointCloud2 cloud;
-    sensor_msgs::Image result;
-    cloud.header.stamp = result.header.stamp = ros::Time(100 + i);
-    cloud.header.frame_id = result.header.frame_id = "camera";
-    points.publish(cloud);
-    upstream.publish(result);
-    ros::WallDuration(0.05).sleep();
-  }
+  publishFrames(points, upstream, 5, 0.05);
   std::vector<diagnostic_msgs::DiagnosticStatus> statuses;
   for (int i = 0; i < 100 && lastValue(diagnostics, name, "outputs total") != "5"; ++i) ros::WallDuration(0.05).sleep();
   for (const auto& array : diagnostics.snapshot())
