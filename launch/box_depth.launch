@@ -5,7 +5,8 @@
 <launch>
   <arg name="manager" default="perception_manager"/>
   <arg name="start_manager" default="true" doc="start the manager here (false: attach to a running one)"/>
-  <arg name="respawn" default="false"/>
+  <arg name="respawn" default="false" doc="start a loader (or this manager) again when it exits: a bond broken on a starved machine, a crash"/>
+  <arg name="respawn_delay" default="5" doc="seconds before a respawn: a manager refuses the reload until the old bond times out (4 s)"/>
   <arg name="ns" default="perception"/>
   <arg name="points" default="/camera/points" doc="organized PointCloud2 (x y z FLOAT32)"/>
   <arg name="detections" default="/camera/detections" doc="substation_perception/InstanceSegmentation (boxes, optional masks)"/>
@@ -21,14 +22,14 @@
   <arg name="approximate_sync" default="false"/>
 
   <node if="$(arg start_manager)" pkg="nodelet" type="nodelet" name="$(arg manager)" args="manager"
-        output="screen" respawn="$(arg respawn)"/>
+        output="screen" respawn="$(arg respawn)" respawn_delay="$(arg respawn_delay)"/>
 
   <group ns="$(arg ns)">
     <remap from="points" to="$(arg points)"/>
     <remap from="detections" to="$(arg detections)"/>
     <remap from="depth" to="$(arg depth)"/>
     <remap from="camera_info" to="$(arg camera_info)"/>
-    <node pkg="nodelet" type="nodelet" name="box_depth" respawn="$(arg respawn)" output="screen"
+    <node pkg="nodelet" type="nodelet" name="box_depth" respawn="$(arg respawn)" respawn_delay="$(arg respawn_delay)" output="screen"
           args="load substation_perception/BoxDepth /$(arg manager)">
       <rosparam command="load" file="$(arg alerts_file)"/>
       <param name="method" value="$(arg method)"/>

@@ -15,6 +15,9 @@
   <arg name="num_worker_threads" default="4" doc="the manager's worker threads (0: nodelet's default, one a core)"/>
   <arg name="malloc_mmap_threshold" default="1048576"
        doc="bytes: the manager's buffers this large (clouds, images) get memory of their own from the system, handed back when freed (glibc's MALLOC_MMAP_THRESHOLD_; 0: glibc's default, whose threshold rises to the clouds' size: doc/reliability.md, Soak)"/>
+  <arg name="respawn" default="false"
+       doc="start a stage's loader, or the manager, again when it exits (a bond broken on a starved machine; doc/reliability.md)"/>
+  <arg name="respawn_delay" default="5"/>
   <arg name="box_depth" default="true" doc="also run BoxDepth on the scene's equipment"/>
   <arg name="map_directory" default="" doc="where the map is saved (autosave) and loaded at start; empty: not saved"/>
   <arg name="autosave_period" default="30.0"/>
@@ -29,6 +32,8 @@
 
   <include file="$(find substation_perception)/launch/simulated_camera.launch">
     <arg name="manager" value="$(arg manager)"/>
+    <arg name="respawn" value="$(arg respawn)"/>
+    <arg name="respawn_delay" value="$(arg respawn_delay)"/>
     <arg name="scene" value="$(arg scene)"/>
     <arg name="rate" value="$(arg rate)"/>
     <arg name="num_worker_threads" value="$(arg num_worker_threads)"/>
@@ -38,11 +43,15 @@
   <!-- The chain's masks from a front end of the suite instead of the simulator's ground truth. -->
   <include if="$(eval segmentation == 'depth')" file="$(find substation_perception)/launch/depth_segmenter.launch">
     <arg name="manager" value="$(arg manager)"/>
+    <arg name="respawn" value="$(arg respawn)"/>
+    <arg name="respawn_delay" value="$(arg respawn_delay)"/>
     <arg name="start_manager" value="false"/>
     <arg name="up_frame" value="map"/>
   </include>
   <include if="$(eval segmentation == 'onnx')" file="$(find substation_perception)/launch/instance_segmenter.launch">
     <arg name="manager" value="$(arg manager)"/>
+    <arg name="respawn" value="$(arg respawn)"/>
+    <arg name="respawn_delay" value="$(arg respawn_delay)"/>
     <arg name="start_manager" value="false"/>
     <arg name="model" value="$(arg model)"/>
     <arg name="class_names_file" value="$(arg class_names_file)"/>
@@ -52,6 +61,8 @@
 
   <include file="$(find substation_perception)/launch/cuboid_fitting.launch">
     <arg name="manager" value="$(arg manager)"/>
+    <arg name="respawn" value="$(arg respawn)"/>
+    <arg name="respawn_delay" value="$(arg respawn_delay)"/>
     <arg name="start_manager" value="false"/>
     <arg name="segmentation" value="$(arg masks)"/>
     <arg name="upright" value="true"/>
@@ -61,12 +72,16 @@
   <!-- Distances of the scene's equipment (scene:=equipment_yard shows all six classes). -->
   <include if="$(arg box_depth)" file="$(find substation_perception)/launch/box_depth.launch">
     <arg name="manager" value="$(arg manager)"/>
+    <arg name="respawn" value="$(arg respawn)"/>
+    <arg name="respawn_delay" value="$(arg respawn_delay)"/>
     <arg name="start_manager" value="false"/>
   </include>
 
   <!-- camera -> chain -> map: the lasting OctoMap and enclosure registry (rviz/substation_map.rviz shows it) -->
   <include file="$(find substation_perception)/launch/enclosure_map.launch">
     <arg name="manager" value="$(arg manager)"/>
+    <arg name="respawn" value="$(arg respawn)"/>
+    <arg name="respawn_delay" value="$(arg respawn_delay)"/>
     <arg name="start_manager" value="false"/>
     <arg name="inspection_id" value="1"/>
     <arg name="map_directory" value="$(arg map_directory)"/>
@@ -75,7 +90,8 @@
 
   <!-- Latency from the cloud's arrival in the manager to the cuboids and distances of the same stamp (p50, p99). -->
   <node if="$(arg latency_probe)" pkg="nodelet" type="nodelet" name="latency_probe" ns="perception"
-        args="load substation_perception/LatencyProbe /$(arg manager)">
+        args="load substation_perception/LatencyProbe /$(arg manager)" respawn="$(arg respawn)"
+        respawn_delay="$(arg respawn_delay)">
     <remap from="points" to="/camera/points"/>
   </node>
 

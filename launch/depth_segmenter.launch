@@ -5,7 +5,8 @@
 <launch>
   <arg name="manager" default="perception_manager"/>
   <arg name="start_manager" default="true" doc="start the manager here (false: attach to a running one)"/>
-  <arg name="respawn" default="false"/>
+  <arg name="respawn" default="false" doc="start a loader (or this manager) again when it exits: a bond broken on a starved machine, a crash"/>
+  <arg name="respawn_delay" default="5" doc="seconds before a respawn: a manager refuses the reload until the old bond times out (4 s)"/>
   <arg name="ns" default="perception"/>
   <arg name="points" default="/camera/points" doc="organized PointCloud2 (x y z FLOAT32)"/>
   <arg name="segmentation" default="depth_segmentation" doc="output topic (InstanceSegmentation), in ns"/>
@@ -16,10 +17,10 @@
   <arg name="up_frame" default="" doc="a frame whose +z is up (map, odom, base_link): tells the floor from box tops"/>
 
   <node if="$(arg start_manager)" pkg="nodelet" type="nodelet" name="$(arg manager)" args="manager"
-        output="screen" respawn="$(arg respawn)"/>
+        output="screen" respawn="$(arg respawn)" respawn_delay="$(arg respawn_delay)"/>
 
   <group ns="$(arg ns)">
-    <node pkg="nodelet" type="nodelet" name="depth_segmenter" respawn="$(arg respawn)" output="screen"
+    <node pkg="nodelet" type="nodelet" name="depth_segmenter" respawn="$(arg respawn)" respawn_delay="$(arg respawn_delay)" output="screen"
           args="load substation_perception/DepthSegmenter /$(arg manager)">
       <remap from="points" to="$(arg points)"/>
       <remap from="depth" to="$(arg depth)"/>

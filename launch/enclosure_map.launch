@@ -6,7 +6,8 @@
 <launch>
   <arg name="manager" default="perception_manager"/>
   <arg name="start_manager" default="true" doc="start the manager here (false: attach to a running one)"/>
-  <arg name="respawn" default="false"/>
+  <arg name="respawn" default="false" doc="start a loader (or this manager) again when it exits: a bond broken on a starved machine, a crash"/>
+  <arg name="respawn_delay" default="5" doc="seconds before a respawn: a manager refuses the reload until the old bond times out (4 s)"/>
   <arg name="ns" default="perception"/>
   <arg name="cuboids" default="/perception/cuboids" doc="substation_perception/CuboidArray (camera frame)"/>
   <arg name="points" default="/camera/points" doc="organized PointCloud2 for the octree"/>
@@ -24,10 +25,10 @@
   <arg name="inspection_id" default="0" doc="enclosure whose inspection path is published (0: none)"/>
 
   <node if="$(arg start_manager)" pkg="nodelet" type="nodelet" name="$(arg manager)" args="manager"
-        output="screen" respawn="$(arg respawn)"/>
+        output="screen" respawn="$(arg respawn)" respawn_delay="$(arg respawn_delay)"/>
 
   <group ns="$(arg ns)">
-    <node pkg="nodelet" type="nodelet" name="enclosure_map" respawn="$(arg respawn)" output="screen"
+    <node pkg="nodelet" type="nodelet" name="enclosure_map" respawn="$(arg respawn)" respawn_delay="$(arg respawn_delay)" output="screen"
           args="load substation_perception/EnclosureMap /$(arg manager)">
       <remap from="cuboids" to="$(arg cuboids)"/>
       <remap from="points" to="$(arg points)"/>

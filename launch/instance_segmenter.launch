@@ -5,7 +5,8 @@
 <launch>
   <arg name="manager" default="perception_manager"/>
   <arg name="start_manager" default="true" doc="start the manager here (false: attach to a running one)"/>
-  <arg name="respawn" default="false"/>
+  <arg name="respawn" default="false" doc="start a loader (or this manager) again when it exits: a bond broken on a starved machine, a crash"/>
+  <arg name="respawn_delay" default="5" doc="seconds before a respawn: a manager refuses the reload until the old bond times out (4 s)"/>
   <arg name="ns" default="perception"/>
   <arg name="image" default="/camera/color/image_raw" doc="sensor_msgs/Image, rgb8, bgr8 or mono8"/>
   <arg name="segmentation" default="segmentation" doc="output topic (InstanceSegmentation), in ns"/>
@@ -18,13 +19,13 @@
   <arg name="nms_threshold" default="0.45"/>
 
   <node if="$(arg start_manager)" pkg="nodelet" type="nodelet" name="$(arg manager)" args="manager"
-        output="screen" respawn="$(arg respawn)"/>
+        output="screen" respawn="$(arg respawn)" respawn_delay="$(arg respawn_delay)"/>
 
   <group ns="$(arg ns)">
     <remap from="image" to="$(arg image)"/>
     <remap from="segmentation" to="$(arg segmentation)"/>
     <remap from="segmentation_image" to="$(arg segmentation)_image"/>
-    <node pkg="nodelet" type="nodelet" name="instance_segmenter" respawn="$(arg respawn)" output="screen"
+    <node pkg="nodelet" type="nodelet" name="instance_segmenter" respawn="$(arg respawn)" respawn_delay="$(arg respawn_delay)" output="screen"
           args="load substation_perception/InstanceSegmenter /$(arg manager)">
       <param name="model" value="$(arg model)"/>
       <param name="class_names_file" value="$(arg class_names_file)"/>

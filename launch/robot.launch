@@ -17,6 +17,9 @@
   <arg name="camera_ns" default="/camera" doc="the driver's namespace"/>
   <arg name="manager" default="perception_manager"/>
   <arg name="start_manager" default="true" doc="false: load into the driver's running manager (zero copy)"/>
+  <arg name="respawn" default="true"
+       doc="start a stage's loader, or the manager started here, again when it exits (a bond broken on a starved machine, a crash)"/>
+  <arg name="respawn_delay" default="5" doc="seconds before a respawn: a manager refuses the reload until the old bond times out (4 s)"/>
   <arg name="num_worker_threads" default="0"
        doc="the manager's worker threads when it starts here (0: one a core; on 2 cores 4 is better: doc/reliability.md)"/>
   <arg name="malloc_mmap_threshold" default="0"
@@ -55,13 +58,16 @@
   <arg if="$(eval segmentation == 'onnx')" name="masks" value="/perception/network_segmentation"/>
   <arg if="$(eval segmentation == 'topic')" name="masks" value="$(arg segmentation_topic)"/>
 
-  <node if="$(arg start_manager)" pkg="nodelet" type="nodelet" name="$(arg manager)" args="manager" output="screen">
+  <node if="$(arg start_manager)" pkg="nodelet" type="nodelet" name="$(arg manager)" args="manager" output="screen"
+        respawn="$(arg respawn)" respawn_delay="$(arg respawn_delay)">
     <param if="$(eval int(num_worker_threads) > 0)" name="num_worker_threads" value="$(arg num_worker_threads)"/>
     <env if="$(eval int(malloc_mmap_threshold) > 0)" name="MALLOC_MMAP_THRESHOLD_" value="$(arg malloc_mmap_threshold)"/>
   </node>
 
   <include if="$(eval segmentation == 'depth')" file="$(find substation_perception)/launch/depth_segmenter.launch">
     <arg name="manager" value="$(arg manager)"/>
+    <arg name="respawn" value="$(arg respawn)"/>
+    <arg name="respawn_delay" value="$(arg respawn_delay)"/>
     <arg name="start_manager" value="false"/>
     <arg name="points" value="$(arg cloud)"/>
     <arg name="depth_input" value="$(arg depth_input)"/>
@@ -72,6 +78,8 @@
   </include>
   <include if="$(eval segmentation == 'onnx')" file="$(find substation_perception)/launch/instance_segmenter.launch">
     <arg name="manager" value="$(arg manager)"/>
+    <arg name="respawn" value="$(arg respawn)"/>
+    <arg name="respawn_delay" value="$(arg respawn_delay)"/>
     <arg name="start_manager" value="false"/>
     <arg name="model" value="$(arg model)"/>
     <arg name="class_names_file" value="$(arg class_names_file)"/>
@@ -81,6 +89,8 @@
 
   <include file="$(find substation_perception)/launch/cuboid_fitting.launch">
     <arg name="manager" value="$(arg manager)"/>
+    <arg name="respawn" value="$(arg respawn)"/>
+    <arg name="respawn_delay" value="$(arg respawn_delay)"/>
     <arg name="start_manager" value="false"/>
     <arg name="points" value="$(arg cloud)"/>
     <arg name="segmentation" value="$(arg masks)"/>
@@ -95,6 +105,8 @@
 
   <include if="$(arg box_depth)" file="$(find substation_perception)/launch/box_depth.launch">
     <arg name="manager" value="$(arg manager)"/>
+    <arg name="respawn" value="$(arg respawn)"/>
+    <arg name="respawn_delay" value="$(arg respawn_delay)"/>
     <arg name="start_manager" value="false"/>
     <arg name="points" value="$(arg cloud)"/>
     <arg name="detections" value="$(arg detections)"/>
@@ -106,6 +118,8 @@
 
   <include if="$(arg map)" file="$(find substation_perception)/launch/enclosure_map.launch">
     <arg name="manager" value="$(arg manager)"/>
+    <arg name="respawn" value="$(arg respawn)"/>
+    <arg name="respawn_delay" value="$(arg respawn_delay)"/>
     <arg name="start_manager" value="false"/>
     <arg name="map_frame" value="$(arg map_frame)"/>
     <arg name="points" value="$(arg cloud)"/>

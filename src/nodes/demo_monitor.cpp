@@ -6,6 +6,7 @@
 
 #include "substation_perception/chain/cuboid_pose.h"
 #include "substation_perception/ros/common/conversions.h"
+#include "substation_perception/ros/common/health_board.h"
 #include "substation_perception/ros/common/subscriber_queue_stats.h"
 
 #include <diagnostic_msgs/DiagnosticArray.h>
@@ -124,24 +125,12 @@ void count(const std::string& topic, std::size_t items)
   s.items += items;
 }
 
-/// The nodelets' health from /diagnostics: the last status of each, and how many reports were WARN / ERROR.
-struct Health
-{
-  diagnostic_msgs::DiagnosticStatus last;
-  int reports = 0, warn = 0, error = 0;
-};
-std::map<std::string, Health> g_health;
+/// The nodelets' health from /diagnostics (a status whose reports stopped shows STALE).
+substation_perception::HealthBoard g_health;
 
 void onDiagnostics(const diagnostic_msgs::DiagnosticArrayConstPtr& m)
 {
-  for (const diagnostic_msgs::DiagnosticStatus& s : m->status)
-  {
-    Health& h = g_health[s.name];
-    h.last = s;
-    ++h.reports;
-    h.warn += s.level == diagnostic_msgs::DiagnosticStatus::WARN ? 1 : 0;
-    h.error += s.level == diagnostic_msgs::DiagnosticStatus::ERROR ? 1 : 0;
-  }
+  g_health.add(*m, ros::WallTime::now().toSec());
 }
 
 std::string valueOf(const diagnostic_msgs::DiagnosticStatus& s, const std::string& key)
@@ -153,28 +142,31 @@ std::string valueOf(const diagnostic_msgs::DiagnosticStatus& s, const std::strin
 
 void printHealth()
 {
-  if (g_health.empty()) return;
+  if (g_health.entries().empty()) return;
   std::printf(
       "  health (/diagnostics; in / out Hz, in / out messages, dropped and empty results in all, median "
-      "processing ms):\n");
-  static const char* kLevel[] = {"OK", "WARN", "ERROR", "STALE"};
-  for (const auto& kv : g_health)
+      "processing ms; STALE: no report for over %.0f s):\n",
+      g_health.staleAfter());
+  const double now = ros::WallTime::now().toSec();
+  for (const auto& kv : g_health.entries())
   {
-    const diagnostic_msgs::DiagnosticStatus& s = kv.second.last;
-    if (s.hardware_id == "LatencyProbe") continue;  // below
+    const substation_perception::HealthBoard::Entry& e = kv.second;
+    const diagnostic_msgs::DiagnosticStatus& s = e.last;
+    if (s.hardware_id == "LatencyProbe" && !g_health.stale(e, now)) continue;  // below
     const std::string drop_why = valueOf(s, "last drop reason");
     std::printf("    %-5s %-44s %5s / %-5s %7s / %-7s drop %-4s empty %-4s %6s ms  (%d WARN, %d ERROR of %d)  %s%s%s\n",
-                kLevel[std::min<int>(s.level, 3)], kv.first.c_str(), valueOf(s, "input rate (Hz)").c_str(),
-                valueOf(s, "output rate (Hz)").c_str(), valueOf(s, "inputs total").c_str(),
-                valueOf(s, "outputs total").c_str(), valueOf(s, "dropped total").c_str(),
-                valueOf(s, "empty results total").c_str(), valueOf(s, "processing median (ms)").c_str(), kv.second.warn,
-                kv.second.error, kv.second.reports, s.message.c_str(),
+                substation_perception::levelName(g_health.level(e, now)), kv.first.c_str(),
+                valueOf(s, "input rate (Hz)").c_str(), valueOf(s, "output rate (Hz)").c_str(),
+                valueOf(s, "inputs total").c_str(), valueOf(s, "outputs total").c_str(),
+                valueOf(s, "dropped total").c_str(), valueOf(s, "empty results total").c_str(),
+                valueOf(s, "processing median (ms)").c_str(), e.warn, e.error, e.reports,
+                g_health.message(e, now).c_str(),
                 drop_why == "-" ? "" : "; dropped: ", drop_why == "-" ? "" : drop_why.c_str());
   }
-  for (const auto& kv : g_health)
+  for (const auto& kv : g_health.entries())
   {
     const diagnostic_msgs::DiagnosticStatus& s = kv.second.last;
-    if (s.hardware_id != "LatencyProbe") continue;
+    if (s.hardware_id != "LatencyProbe" || g_health.stale(kv.second, now)) continue;
     std::printf("  latency from the cloud's arrival (%s, %s; last second | since the start):\n", kv.first.c_str(),
                 s.message.c_str());
     for (const char* out : {"cuboids", "distances"})
@@ -272,6 +264,13 @@ int main(int argc, char** argv)
   ros::NodeHandle pnh("~");
   double duration = 20.0;
   pnh.param("duration", duration, duration);
+  double stale_after = g_health.staleAfter();
+  pnh.param("stale_after_s", stale_after, stale_after);
+  if (stale_after > 0)
+    g_health = substation_perception::HealthBoard(stale_after);
+  else
+    ROS_ERROR("%s/stale_after_s: %g must be > 0: the default %g s kept", pnh.getNamespace().c_str(), stale_after,
+              g_health.staleAfter());
 
   std::vector<ros::Subscriber> subs;
   // The camera's frames counted by their camera_info (published with each cloud): a subscription to the 5 MB clouds

@@ -41,6 +41,20 @@ StageHealth::StageHealth(std::string name, std::string stage, HealthThresholds t
 {
 }
 
+void StageHealth::start(ros::WallTime now)
+{
+  boost::mutex::scoped_lock lock(mutex_);
+  open(now);
+}
+
+void StageHealth::open(ros::WallTime now)
+{
+  if (started_) return;
+  started_ = true;
+  window_start_ = now;
+  last_input_ = last_output_ = now;  // the stale clocks start with the window
+}
+
 void StageHealth::input(ros::WallTime now)
 {
   boost::mutex::scoped_lock lock(mutex_);
@@ -96,12 +110,7 @@ void StageHealth::problem(const std::string& what, ros::WallTime now)
 diagnostic_msgs::DiagnosticStatus StageHealth::report(bool subscribed, ros::WallTime now)
 {
   boost::mutex::scoped_lock lock(mutex_);
-  if (!started_)
-  {
-    started_ = true;
-    window_start_ = now;
-    last_input_ = last_output_ = now;  // the stale clocks start with the reporting
-  }
+  open(now);
   if (unmatched_allowance_ >= 0)
   {
     // More inputs waiting than the sync holds: those beyond it were dropped.
@@ -203,6 +212,7 @@ HealthThresholds readHealthThresholds(const ros::NodeHandle& private_nh, HealthT
 void HealthReporter::start(ros::NodeHandle& nh, ros::NodeHandle& private_nh, StageHealth* health,
                            std::function<bool()> subscribed)
 {
+  health->start();  // the first report's window runs from here (the stage's inputs come after its start)
   start(nh, private_nh, [health, subscribed] { return health->report(!subscribed || subscribed()); });
 }
 

@@ -32,6 +32,23 @@ ros::WallTime frames(sp::StageHealth& h, ros::WallTime t, int n)
 }
 }  // namespace
 
+TEST(StageHealth, TheFirstReportsRatesRunFromTheStart)
+{
+  // A stage reloaded into a running chain gets inputs from its start on; its first report, a period later, showed
+  // 29000 Hz (29 inputs over the 1 ms floor of a window opened by that report) before start() opened it.
+  sp::StageHealth h("/perception/axis_search", "AxisSearch");
+  ros::WallTime t(1000.0);
+  h.start(t);
+  t = frames(h, t, 30);
+  const DiagnosticStatus s = h.report(true, t);
+  EXPECT_EQ(value(s, "input rate (Hz)"), "30.0");
+  EXPECT_EQ(value(s, "output rate (Hz)"), "30.0");
+  EXPECT_EQ(value(s, "inputs total"), "30");
+  h.start(t + ros::WallDuration(5.0));  // once only: a second start does not reopen the window
+  t = frames(h, t, 30);
+  EXPECT_EQ(value(h.report(true, t), "input rate (Hz)"), "30.0");
+}
+
 TEST(StageHealth, AnsweredInputsAreOkWithRatesAndTimes)
 {
   sp::StageHealth h("/perception/mask_crop", "MaskCrop");

@@ -44,6 +44,9 @@ public:
   /// name: the status's name (the nodelet's, e.g. /perception/mask_crop); stage: what it is (MaskCrop).
   StageHealth(std::string name, std::string stage, HealthThresholds thresholds = HealthThresholds());
 
+  /// Opens the first window and the stale clocks (HealthReporter::start does, with the stage's start); without it
+  /// the first report opens them, and the inputs counted before it have no window to be a rate of.
+  void start(ros::WallTime now = ros::WallTime::now());
   /// One input message arrived (before any sync or checks).
   void input(ros::WallTime now = ros::WallTime::now());
   /// One result published: its processing time and the age of its data (now - header stamp, ROS time; < 0: unknown).
@@ -62,6 +65,8 @@ public:
   diagnostic_msgs::DiagnosticStatus report(bool subscribed, ros::WallTime now = ros::WallTime::now());
 
 private:
+  void open(ros::WallTime now);  // with mutex_ held
+
   std::string name_, stage_;
   HealthThresholds thresholds_;
   boost::mutex mutex_;
