@@ -10,10 +10,13 @@
 #include <nodelet/NodeletUnload.h>
 #include <ros/ros.h>
 
+#include <dirent.h>
 #include <signal.h>
 
 #include <algorithm>
 #include <cstdio>
+#include <cstdlib>
+#include <fstream>
 #include <functional>
 #include <mutex>
 #include <string>
@@ -86,16 +89,26 @@ bool loaded(const std::string& name)
   return std::find(srv.response.nodelets.begin(), srv.response.nodelets.end(), name) != srv.response.nodelets.end();
 }
 
-/// The pid of the `nodelet load` process of the nodelet `name` (its node name), or 0.
+/// The pid of the `nodelet load` process of the nodelet `name` (its node name: an argument `__name:=<name>` in its
+/// /proc/PID/cmdline), or 0. Read here, not with pgrep: pgrep hangs with the sanitizers' runtimes preloaded.
 int loaderPid(const std::string& name)
 {
-  const std::string command = "pgrep -f '__name:=" + name + " '";
-  FILE* p = popen(command.c_str(), "r");
-  if (!p) return 0;
-  int pid = 0;
-  if (std::fscanf(p, "%d", &pid) != 1) pid = 0;
-  pclose(p);
-  return pid;
+  const std::string wanted = "__name:=" + name;
+  DIR* proc = opendir("/proc");
+  if (!proc) return 0;
+  int found = 0;
+  while (dirent* entry = readdir(proc))
+  {
+    const int pid = std::atoi(entry->d_name);
+    if (pid <= 0) continue;
+    std::ifstream cmdline(std::string("/proc/") + entry->d_name + "/cmdline", std::ios::binary);
+    std::string arg;
+    while (std::getline(cmdline, arg, '\0'))
+      if (arg == wanted) found = pid;
+    if (found) break;
+  }
+  closedir(proc);
+  return found;
 }
 }  // namespace
 
