@@ -35,6 +35,7 @@ bool LatencyTracker::output(double stamp, double now)
   for (auto it = pending_.rbegin(); it != pending_.rend(); ++it)
   {
     if (it->first != stamp) continue;
+    if (total_.matched == 0) first_matched_arrival_ = it->second;
     record((now - it->second) * 1e3);
     pending_.erase(std::next(it).base());
     return true;
@@ -51,9 +52,12 @@ void LatencyTracker::expire(double now)
 
 void LatencyTracker::expireOne()
 {
+  const double arrival = pending_.front().second;
   pending_.pop_front();
-  // Until the first output the chain is not connected yet (lazy subscriptions, processes starting): not a loss.
-  if (total_.matched == 0)
+  // Until the first output the chain is not connected yet (lazy subscriptions, processes starting): not a loss. An
+  // input older than the first one answered is of that time too, though it expires after it (the network soak: a
+  // cloud whose image came before the segmenter had subscribed was filed as lost, counted by no stage).
+  if (total_.matched == 0 || arrival < first_matched_arrival_)
   {
     ++total_.before_first;
     ++window_.before_first;

@@ -18,7 +18,7 @@ struct LatencyFigures
   long long inputs = 0;        ///< inputs seen
   long long matched = 0;       ///< outputs that found their input
   long long lost = 0;          ///< inputs with no output within the timeout, once outputs have begun
-  long long before_first = 0;  ///< inputs that expired before the first output: the chain not connected yet
+  long long before_first = 0;  ///< inputs that expired unanswered and arrived before the first answered one
   long long unmatched = 0;     ///< outputs whose input was never seen (or had expired)
   double p50_ms = -1.0, p90_ms = -1.0, p99_ms = -1.0, max_ms = -1.0;  ///< of the matched ones; -1: none yet
 };
@@ -56,6 +56,7 @@ private:
   std::size_t max_pending_;
   std::deque<std::pair<double, double>> pending_;  // (stamp, arrival), in arrival order
   Counts total_, window_;
+  double first_matched_arrival_ = 0.0;  // the arrival of the first input answered (valid once total_.matched > 0)
 };
 
 }  // namespace core

@@ -44,6 +44,8 @@ TEST(LatencyTracker, PercentilesOfMatchedOutputsAreWithinABinOfTheExactOnes)
 TEST(LatencyTracker, InputsWithoutOutputAreLostAfterTheTimeoutAndStrayOutputsCountApart)
 {
   sp::core::LatencyTracker t(0.5);
+  t.input(0.0, 9.9);  // answered first: the losses count from it on
+  EXPECT_TRUE(t.output(0.0, 9.95));
   t.input(1.0, 10.0);
   t.input(2.0, 10.1);
   t.input(3.0, 10.2);
@@ -54,7 +56,7 @@ TEST(LatencyTracker, InputsWithoutOutputAreLostAfterTheTimeoutAndStrayOutputsCou
   sp::core::LatencyFigures f = t.total();
   EXPECT_EQ(f.lost, 1);
   EXPECT_EQ(f.unmatched, 2);
-  EXPECT_EQ(f.matched, 1);
+  EXPECT_EQ(f.matched, 2);
   EXPECT_NEAR(f.p50_ms, 50.0, 0.1);
   EXPECT_FALSE(t.output(1.0, 10.6));  // too late: already lost
   EXPECT_TRUE(t.output(3.0, 10.6));
@@ -75,6 +77,23 @@ TEST(LatencyTracker, WindowsStartAfreshTheTotalKeepsAll)
   EXPECT_EQ(t.total().inputs, 6);
   EXPECT_EQ(t.total().matched, 1);
   for (int i = 6; i < 11; ++i) t.input(i, 0.3);  // after the first output an input pushed out is lost
-  EXPECT_EQ(t.total().lost, 4);                  // 2, 3, 4 (still pending) and 6 make room for 7 to 10
-  EXPECT_EQ(t.total().before_first, 2);
+  EXPECT_EQ(t.total().lost, 1);                  // 6 makes room for 7 to 10; and 2, 3, 4 (still pending) ...
+  EXPECT_EQ(t.total().before_first, 5);          // ... arrived before 5, the first answered: not losses
+}
+
+TEST(LatencyTracker, AnInputOlderThanTheFirstAnsweredIsNotALossThoughItExpiresAfterIt)
+{
+  // The network soak: a cloud whose colour image came before the segmenter had subscribed is never answered; it
+  // expires a second later, after the next clouds were answered. Losses begin with the first answered input.
+  sp::core::LatencyTracker t(1.0);
+  t.input(0, 0.00);  // before the chain was connected
+  t.input(1, 0.03);  // the first answered
+  EXPECT_TRUE(t.output(1, 0.05));
+  t.input(2, 0.06);  // after it: never answered, a loss
+  t.input(3, 0.09);
+  EXPECT_TRUE(t.output(3, 0.10));
+  t.input(4, 1.50);  // expires 0 and 2
+  EXPECT_EQ(t.total().before_first, 1);
+  EXPECT_EQ(t.total().lost, 1);
+  EXPECT_EQ(t.total().matched, 2);
 }
