@@ -47,6 +47,7 @@
   <exec_depend>rosbag</exec_depend>
   <test_depend>rosbag</test_depend>
   <test_depend>rosunit</test_depend>
+  <test_depend>rosdiagnostic</test_depend>
   <test_depend>gtest</test_depend>
   <test_depend>roslaunch</test_depend>
 

@@ -100,5 +100,7 @@
   <node if="$(arg monitor)" pkg="substation_perception" type="demo_monitor" name="demo_monitor" output="screen"
         required="true">
     <param name="duration" value="$(arg monitor_duration)"/>
+    <!-- the accuracy against the ground truth only where the chain's masks are the simulator's -->
+    <param name="masks_from_ground_truth" value="$(eval segmentation == 'truth')"/>
   </node>
 </launch>

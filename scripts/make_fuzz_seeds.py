@@ -113,10 +113,22 @@ def message(w, h, f, cx, cy, labels, encoding=0, fields="xyz"):
     for k, name in enumerate(fields):
         out += struct.pack("<BBBB", names[name], 4 * k, 7, 1)  # FLOAT32 = 7
     out += struct.pack("<HHBI", w, h, encoding, 2 * w)
-    out += struct.pack("<B", 1) + struct.pack("<HBhhhh", 1, 1, 0, 0, w, h)
+    out += struct.pack("<B", 1) + struct.pack("<HBIIII", 1, 1, 0, 0, w, h)
     out += struct.pack("<I", len(pts)) + pts
     out += struct.pack("<%dH" % (w * h), *labels)
     return out
+
+
+def depth_view(w, h, f, cx, cy, labels, encoding=0):
+    """fuzz_depth_view.cpp's layout: a 16UC1 (millimetres) or 32FC1 (metres) depth image and its camera_info."""
+    z = [2.0 if labels[k] else 3.0 for k in range(w * h)]
+    if encoding == 0:
+        data, step = struct.pack("<%dH" % (w * h), *[int(round(1000 * v)) for v in z]), 2 * w
+    else:
+        data, step = struct.pack("<%df" % (w * h), *z), 4 * w
+    out = struct.pack("<HHBIB", w, h, encoding, step, 0)
+    out += struct.pack("<HHffff", w, h, f, cx, f, cy)
+    return out + data
 
 
 def main():
@@ -136,6 +148,8 @@ def main():
     put("fuzz_map_files", "seed_octree", b"\xb7" + tree)
     put("fuzz_messages", "seed_cloud_labels", message(w, h, f, cx, cy, labels))
     put("fuzz_messages", "seed_16uc1", message(w, h, f, cx, cy, labels, encoding=1))
+    put("fuzz_depth_view", "seed_16uc1", depth_view(w, h, f, cx, cy, labels))
+    put("fuzz_depth_view", "seed_32fc1", depth_view(w, h, f, cx, cy, labels, encoding=2))
 
 
 if __name__ == "__main__":

@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <limits>
 #include <set>
 
 namespace substation_perception
@@ -18,6 +19,14 @@ MaskCropResult failed(FitStatus status, const std::string& message)
   r.status = status;
   r.message = message;
   return r;
+}
+
+/// The ROI's last column (row): a request's 32-bit unsigned ROI arrives as int (fromDetectionMsg), and origin + size
+/// may pass INT_MAX (signed overflow, UB); computed wide and capped, the window is then clipped to the image.
+int farCorner(int origin, int size)
+{
+  const long long last = static_cast<long long>(origin) + size - 1;
+  return static_cast<int>(std::min<long long>(last, std::numeric_limits<int>::max()));
 }
 
 bool hasRoi(const Detection2D& d, const FrameCropOptions& options)
@@ -108,8 +117,8 @@ FrameCrop cropFrame(const CloudView& cloud, const LabelView& labels, const std::
       roi.pixels = 1;  // only the window is used
       roi.x0 = d.roi_x;
       roi.y0 = d.roi_y;
-      roi.x1 = d.roi_x + d.roi_width - 1;
-      roi.y1 = d.roi_y + d.roi_height - 1;
+      roi.x1 = farCorner(d.roi_x, d.roi_width);
+      roi.y1 = farCorner(d.roi_y, d.roi_height);
       region = &roi;
     }
     else if (d.id < regions.size())

@@ -60,6 +60,28 @@ std::string baseName(std::string dir)
   return slash == std::string::npos ? dir : dir.substr(slash + 1);
 }
 
+/// A header word as the user can read it: at most 24 bytes, those outside printable ASCII as \xNN (a NUL cut the
+/// message there).
+std::string printable(const std::string& word)
+{
+  std::string out;
+  for (std::size_t k = 0; k < word.size() && k < 24; ++k)
+  {
+    const unsigned char c = static_cast<unsigned char>(word[k]);
+    if (c >= 0x20 && c < 0x7f)
+    {
+      out += static_cast<char>(c);
+      continue;
+    }
+    static const char kHex[] = "0123456789abcdef";
+    out += "\\x";
+    out += kHex[c >> 4];
+    out += kHex[c & 15];
+  }
+  if (word.size() > 24) out += "...";
+  return out;
+}
+
 bool fileExists(const std::string& path)
 {
   struct stat st;
@@ -157,7 +179,7 @@ void checkPcdHeader(const std::string& path)
     if (!(ls >> key) || key[0] == '#') continue;
     const auto at = std::find(kOrder.begin() + static_cast<long>(next), kOrder.end(), key);
     if (at == kOrder.end())
-      throw ConfigError(path, "PCD header line '" + key +
+      throw ConfigError(path, "PCD header line '" + printable(key) +
                                   "' unknown, repeated or out of order (VERSION FIELDS SIZE "
                                   "TYPE COUNT WIDTH HEIGHT VIEWPOINT POINTS DATA, each once)");
     next = static_cast<std::size_t>(at - kOrder.begin()) + 1;
@@ -196,7 +218,8 @@ void checkPcdHeader(const std::string& path)
     // PCL matches each keyword (and COLUMNS, its old name of FIELDS) as a prefix.
     for (const std::string& keyword : kOrder)
       if (key.compare(0, keyword.size(), keyword) == 0 || key.compare(0, 7, "COLUMNS") == 0)
-        throw ConfigError(path, "PCD header line '" + key.substr(0, 9) + "' after DATA: the header ends at DATA");
+        throw ConfigError(path,
+                          "PCD header line '" + printable(key.substr(0, 9)) + "' after DATA: the header ends at DATA");
     break;  // the first point
   }
   if (fields.empty() || sizes.size() != fields.size() || types.size() != fields.size() ||

@@ -397,6 +397,14 @@ void EnclosureRegistry::challenge(const EnclosureObservation& o, const Eigen::Ma
 
 int EnclosureRegistry::expire(double now)
 {
+  // Last seen more than a second after now: the clock jumped back (a bag looping, a simulation restarted). Those
+  // ages restart now; else a tentative box would wait for the clock to pass its old stamp again.
+  const auto restart = [now](Enclosure& e)
+  {
+    if (e.last_seen > now + 1.0) e.last_seen = now;
+  };
+  std::for_each(challengers_.begin(), challengers_.end(), restart);
+  std::for_each(enclosures_.begin(), enclosures_.end(), restart);
   challengers_.erase(std::remove_if(challengers_.begin(), challengers_.end(),
                                     [&](const Enclosure& c)
                                     { return now - c.last_seen > config_.tentative_timeout_s || !find(c.id); }),

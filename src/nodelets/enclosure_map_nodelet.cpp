@@ -83,6 +83,13 @@ private:
 #endif
     services_->advertise(pnh);
 
+    // A cuboid message tf cannot place is an input the map dropped, and why (before, its health said "no input").
+    cuboids_.onDrop(
+        [this](const std::string& why)
+        {
+          health_->input();
+          health_->dropped(1, why);
+        });
     cuboids_.subscribe(nh, "cuboids", p_.queue_size, *tf_buffer_, map_frame,
                        boost::bind(&EnclosureMapNodelet::onCuboids, this, boost::placeholders::_1), getName());
     if (p_.insert_cloud)
@@ -158,7 +165,7 @@ private:
   void insertFrame(const std::string& topic, const std_msgs::Header& header, const core::CloudView& view)
   {
     Eigen::Isometry3d T;
-    if (!lookup(topic, header, &T)) return;
+    if (!lookup(topic, header, &T)) return health_->problem(topic + ": no transform to the map frame: not inserted");
     boost::mutex::scoped_lock lock(state_->mutex);
     const core::InsertStats s = state_->map.insertCloud(view, T);  // reads the message in place
     NODELET_DEBUG("%s: %d points, %d endpoint voxels, %.1f ms", topic.c_str(), s.valid_points, s.endpoints,

@@ -42,6 +42,9 @@ std::map<std::string, TopicStats> g_stats;
 std::map<double, substation_perception::CuboidArrayConstPtr> g_truth;
 std::vector<double> g_trans_err_mm, g_rot_err_deg, g_latency_ms;
 int g_fitted = 0, g_matched = 0;
+// False when the chain's masks are not the simulator's (segmentation:=depth or onnx): their ids are not the ground
+// truth's, so matching by id would measure nothing.
+bool g_truth_masks = true;
 
 double median(std::vector<double> v)
 {
@@ -68,6 +71,11 @@ double rotationErrorRad(const Eigen::Isometry3d& a, const Eigen::Isometry3d& b, 
 void compare(const substation_perception::CuboidArray& fit)
 {
   g_latency_ms.push_back((ros::Time::now() - fit.header.stamp).toSec() * 1e3);
+  if (!g_truth_masks)
+  {
+    g_fitted += static_cast<int>(fit.cuboids.size());
+    return;
+  }
   const auto it = g_truth.find(fit.header.stamp.toSec());
   if (it != g_truth.end())
   {
@@ -227,7 +235,12 @@ void printSummary(double elapsed, bool final_summary)
     if (s.items > 0) std::printf("  %.1f objects/msg", static_cast<double>(s.items) / s.messages);
     std::printf("\n");
   }
-  if (g_fitted > 0)
+  if (g_fitted > 0 && !g_truth_masks)
+    std::printf(
+        "  fitted cuboids: %d; median latency stamp->cuboids %.1f ms; accuracy against the ground truth not "
+        "measured: the chain's masks are not the simulator's (their ids are not the ground truth's)\n",
+        g_fitted, median(g_latency_ms));
+  else if (g_fitted > 0)
     std::printf(
         "  fitted cuboids: %d; %d whole fits matched to ground truth: median error %.1f mm, %.2f deg; "
         "median latency stamp->cuboids %.1f ms\n",
@@ -266,6 +279,7 @@ int main(int argc, char** argv)
   pnh.param("duration", duration, duration);
   double stale_after = g_health.staleAfter();
   pnh.param("stale_after_s", stale_after, stale_after);
+  pnh.param("masks_from_ground_truth", g_truth_masks, g_truth_masks);
   if (stale_after > 0)
     g_health = substation_perception::HealthBoard(stale_after);
   else

@@ -12,15 +12,30 @@
 #include <cstring>
 #include <exception>
 #include <fstream>
+#include <new>
 #include <string>
 #include <vector>
 
 namespace fuzz
 {
+/// The message of the last input refused (the replay checks a regression input's against its expectation).
+inline std::string& lastRejection()
+{
+  static std::string message;
+  return message;
+}
+
 /// An input the reader refused as it should (an exception naming the problem); with SP_FUZZ_VERBOSE set, printed.
+/// Running out of memory names no problem of the input: a finding, not a refusal.
 inline void rejected(const std::exception& e)
 {
   static const bool verbose = std::getenv("SP_FUZZ_VERBOSE") != nullptr;
+  if (dynamic_cast<const std::bad_alloc*>(&e) != nullptr)
+  {
+    std::fprintf(stderr, "finding: the reader ran out of memory (%s)\n", e.what());
+    std::abort();
+  }
+  lastRejection() = e.what();
   if (verbose) std::fprintf(stderr, "rejected: %s\n", e.what());
 }
 

@@ -4,9 +4,11 @@
 // input's layout (all little-endian) is the seeds' (scripts/make_fuzz_seeds.py): cloud width u16, height u16,
 // point_step u8, row_step u32, big-endian u8, field count u8 and per field name u8 (an index into kNames), offset u8,
 // datatype u8, count u8; label width u16, height u16, encoding u8 (kEncodings), step u32; detection count u8 and per
-// detection id u16, class u8, roi x, y, w, h as i16; the cloud's data length u32, its bytes, and the rest the labels.
+// detection id u16, class u8, roi x, y, w, h as u32 (the message's); the cloud's data length
+// u32, its bytes, and the rest the labels.
 #include "substation_perception/chain/cuboid_pipeline.h"
 #include "substation_perception/io/catalog.h"
+#include "substation_perception/ros/chain/chain_conversions.h"
 #include "substation_perception/ros/common/conversions.h"
 
 #include "fuzz_input.h"
@@ -65,14 +67,18 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     out.push_back("no_such_class");
     return out;
   }();
+  // As a fit_cuboids request carries them (uint32 ROIs, converted by fromDetectionMsg): any 32-bit value.
+  const auto roi = [&r] { return r.u32(); };
   for (core::Detection2D& d : detections)
   {
-    d.id = static_cast<std::uint16_t>(r.u16());
-    d.class_name = classes[r.u8() % classes.size()];
-    d.roi_x = static_cast<std::int16_t>(r.u16());
-    d.roi_y = static_cast<std::int16_t>(r.u16());
-    d.roi_width = static_cast<std::int16_t>(r.u16());
-    d.roi_height = static_cast<std::int16_t>(r.u16());
+    substation_perception::Detection m;
+    m.id = static_cast<std::uint16_t>(r.u16());
+    m.class_name = classes[r.u8() % classes.size()];
+    m.roi.x_offset = roi();
+    m.roi.y_offset = roi();
+    m.roi.width = roi();
+    m.roi.height = roi();
+    d = substation_perception::fromDetectionMsg(m);
   }
   const std::string cloud_bytes = r.bytes(r.u32());
   cloud.data.assign(cloud_bytes.begin(), cloud_bytes.end());

@@ -9,6 +9,7 @@
 
 #include "recorder.h"
 
+#include <diagnostic_msgs/DiagnosticArray.h>
 #include <gtest/gtest.h>
 #include <nodelet/loader.h>
 #include <ros/ros.h>
@@ -17,6 +18,7 @@
 #include <sensor_msgs/image_encodings.h>
 
 #include <cmath>
+#include <cstdlib>
 #include <cstring>
 #include <limits>
 #include <map>
@@ -41,6 +43,8 @@ TEST(BoxDepthWithCamera, DistancesAndAlerts)
   truth.subscribe(nh, "ground_truth/distances");
   alerts.subscribe(nh, "proximity_alerts");
   distances.subscribe(nh, "distances");
+  Recorder<diagnostic_msgs::DiagnosticArray> diagnostics;
+  diagnostics.subscribe(nh, "/diagnostics");
   ASSERT_TRUE(loader.load("/depth/box_depth", "substation_perception/BoxDepth", ros::M_string(), {}));
   ASSERT_TRUE(loader.load("/depth/simulated_camera", "substation_perception/SimulatedCamera", ros::M_string(), {}));
   // The whole 8 s approach and retreat: the scene's time is the frame count (10 Hz), so wait for the frames, not a
@@ -85,6 +89,16 @@ TEST(BoxDepthWithCamera, DistancesAndAlerts)
   EXPECT_GT(compared, 100);
   std::printf("BoxDepth with the camera: %zu inputs, %zu outputs, %d distances compared, worst error %.2f %%\n",
               in.size(), out.size(), compared, 100.0 * worst);
+
+  // Its health on /diagnostics counted those outputs (its last report up to a second, ~10 frames, before the end).
+  std::map<std::string, std::string> health = lastStatusValues(diagnostics, "/depth/box_depth");
+  ASSERT_FALSE(health.empty()) << "no status of BoxDepth";
+  const double reported_in = std::atof(health["inputs total"].c_str());
+  const double reported_out = std::atof(health["outputs total"].c_str());
+  std::printf("BoxDepth's last status: %.0f inputs, %.0f outputs\n", reported_in, reported_out);
+  EXPECT_GE(reported_out + 12.0, static_cast<double>(out.size()));
+  EXPECT_LE(reported_out, static_cast<double>(out.size()));
+  EXPECT_GE(reported_in, reported_out);
 
   // The disconnector's alert enters below 1.5 m and clears above 1.7 m, once each: no flicker.
   const auto a = alerts.snapshot();

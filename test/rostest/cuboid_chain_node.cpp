@@ -175,6 +175,26 @@ TEST_F(CuboidChain, EveryStageReportsItsHealthOnDiagnostics)
   EXPECT_EQ(server.back().level, diagnostic_msgs::DiagnosticStatus::OK) << server.back().message;
 }
 
+TEST_F(CuboidChain, RosdiagnosticShowsEveryStageAsTheOperatorReadsIt)
+{
+  // scripts/health (Debian's rosdiagnostic) following /diagnostics for 6 s: each stage's status with its figures. The
+  // sanitizers' runtimes stay out of the child (the script's tools need none).
+  const std::string command = "env -u LD_PRELOAD PYTHONUNBUFFERED=1 timeout 6 " + std::string(SP_SOURCE_DIR) +
+                              "/scripts/health -f -d --nocolor 2>&1";
+  FILE* pipe = ::popen(command.c_str(), "r");
+  ASSERT_NE(pipe, nullptr);
+  std::string text;
+  char buffer[4096];
+  while (std::fgets(buffer, sizeof buffer, pipe) != nullptr) text += buffer;
+  ::pclose(pipe);
+  for (const char* line :
+       {"[  OK   ] /perception/mask_crop: MaskCrop - ok", "[  OK   ] /perception/axis_search: AxisSearch - ok",
+        "[  OK   ] /perception/cuboid_pose: CuboidPose - ok",
+        "[  OK   ] /camera/simulated_camera: SimulatedCamera - ok", "    hardware_id: /perception/plane_segmentation",
+        "    - outputs total: "})
+    EXPECT_NE(text.find(line), std::string::npos) << "no '" << line << "' in:\n" << text.substr(0, 3000);
+}
+
 TEST_F(CuboidChain, LatencyProbeMatchesEveryCloudToItsCuboids)
 {
   const auto statuses = statusesOf("/perception/latency_probe");
@@ -562,11 +582,51 @@ TEST(BadParameters, CuboidPoseRefusesAQueueOfNoneAndANegativeTrackTimeout)
   EXPECT_TRUE(g_log.saw(rosgraph_msgs::Log::ERROR, "CuboidPose not started", "track_timeout"));
 }
 
-TEST(BadParameters, LatencyProbeRefusesANonPositiveTimeout)
+TEST(BadParameters, EveryChainStageAndTheMapRefuseABadParameterNamingIt)
+{
+  // One bad parameter each: the nodelet is refused with one error that names the parameter as the user set it
+  // (before, the chain's named the core's field: upright_tolerance_deg, mask_erode_px, depth_gap_m); this process's
+  // loader (the manager) carries on.
+  struct Case
+  {
+    const char* ns;
+    const char* type;
+    const char* param;
+    double value;
+    const char* says;
+  };
+  const std::string catalog = std::string(SP_SOURCE_DIR) + "/config/catalog.yaml";
+  for (const Case& c :
+       {Case{"/refused_mc/mask_crop", "MaskCrop", "depth_gap", -1.0, "depth_gap: must be positive"},
+        Case{"/refused_ps/plane_segmentation", "PlaneSegmentation", "max_planes", 4, "max_planes: must be 1, 2 or 3"},
+        Case{"/refused_as/axis_search", "AxisSearch", "erode_px", -1, "erode_px: must be >= 0"},
+        Case{"/refused_cp/cuboid_pose", "CuboidPose", "upright_tolerance", 60.0,
+             "upright_tolerance: must be in (0, 45]"},
+        Case{"/refused_fc/fit_cuboids_server", "FitCuboidsServer", "partial_tolerance", 2.0,
+             "partial_tolerance: must be in (0, 1)"},
+        Case{"/refused_em/enclosure_map", "EnclosureMap", "confirm_sightings", 0, "confirm_sightings: must be >= 1"}})
+  {
+    ros::NodeHandle pnh(c.ns);
+    pnh.setParam("catalog_file", catalog);
+    if (std::string(c.param) == "max_planes" || std::string(c.param) == "erode_px" ||
+        std::string(c.param) == "confirm_sightings")
+      pnh.setParam(c.param, static_cast<int>(c.value));
+    else
+      pnh.setParam(c.param, c.value);
+    EXPECT_FALSE(g_loader->load(c.ns, std::string("substation_perception/") + c.type, ros::M_string(), {})) << c.type;
+    EXPECT_TRUE(g_log.saw(rosgraph_msgs::Log::ERROR, std::string(c.type) + " not started", c.says))
+        << c.type << " did not say '" << c.says << "'";
+  }
+}
+
+TEST(BadParameters, LatencyProbeRefusesANonPositiveTimeoutOrWarnP99)
 {
   ros::NodeHandle("/refused/latency_probe").setParam("timeout", 0.0);
   EXPECT_FALSE(g_loader->load("/refused/latency_probe", "substation_perception/LatencyProbe", ros::M_string(), {}));
-  EXPECT_TRUE(g_log.saw(rosgraph_msgs::Log::ERROR, "LatencyProbe not started", "~timeout"));
+  EXPECT_TRUE(g_log.saw(rosgraph_msgs::Log::ERROR, "LatencyProbe not started", "~timeout (0 s)"));
+  ros::NodeHandle("/refused_p99/latency_probe").setParam("warn_p99_ms", -1.0);
+  EXPECT_FALSE(g_loader->load("/refused_p99/latency_probe", "substation_perception/LatencyProbe", ros::M_string(), {}));
+  EXPECT_TRUE(g_log.saw(rosgraph_msgs::Log::ERROR, "LatencyProbe not started", "~warn_p99_ms (-1)"));
 }
 
 TEST(Track, AnEarlierWholeViewPicksTheFaceOfACutOne)

@@ -10,6 +10,7 @@
 
 #include "recorder.h"
 
+#include <diagnostic_msgs/DiagnosticArray.h>
 #include <gtest/gtest.h>
 #include <nodelet/loader.h>
 #include <ros/ros.h>
@@ -17,9 +18,12 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <limits>
+#include <map>
 #include <string>
 #include <vector>
 
@@ -32,6 +36,7 @@ LogCatcher g_log;
 Recorder<sensor_msgs::PointCloud2> g_cloud;
 Recorder<sp::InstanceSegmentation> g_seg, g_bad_seg;
 Recorder<sp::CuboidArray> g_cuboids, g_truth, g_truth_map;
+Recorder<diagnostic_msgs::DiagnosticArray> g_diagnostics;
 
 class DepthSegmenterChain : public ::testing::Test
 {
@@ -40,6 +45,7 @@ protected:
   {
     g_log.start();
     ros::NodeHandle cam("/camera"), per("/perception"), bad("/bad");
+    g_diagnostics.subscribe(per, "/diagnostics");
     g_loader = new nodelet::Loader(false);
     // The chain reads the DepthSegmenter's masks, not the simulator's /camera/segmentation.
     const ros::M_string remap = {{"/perception/points", "/camera/points"},
@@ -175,6 +181,25 @@ TEST_F(DepthSegmenterChain, TheMapHoldsBothEnclosuresWhereTheyStand)
     EXPECT_LT(off, 0.05);
   }
   EXPECT_EQ(confirmed, 2);
+}
+
+TEST_F(DepthSegmenterChain, TheSegmenterAndTheMapReportTheirHealthOnDiagnostics)
+{
+  // Each reports once a second; after 8 s of the 10 Hz camera both count what went through, at the camera's rate.
+  for (const char* nodelet : {"/perception/depth_segmenter", "/perception/enclosure_map"})
+  {
+    std::map<std::string, std::string> health = lastStatusValues(g_diagnostics, nodelet);
+    ASSERT_FALSE(health.empty()) << nodelet << ": no status";
+    const double outputs = std::atof(health["outputs total"].c_str());
+    const double inputs = std::atof(health["inputs total"].c_str());
+    const double rate = std::atof(health["input rate (Hz)"].c_str());
+    std::printf("%s: inputs %.0f, outputs %.0f, %.1f Hz in, level %s\n", nodelet, inputs, outputs, rate,
+                health["level"].c_str());
+    EXPECT_GT(outputs, 20.0) << nodelet;
+    EXPECT_GE(inputs, outputs) << nodelet;
+    EXPECT_GT(rate, 2.0) << nodelet;  // 10 Hz; the sanitizers' render is slower
+    EXPECT_NE(health["level"], std::to_string(diagnostic_msgs::DiagnosticStatus::ERROR)) << nodelet;
+  }
 }
 
 TEST_F(DepthSegmenterChain, BadCloudsGetOneEmptyResultWithTheirHeader)

@@ -12,6 +12,7 @@
 #include <substation_perception/LoadMap.h>
 #include <substation_perception/SaveMap.h>
 
+#include <diagnostic_msgs/DiagnosticArray.h>
 #include <gtest/gtest.h>
 #include <nodelet/loader.h>
 #include "recorder.h"
@@ -20,12 +21,16 @@
 #include <rosgraph_msgs/Log.h>
 #include <std_srvs/Empty.h>
 #include <tf2_ros/static_transform_broadcaster.h>
+#include <tf2_ros/transform_broadcaster.h>
 #include <visualization_msgs/MarkerArray.h>
 
+#include <atomic>
 #include <cmath>
 #include <cstdlib>
 #include <fstream>
+#include <map>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include <signal.h>
@@ -83,6 +88,21 @@ std::vector<sp::Enclosure> list(const std::string& ns, bool tentative = false)
   return srv.response.enclosures.enclosures;
 }
 
+/// map -> camera: at (0, -3, 1), looking along map +y, an optical frame, stamped now.
+geometry_msgs::TransformStamped mapToCamera(const std::string& camera_frame)
+{
+  geometry_msgs::TransformStamped t;
+  t.header.frame_id = "map";
+  t.child_frame_id = camera_frame;
+  t.header.stamp = ros::Time::now();
+  t.transform.translation.y = -3.0;
+  t.transform.translation.z = 1.0;
+  // optical (x right, y down, z forward) -> map: x_map = x_opt, y_map = z_opt, z_map = -y_opt
+  t.transform.rotation.x = -std::sqrt(0.5);
+  t.transform.rotation.w = std::sqrt(0.5);
+  return t;
+}
+
 class EnclosureMap : public ::testing::Test
 {
 protected:
@@ -92,16 +112,7 @@ protected:
     char tmpl[] = "/tmp/rostest_enclosure_map_XXXXXX";
     g_dir = ::mkdtemp(tmpl);
     static tf2_ros::StaticTransformBroadcaster tf;
-    geometry_msgs::TransformStamped t;  // map -> cam: camera at (0, -3, 1), looking along map +y, optical frame
-    t.header.frame_id = "map";
-    t.child_frame_id = "cam";
-    t.header.stamp = ros::Time::now();
-    t.transform.translation.y = -3.0;
-    t.transform.translation.z = 1.0;
-    // optical (x right, y down, z forward) -> map: x_map = x_opt, y_map = z_opt, z_map = -y_opt
-    t.transform.rotation.x = -std::sqrt(0.5);
-    t.transform.rotation.w = std::sqrt(0.5);
-    tf.sendTransform(t);
+    tf.sendTransform(mapToCamera("cam"));
     ros::NodeHandle p("/map");
     p.setParam("map_directory", g_dir);
     p.setParam("map_name", "bay");
@@ -153,6 +164,8 @@ TEST_F(EnclosureMap, BadInputsAreReportedAndLoseNothing)
 {
   ros::NodeHandle nh;
   ros::Publisher pub = nh.advertise<sp::CuboidArray>("/cuboids", 10);
+  Recorder<diagnostic_msgs::DiagnosticArray> diagnostics;
+  diagnostics.subscribe(nh, "/diagnostics");
   ros::WallDuration(0.5).sleep();
   feed(pub, 5);
   const auto before = list("/map");
@@ -160,6 +173,15 @@ TEST_F(EnclosureMap, BadInputsAreReportedAndLoseNothing)
   // No transform to map.
   feed(pub, 15, "nowhere");  // more than ~queue_size: the filter gives up on them
   EXPECT_TRUE(g_log.saw(rosgraph_msgs::Log::WARN, "cuboids", "nowhere"));
+  // ... and the map's health counts them as dropped, saying why (before: not counted, and "no input" after 5 s).
+  std::map<std::string, std::string> health;
+  for (int i = 0; i < 60 && health["last drop reason"].find("'nowhere'") == std::string::npos; ++i)
+  {
+    ros::WallDuration(0.05).sleep();
+    health = lastStatusValues(diagnostics, "/map");
+  }
+  EXPECT_EQ(health["last drop reason"], "cuboids: no transform from 'nowhere' to 'map': dropped");
+  EXPECT_GT(std::atoi(health["dropped total"].c_str()), 0) << "dropped total " << health["dropped total"];
   // NaN pose, zero and negative dimensions.
   sp::CuboidArrayPtr m = boost::make_shared<sp::CuboidArray>();
   m->header.frame_id = "cam";
@@ -248,6 +270,9 @@ TEST_F(EnclosureMap, SaveLoadClearResetAndRestartFromTheDirectory)
   }
   // Unload (saves as map_name on shutdown), then a new instance starts from the directory.
   ASSERT_TRUE(g_loader->unload("/map"));
+  // The destructor saves. Once (1 run in 5 on 2 cores) the file was not there right after unload() returned; the
+  // cause is not established (a destructor that runs later?): wait up to 3 s for it.
+  for (int i = 0; i < 60 && !sp::core::mapExists(g_dir, "bay"); ++i) ros::WallDuration(0.05).sleep();
   ASSERT_TRUE(sp::core::mapExists(g_dir, "bay"));
   ASSERT_TRUE(g_loader->load("/map", "substation_perception/EnclosureMap", {{"/map/cuboids", "/cuboids"}}, {}));
   const auto restarted = list("/map");
@@ -309,6 +334,53 @@ TEST_F(EnclosureMap, SigkillRestoresTheLastAutosave)
     EXPECT_EQ(after[i].times_seen, before[i].times_seen);
     EXPECT_NEAR(after[i].pose.pose.position.x, before[i].pose.pose.position.x, 1e-12);
   }
+}
+
+TEST_F(EnclosureMap, ATfGapHoldsTheCuboidsBackAndTheMapResumesWhenTfReturns)
+{
+  // A moving camera's tf (map -> moving_cam, 20 Hz) that stops for 2 s: cuboids stamped in the gap cannot be placed
+  // (nothing integrated; beyond ~queue_size dropped and counted), and once tf comes back the map integrates again.
+  std::atomic<bool> broadcast{true}, stop{false};
+  std::thread tf_thread(
+      [&]
+      {
+        tf2_ros::TransformBroadcaster tf;
+        while (!stop)
+        {
+          if (broadcast)
+          {
+            tf.sendTransform(mapToCamera("moving_cam"));  // as "cam" in the set-up
+          }
+          ros::WallDuration(0.05).sleep();
+        }
+      });
+  const auto seenAt = [](double x)
+  {
+    for (const sp::Enclosure& e : list("/map", true))
+      if (std::abs(e.pose.pose.position.x - x) < 0.05) return static_cast<int>(e.times_seen);
+    return 0;
+  };
+  ros::NodeHandle nh;
+  ros::Publisher pub = nh.advertise<sp::CuboidArray>("/cuboids", 10);
+  ros::WallDuration(1.0).sleep();  // tf and the subscription connected
+  feed(pub, 5, "moving_cam", 5.0);
+  ros::WallDuration(0.5).sleep();
+  const int before = seenAt(5.0);
+  EXPECT_EQ(before, 5);
+  broadcast = false;
+  ros::WallDuration(0.3).sleep();
+  feed(pub, 15, "moving_cam", 5.0);  // 0.45 s of cuboids tf cannot place yet
+  ros::WallDuration(1.5).sleep();
+  EXPECT_EQ(seenAt(5.0), before) << "integrated without a transform";
+  broadcast = true;
+  ros::WallDuration(0.5).sleep();
+  feed(pub, 5, "moving_cam", 5.0);
+  ros::WallDuration(0.5).sleep();
+  const int after = seenAt(5.0);
+  std::printf("tf gap: %d sightings before, %d after the gap and 5 more frames (15 sent in the gap)\n", before, after);
+  EXPECT_GE(after, before + 5) << "the map did not resume";
+  stop = true;
+  tf_thread.join();
 }
 
 }  // namespace

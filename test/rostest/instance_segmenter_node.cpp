@@ -7,6 +7,7 @@
 
 #include "recorder.h"
 
+#include <diagnostic_msgs/DiagnosticArray.h>
 #include <gtest/gtest.h>
 #include <nodelet/loader.h>
 #include <ros/ros.h>
@@ -16,6 +17,8 @@
 
 #include <boost/make_shared.hpp>
 
+#include <cstdlib>
+#include <map>
 #include <string>
 #include <vector>
 
@@ -66,6 +69,8 @@ TEST(InstanceSegmenter, SegmentsTheImageAndFlagsBadEncodings)
   ros::NodeHandle nh("/seg");
   Recorder<sp::InstanceSegmentation> out;
   out.subscribe(nh, "segmentation");
+  Recorder<diagnostic_msgs::DiagnosticArray> diagnostics;
+  diagnostics.subscribe(nh, "/diagnostics");
   ros::Publisher pub = nh.advertise<sensor_msgs::Image>("image", 5);
   ASSERT_TRUE(loader.load("/seg/instance_segmenter", "substation_perception/InstanceSegmenter", ros::M_string(), {}));
   for (int i = 0; i < 50 && pub.getNumSubscribers() == 0; ++i) ros::WallDuration(0.1).sleep();
@@ -115,6 +120,16 @@ TEST(InstanceSegmenter, SegmentsTheImageAndFlagsBadEncodings)
   const auto again = resultFor(pub, out, makeImage("mono8", 640, 480, 1, 7.0));
   ASSERT_TRUE(again != nullptr);
   EXPECT_EQ(again->detections.size(), 4u);
+
+  // Its health on /diagnostics (a report a second) counts the empty result and names the bad encoding.
+  std::map<std::string, std::string> health;
+  for (int i = 0; i < 60 && health["last problem"].find("16UC1") == std::string::npos; ++i)
+  {
+    ros::WallDuration(0.05).sleep();
+    health = lastStatusValues(diagnostics, "/seg/instance_segmenter");
+  }
+  EXPECT_NE(health["last problem"].find("/seg/image: encoding '16UC1'"), std::string::npos) << health["last problem"];
+  EXPECT_GE(std::atoi(health["empty results total"].c_str()), 1) << health["empty results total"];
   loader.clear();
 }
 

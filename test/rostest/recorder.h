@@ -45,6 +45,23 @@ struct Recorder
   }
 };
 
+/// The figures of the latest /diagnostics status of the nodelet `hardware_id` (a Recorder of DiagnosticArray), by key;
+/// "level" its level. Empty when none came.
+template <class Array>
+std::map<std::string, std::string> lastStatusValues(Recorder<Array>& diagnostics, const std::string& hardware_id)
+{
+  std::map<std::string, std::string> values;
+  for (const auto& array : diagnostics.snapshot())
+    for (const auto& status : array->status)
+      if (status.hardware_id == hardware_id)
+      {
+        values.clear();
+        values["level"] = std::to_string(static_cast<int>(status.level));
+        for (const auto& kv : status.values) values[kv.key] = kv.value;
+      }
+  return values;
+}
+
 /// /rosout lines of this process.
 struct LogCatcher : Recorder<rosgraph_msgs::Log>
 {

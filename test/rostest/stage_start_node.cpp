@@ -189,6 +189,29 @@ TEST(StageHealthParameters, ANonPositiveSlowMsKeepsTheDefaultAndTheStageRuns)
   for (const auto& s : statuses) EXPECT_EQ(s.level, diagnostic_msgs::DiagnosticStatus::OK) << s.message;
 }
 
+TEST(StageHealthParameters, BothThresholdsAreReadAndANonPositiveOneIsAnErrorKeepingTheDefault)
+{
+  LogCatcher log;
+  log.start();
+  for (int i = 0; i < 100 && log.sub.getNumPublishers() == 0; ++i) ros::WallDuration(0.02).sleep();
+  ros::NodeHandle good("/thresholds_good"), bad("/thresholds_bad");
+  good.setParam("diagnostics_slow_ms", 250.0);
+  good.setParam("diagnostics_stale_s", 12.5);
+  bad.setParam("diagnostics_slow_ms", 0.0);
+  bad.setParam("diagnostics_stale_s", -1.0);
+  const sp::HealthThresholds defaults;
+  const sp::HealthThresholds taken = sp::readHealthThresholds(good, defaults);
+  EXPECT_DOUBLE_EQ(taken.slow_ms, 250.0);
+  EXPECT_DOUBLE_EQ(taken.stale_s, 12.5);
+  const sp::HealthThresholds kept = sp::readHealthThresholds(bad, defaults);
+  EXPECT_DOUBLE_EQ(kept.slow_ms, defaults.slow_ms);
+  EXPECT_DOUBLE_EQ(kept.stale_s, defaults.stale_s);
+  EXPECT_TRUE(
+      log.saw(rosgraph_msgs::Log::ERROR, "/thresholds_bad/diagnostics_stale_s: -1 must be > 0", "the default 5 kept"));
+  EXPECT_TRUE(
+      log.saw(rosgraph_msgs::Log::ERROR, "/thresholds_bad/diagnostics_slow_ms: 0 must be > 0", "the default 100 kept"));
+}
+
 }  // namespace
 
 int main(int argc, char** argv)

@@ -2,18 +2,37 @@
 
 #include "substation_perception/common/config_error.h"
 
+#include <initializer_list>
 #include <string>
 
 namespace substation_perception
 {
 namespace
 {
-template <class Config>
-const Config& validated(const Config& config, const ros::NodeHandle& pnh)
+/// A core field and the parameter that sets it, where their names differ.
+struct Rename
 {
-  const std::string problem = config.validate();
-  if (!problem.empty()) throw core::ConfigError(pnh.getNamespace(), problem);
-  return config;
+  const char* field;
+  const char* param;
+};
+
+/// The config, or a ConfigError naming the parameter the user set (the core names its field: `~upright_tolerance: 60`
+/// was refused as "upright_tolerance_deg: ...", a parameter that does not exist).
+template <class Config>
+const Config& validated(const Config& config, const ros::NodeHandle& pnh, std::initializer_list<Rename> renames = {})
+{
+  std::string problem = config.validate();
+  if (problem.empty()) return config;
+  for (const Rename& r : renames)
+  {
+    const std::string field = std::string(r.field) + ":";
+    if (problem.compare(0, field.size(), field) == 0)
+    {
+      problem = std::string(r.param) + ":" + problem.substr(field.size());
+      break;
+    }
+  }
+  throw core::ConfigError(pnh.getNamespace(), problem);
 }
 }  // namespace
 
@@ -26,7 +45,7 @@ core::MaskCropConfig readMaskCropConfig(const ros::NodeHandle& pnh)
   pnh.param("depth_gap", c.depth_gap_m, c.depth_gap_m);
   pnh.param("depth_gap_rel", c.depth_gap_rel, c.depth_gap_rel);
   pnh.param("max_depth_spread", c.max_depth_spread_m, c.max_depth_spread_m);
-  return validated(c, pnh);
+  return validated(c, pnh, {{"depth_gap_m", "depth_gap"}, {"max_depth_spread_m", "max_depth_spread"}});
 }
 
 core::FrameCropOptions readFrameCropOptions(const ros::NodeHandle& pnh)
@@ -61,7 +80,7 @@ core::AxisSearchConfig readAxisSearchConfig(const ros::NodeHandle& pnh)
   pnh.param("refine_edges", c.refine_edges, c.refine_edges);
   pnh.param("edge_band_px", c.edge_band_px, c.edge_band_px);
   pnh.param("erode_px", c.mask_erode_px, c.mask_erode_px);
-  return validated(c, pnh);
+  return validated(c, pnh, {{"mask_erode_px", "erode_px"}});
 }
 
 core::CuboidPoseConfig readCuboidPoseConfig(const ros::NodeHandle& pnh)
@@ -74,7 +93,12 @@ core::CuboidPoseConfig readCuboidPoseConfig(const ros::NodeHandle& pnh)
   pnh.param("up_sigma", c.up_sigma_deg, c.up_sigma_deg);
   pnh.param("edge_sigma_px", c.edge_sigma_px, c.edge_sigma_px);
   pnh.param("plane_offset_sigma", c.plane_offset_sigma_rel, c.plane_offset_sigma_rel);
-  return validated(c, pnh);
+  return validated(c, pnh,
+                   {{"partial_tolerance_rel", "partial_tolerance"},
+                    {"symmetry_tolerance_rel", "symmetry_tolerance"},
+                    {"upright_tolerance_deg", "upright_tolerance"},
+                    {"up_sigma_deg", "up_sigma"},
+                    {"plane_offset_sigma_rel", "plane_offset_sigma"}});
 }
 
 core::Catalog readCatalog(const ros::NodeHandle& pnh, bool required)

@@ -5,6 +5,8 @@
 
 #include <gtest/gtest.h>
 
+#include <limits>
+
 namespace sp = substation_perception::core;
 using sp::testing::SynthBox;
 using sp::testing::SynthFrame;
@@ -107,6 +109,23 @@ TEST(CuboidPipeline, DetectionRoisGiveTheSameFit)
     EXPECT_EQ(a.instances[i].segment.indices, b.instances[i].segment.indices);
     EXPECT_LT((a.instances[i].cuboid.position - b.instances[i].cuboid.position).norm(), 1e-12);
   }
+}
+
+TEST(CuboidPipeline, RoisAtTheEndOfTheIntRangeAreClippedNotOverflowed)
+{
+  // A fit_cuboids request's ROI is uint32: x_offset 2147483637 with width 100 passed INT_MAX in origin + size
+  // (signed overflow: UB, fatal under scripts/test --sanitize). Now the window lies past the image: the id is
+  // not found in it, and the other instance is fitted.
+  Scene s = twoBoxes();
+  s.detections[0].roi_x = std::numeric_limits<int>::max() - 10;
+  s.detections[0].roi_y = 0;
+  s.detections[0].roi_width = 100;
+  s.detections[0].roi_height = std::numeric_limits<int>::max();
+  const sp::FrameFit fit =
+      sp::fitCuboids(s.frame.cloud(), s.frame.labelView(), s.detections, catalog(), sp::CuboidPipelineConfig());
+  ASSERT_EQ(fit.instances.size(), 2u);
+  EXPECT_EQ(fit.instances[0].status, sp::FitStatus::kIdMissing) << fit.instances[0].message;
+  EXPECT_TRUE(fit.instances[1].ok()) << fit.instances[1].message;
 }
 
 TEST(CuboidPipeline, UnknownClassGetsItsFaceRectangle)

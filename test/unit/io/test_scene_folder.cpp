@@ -14,6 +14,8 @@
 #include <cstring>
 #include <fstream>
 #include <string>
+#include <utility>
+#include <vector>
 
 namespace sp = substation_perception::core;
 
@@ -210,6 +212,45 @@ TEST(SceneFolder, PcdHeadersMustHaveEachLineOnceInOrder)
                     "'COUNT' after DATA");
   expectErrorNaming(edited("after_comment", "DATA binary\n", "DATA binary\n# c\n\nPOINTS 1\n"), "cloud.pcd",
                     "'POINTS' after DATA");
+}
+
+TEST(SceneFolder, PcdHeaderNumbersAreCheckedBeforePclReadsTheFile)
+{
+  // What the fuzzer found PCL doing with a header's numbers (rows 101-102 of doc/reliability.md): COUNT -1 spun
+  // for 14 s, a huge WIDTH x HEIGHT allocated gigabytes from a 6 kB file. Each is refused before PCL sees it.
+  const TempDir tmp;
+  const sp::SceneFolder s = sampleScene();
+  const std::string w = std::to_string(s.width), h = std::to_string(s.height);
+  const std::string n = std::to_string(s.width * s.height);
+  const auto edited = [&](const std::string& name, const std::vector<std::pair<std::string, std::string>>& edits)
+  {
+    const std::string dir = tmp.path() + "/" + name;
+    sp::writeSceneFolder(dir, s);
+    std::ifstream in(dir + "/cloud.pcd", std::ios::binary);
+    std::string pcd((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    for (const auto& e : edits)
+    {
+      const std::size_t at = pcd.find(e.first);
+      EXPECT_NE(at, std::string::npos) << e.first;
+      if (at != std::string::npos) pcd.replace(at, e.first.size(), e.second);
+    }
+    std::ofstream(dir + "/cloud.pcd", std::ios::binary) << pcd;
+    return dir;
+  };
+  expectErrorNaming(edited("count", {{"\nCOUNT 1 1 1 1\n", "\nCOUNT 1 1 1 -1\n"}}), "cloud.pcd",
+                    "COUNT: each must be 1 to 65536");
+  expectErrorNaming(edited("size", {{"\nSIZE 4 4 4 4\n", "\nSIZE 4 4 4 3\n"}}), "cloud.pcd",
+                    "SIZE: each must be 1, 2, 4 or 8");
+  expectErrorNaming(edited("huge", {{"\nWIDTH " + w + "\n", "\nWIDTH 5000\n"},
+                                    {"\nHEIGHT " + h + "\n", "\nHEIGHT 5000\n"},
+                                    {"\nPOINTS " + n + "\n", "\nPOINTS 25000000\n"}}),
+                    "cloud.pcd", "more than 16 M points");
+  expectErrorNaming(
+      edited("truncated", {{"\nWIDTH " + w + "\n", "\nWIDTH " + std::to_string(2 * s.width) + "\n"},
+                           {"\nPOINTS " + n + "\n", "\nPOINTS " + std::to_string(2 * s.width * s.height) + "\n"}}),
+      "cloud.pcd", "truncated: the header's WIDTH x HEIGHT points do not fit in the file");
+  // A key with bytes no one can read is named with them escaped, not cut at the first NUL.
+  expectErrorNaming(edited("nul", {{"\nWIDTH ", std::string("\nWIDTH\0\x01 ", 9)}}), "cloud.pcd", "'WIDTH\\x00\\x01'");
 }
 
 TEST(SceneFolder, ImagesMustBePngsOfACamerasSize)

@@ -265,6 +265,22 @@ TEST(EnclosureRegistry, SingleFalseDetectionExpires)
   EXPECT_EQ(reg.expire(1e9), 0);  // confirmed ones stay for good
 }
 
+TEST(EnclosureRegistry, AClockThatJumpsBackRestartsTheTentativeTimeouts)
+{
+  // A bag that loops, a simulation restarted: the stamps jump back. A tentative box last seen at 100 s was "seen in
+  // the future" of the new clock and never expired (until the clock passed 100 s again); now its age restarts.
+  sp::EnclosureRegistryConfig config;
+  config.confirm_sightings = 3;
+  config.tentative_timeout_s = 2.0;
+  sp::EnclosureRegistry reg(config);
+  reg.observe(obs(Eigen::Vector3d(5, 0, 1), 0, 100.0));  // once only
+  ASSERT_EQ(reg.enclosures().size(), 1u);
+  EXPECT_EQ(reg.expire(1.0), 0);  // the clock went back to 1 s: not expired at once...
+  EXPECT_EQ(reg.expire(2.5), 0);
+  EXPECT_EQ(reg.expire(3.5), 1);  // ...but 2 s after the jump, as any other
+  EXPECT_TRUE(reg.enclosures().empty());
+}
+
 TEST(EnclosureRegistry, BadObservationsAreRejectedAndChangeNothing)
 {
   sp::EnclosureRegistry reg;

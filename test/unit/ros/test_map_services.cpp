@@ -361,7 +361,7 @@ TEST_F(MapServicesTest, InspectionPathAroundAnEnclosureFace)
   req.face = "+q";
   ASSERT_TRUE(services_->onGetPath(req, res));
   EXPECT_FALSE(res.success);
-  EXPECT_FALSE(res.message.empty());
+  EXPECT_NE(res.message.find("face '+q' is not one of +x -x +y -y +z -z"), std::string::npos) << res.message;
   req.id = 999;
   req.face = "";
   ASSERT_TRUE(services_->onGetPath(req, res));

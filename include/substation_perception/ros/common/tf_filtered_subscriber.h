@@ -16,8 +16,10 @@
 #include <boost/bind/bind.hpp>
 #include <boost/function.hpp>
 
+#include <functional>
 #include <memory>
 #include <string>
+#include <utility>
 
 namespace substation_perception
 {
@@ -42,6 +44,10 @@ public:
         boost::bind(&TfFilteredSubscriber::onFailure, this, boost::placeholders::_1, boost::placeholders::_2));
   }
 
+  /// \brief Also tells `hook` of each message dropped, with the warning's text (a stage counts it in its health:
+  /// without this a missing tf looked like no input at all). Set before subscribe().
+  void onDrop(std::function<void(const std::string& problem)> hook) { drop_hook_ = std::move(hook); }
+
   /// \brief Stops the deliveries (the filter goes first: it holds a connection to the subscriber).
   void shutdown()
   {
@@ -58,9 +64,12 @@ private:
     if (throttle_.pass(topic_ + ": tf " + why + msg->header.frame_id))
       ROS_WARN_NAMED(logger_, "%s: %s from '%s' to '%s' at %.3f: dropped (the map keeps what it has)", topic_.c_str(),
                      why, msg->header.frame_id.c_str(), target_frame_.c_str(), msg->header.stamp.toSec());
+    if (drop_hook_)
+      drop_hook_(topic_ + ": " + why + " from '" + msg->header.frame_id + "' to '" + target_frame_ + "': dropped");
   }
 
   std::string topic_, target_frame_, logger_;
+  std::function<void(const std::string&)> drop_hook_;
   KeyedThrottle throttle_;
   message_filters::Subscriber<M> sub_;
   std::unique_ptr<tf2_ros::MessageFilter<M>> filter_;
