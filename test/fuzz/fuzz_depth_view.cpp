@@ -5,10 +5,10 @@
 // (scripts/make_fuzz_seeds.py): image width u16, height u16, encoding u8 (an index into kEncodings), step u32,
 // big-endian u8; camera_info width u16, height u16, then fx, cx, fy, cy as float32; the rest the image's data.
 #include "substation_perception/chain/cuboid_pipeline.h"
-#include "substation_perception/io/catalog.h"
 #include "substation_perception/ros/common/conversions.h"
 
 #include "fuzz_input.h"
+#include "project_catalog.h"
 
 #include <sensor_msgs/CameraInfo.h>
 #include <sensor_msgs/Image.h>
@@ -24,12 +24,6 @@ namespace
 {
 namespace core = substation_perception::core;
 const char* const kEncodings[] = {"16UC1", "mono16", "32FC1", "mono8", "rgb8", "32FC3", ""};
-
-const core::Catalog& catalog()
-{
-  static const core::Catalog c = core::Catalog::load(std::string(SP_SOURCE_DIR) + "/config/catalog.yaml");
-  return c;
-}
 
 double f32(fuzz::Reader& r)
 {
@@ -70,10 +64,10 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   const core::LabelView label_view = core::LabelView::mono16(labels.data(), view.width, view.height);
   core::Detection2D d;
   d.id = 1;
-  d.class_name = catalog().classes().begin()->first;
+  d.class_name = fuzz::projectCatalog().classes().begin()->first;
   try
   {
-    (void)core::fitCuboids(view, label_view, {d}, catalog(), core::CuboidPipelineConfig());
+    (void)core::fitCuboids(view, label_view, {d}, fuzz::projectCatalog(), core::CuboidPipelineConfig());
   }
   catch (const std::exception& e)
   {

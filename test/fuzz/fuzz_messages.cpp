@@ -7,11 +7,11 @@
 // detection id u16, class u8, roi x, y, w, h as u32 (the message's); the cloud's data length
 // u32, its bytes, and the rest the labels.
 #include "substation_perception/chain/cuboid_pipeline.h"
-#include "substation_perception/io/catalog.h"
 #include "substation_perception/ros/chain/chain_conversions.h"
 #include "substation_perception/ros/common/conversions.h"
 
 #include "fuzz_input.h"
+#include "project_catalog.h"
 
 #include <sensor_msgs/Image.h>
 #include <sensor_msgs/PointCloud2.h>
@@ -27,12 +27,6 @@ namespace
 namespace core = substation_perception::core;
 const char* const kNames[] = {"x", "y", "z", "rgb", "intensity", ""};
 const char* const kEncodings[] = {"mono16", "16UC1", "mono8", "8UC1", "rgb8", "32FC1", ""};
-
-const core::Catalog& catalog()
-{
-  static const core::Catalog c = core::Catalog::load(std::string(SP_SOURCE_DIR) + "/config/catalog.yaml");
-  return c;
-}
 }  // namespace
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size)
@@ -63,7 +57,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   static const std::vector<std::string> classes = []  // once, not per input
   {
     std::vector<std::string> out;
-    for (const auto& c : catalog().classes()) out.push_back(c.first);
+    for (const auto& c : fuzz::projectCatalog().classes()) out.push_back(c.first);
     out.push_back("no_such_class");
     return out;
   }();
@@ -93,9 +87,9 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   try
   {
     core::CuboidPipelineConfig config;
-    (void)core::fitCuboids(cloud_view, label_view, detections, catalog(), config);
+    (void)core::fitCuboids(cloud_view, label_view, detections, fuzz::projectCatalog(), config);
     config.cuboid_pose.upright = true;  // the upright paths too
-    (void)core::fitCuboids(cloud_view, label_view, detections, catalog(), config);
+    (void)core::fitCuboids(cloud_view, label_view, detections, fuzz::projectCatalog(), config);
   }
   catch (const std::exception& e)
   {
